@@ -1,0 +1,1 @@
+"""How to move: velocity control, OMPL on the closure manifold, jumps, smoothing."""

@@ -1,0 +1,1 @@
+"""Task files: schema, safe expressions, building models from YAML; the bundled tasks."""
