@@ -1,0 +1,79 @@
+"""Rigid motion (§2.1): the conventions of DESIGN.md and eqs. 1-5, 10."""
+
+import numpy as np
+import pytest
+
+from models import se3
+from tests.systems import random_transform
+
+#: Central finite-difference step (dimensionless time) and the tolerance it supports.
+FD_STEP = 1e-6
+FD_TOL = 1e-8
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261213)
+
+
+def test_hodge_is_cross_product_and_vee_inverts_it(rng):
+    for _ in range(10):
+        w, x = rng.normal(size=3), rng.normal(size=3)
+        np.testing.assert_allclose(se3.hodge(w) @ x, np.cross(w, x), atol=1e-15)
+        np.testing.assert_allclose(se3.vee(se3.hodge(w)), w, atol=1e-15)
+
+
+def test_gamma1_orders_translation_first(rng):
+    v = rng.normal(size=6)
+    V = se3.twist_matrix(v)
+    np.testing.assert_allclose(V[:3, 3], v[:3])
+    np.testing.assert_allclose(se3.gamma1(V), v)
+
+
+def test_gamma2_eq5_and_antihomomorphism(rng):
+    for _ in range(10):
+        A, B = random_transform(rng, 1.0), random_transform(rng, 1.0)
+        V = se3.twist_matrix(rng.normal(size=6))
+        np.testing.assert_allclose(
+            se3.gamma2(A) @ se3.gamma1(V), se3.gamma1(se3.ad(A, V)), atol=1e-13
+        )
+        np.testing.assert_allclose(se3.gamma2(A @ B), se3.gamma2(B) @ se3.gamma2(A), atol=1e-13)
+
+
+def test_composition_convention_T_ab_T_bc(rng):
+    """T_ab maps coordinates in b to coordinates in a: p_a = T_ab p_b, so T_ab T_bc = T_ac."""
+    T_ab, T_bc = random_transform(rng, 1.0), random_transform(rng, 1.0)
+    p_c = np.append(rng.normal(size=3), 1.0)
+    np.testing.assert_allclose((T_ab @ T_bc) @ p_c, T_ab @ (T_bc @ p_c), atol=1e-14)
+    np.testing.assert_allclose(se3.inverse(T_ab) @ T_ab, np.eye(4), atol=1e-14)
+
+
+def test_eq2_spatial_velocity_by_finite_differences(rng):
+    """V' = ad(T^{-1}) V = dT/dt T^{-1} for V = T^{-1} dT/dt (eq. 2)."""
+    T0 = random_transform(rng, 1.0)
+    xi = rng.normal(size=6)
+
+    def T(t):
+        return T0 @ se3.exp(t * xi)
+
+    Tdot = (T(FD_STEP) - T(-FD_STEP)) / (2 * FD_STEP)
+    V = se3.inverse(T0) @ Tdot
+    np.testing.assert_allclose(se3.gamma1(V), xi, atol=FD_TOL)
+    np.testing.assert_allclose(se3.ad(se3.inverse(T0), V), Tdot @ se3.inverse(T0), atol=FD_TOL)
+
+
+def test_exp_log_round_trip(rng):
+    for scale in (1e-7, 1e-3, 0.5, 2.0, 3.0):
+        xi = rng.normal(size=6)
+        xi[3:] *= scale / np.linalg.norm(xi[3:])
+        np.testing.assert_allclose(se3.log(se3.exp(xi)), xi, atol=1e-12)
+    np.testing.assert_allclose(se3.log(np.eye(4)), np.zeros(6), atol=0)
+
+
+def test_bad_shapes_are_value_errors():
+    with pytest.raises(ValueError, match=r"expected shape \(4, 4\), got \(3, 4\)"):
+        se3.gamma2(np.zeros((3, 4)))
+    with pytest.raises(ValueError, match=r"expected shape \(3,\)"):
+        se3.hodge([1.0, 2.0])
+    with pytest.raises(ValueError, match="finite"):
+        se3.hodge([1.0, np.nan, 0.0])
