@@ -1,0 +1,206 @@
+"""Open kinematic chains (paper §2.2): forward kinematics (eq. 6), Jacobian (eq. 9), inverse
+chain (eq. 10).
+
+A chain is ``T_0n(θ) = B · T_1(θ_1) · … · T_n(θ_n) · E`` with a fixed base B (frame 0 to the
+first joint's parent), joint transformations ``T_i(θ_i) = O_i · M_i(θ_i)`` (a fixed origin O_i,
+then a rotation about, or a translation along, the joint's unit axis) and a fixed end
+transformation E (last joint frame to the chain's end frame, e.g. the fingertip body frame).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from models import se3
+from models.symbolic import as_column, numeric_or_symbolic
+from models.tolerances import ROTATION_TOL
+
+
+class JointType(enum.Enum):
+    """A one-parameter joint: θ is an angle (rad) or a displacement (m)."""
+
+    REVOLUTE = "revolute"
+    PRISMATIC = "prismatic"
+
+
+def check_transform(T: Any, name: str) -> np.ndarray:
+    """Validate a numeric rigid transformation.
+
+    Returns
+    -------
+    numpy.ndarray, shape (4, 4)
+
+    Raises
+    ------
+    ValueError
+        If the shape is not (4, 4), an entry is not finite, the last row is not [0, 0, 0, 1]
+        or the rotation block is not a rotation (within ``ROTATION_TOL``).
+    """
+    T = np.asarray(T, dtype=float)
+    if T.shape != (4, 4):
+        raise ValueError(f"{name}: expected shape (4, 4), got {T.shape}")
+    if not np.all(np.isfinite(T)):
+        raise ValueError(f"{name}: expected finite numbers, got {T.tolist()}")
+    if np.abs(T[3] - [0, 0, 0, 1]).max() > 0:
+        raise ValueError(f"{name}: expected last row [0, 0, 0, 1], got {T[3].tolist()}")
+    R = T[:3, :3]
+    if np.abs(R.T @ R - np.eye(3)).max() > ROTATION_TOL or np.linalg.det(R) < 0:
+        raise ValueError(f"{name}: expected a rotation matrix (R^T R = I, det R = +1)")
+    return T
+
+
+def check_unit_vector(a: Any, name: str) -> np.ndarray:
+    """Validate a unit 3-vector (within ``ROTATION_TOL``); returns shape (3,)."""
+    a = np.asarray(a, dtype=float)
+    if a.shape != (3,):
+        raise ValueError(f"{name}: expected shape (3,), got {a.shape}")
+    if not np.all(np.isfinite(a)) or abs(np.linalg.norm(a) - 1) > ROTATION_TOL:
+        raise ValueError(f"{name}: expected a unit vector, got {a.tolist()}")
+    return a
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One joint: ``T_i(θ) = origin · M(θ)``.
+
+    Parameters
+    ----------
+    kind
+        Revolute (θ in rad, rotation about ``axis``) or prismatic (θ in m, along ``axis``).
+    axis : shape (3,)
+        Unit axis in the joint frame (the frame ``origin`` leads to).
+    origin : shape (4, 4)
+        Fixed transformation from the previous frame to the joint frame.
+    lower, upper
+        Joint limits (rad or m); infinite when the joint has none.
+    name
+        For messages.
+    """
+
+    kind: JointType
+    axis: np.ndarray
+    origin: np.ndarray = field(default_factory=lambda: np.eye(4))
+    lower: float = -math.inf
+    upper: float = math.inf
+    name: str = "joint"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.kind, JointType):
+            raise ValueError(f"{self.name}: expected a JointType, got {self.kind!r}")
+        object.__setattr__(self, "axis", check_unit_vector(self.axis, f"{self.name}.axis"))
+        object.__setattr__(self, "origin", check_transform(self.origin, f"{self.name}.origin"))
+        if math.isnan(self.lower) or math.isnan(self.upper) or self.lower > self.upper:
+            raise ValueError(
+                f"{self.name}: expected lower <= upper, got [{self.lower}, {self.upper}]"
+            )
+
+    def transform(self, theta: Any) -> Any:
+        """T_i(θ_i) of eq. 6, shape (4, 4)."""
+        if self.kind is JointType.REVOLUTE:
+            motion = se3.transform(se3.rotation_about(self.axis, theta), ca.DM.zeros(3))
+        else:
+            motion = se3.transform(ca.DM.eye(3), ca.DM(self.axis) * theta)
+        return ca.mtimes(ca.DM(self.origin), motion)
+
+    @property
+    def twist(self) -> np.ndarray:
+        """γ1(T_i^{-1} dT_i/dθ_i), the joint's unit twist in its own frame, shape (6,).
+
+        With T_i = O_i M_i(θ) the fixed origin cancels: [0; a] for a revolute joint,
+        [a; 0] for a prismatic one.
+        """
+        zero = np.zeros(3)
+        if self.kind is JointType.REVOLUTE:
+            return np.concatenate([zero, self.axis])
+        return np.concatenate([self.axis, zero])
+
+
+class Chain:
+    """An open kinematic chain ``T_0n(θ) = base · T_1(θ_1) ⋯ T_n(θ_n) · end`` (eq. 6).
+
+    Parameters
+    ----------
+    joints
+        The joints, from the base outwards.
+    base : shape (4, 4)
+        Fixed transformation from the chain's frame 0 (e.g. the palm) to the first joint's
+        parent frame.
+    end : shape (4, 4)
+        Fixed transformation from the last joint frame to the end frame (e.g. the fingertip
+        body frame).
+    """
+
+    def __init__(
+        self,
+        joints: Sequence[Joint],
+        base: Any = None,
+        end: Any = None,
+    ) -> None:
+        self.joints: tuple[Joint, ...] = tuple(joints)
+        for j, joint in enumerate(self.joints):
+            if not isinstance(joint, Joint):
+                raise ValueError(f"joints[{j}]: expected a Joint, got {type(joint).__name__}")
+        self.base = check_transform(np.eye(4) if base is None else base, "base")
+        self.end = check_transform(np.eye(4) if end is None else end, "end")
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints n."""
+        return len(self.joints)
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower joint limits, shape (n,) (rad or m)."""
+        return np.array([j.lower for j in self.joints])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper joint limits, shape (n,) (rad or m)."""
+        return np.array([j.upper for j in self.joints])
+
+    def _theta(self, theta: Any) -> Any:
+        return as_column(theta, self.n_joints, "theta")
+
+    def _transforms(self, theta: Any) -> list[Any]:
+        theta = self._theta(theta)
+        return [joint.transform(theta[i]) for i, joint in enumerate(self.joints)]
+
+    @numeric_or_symbolic
+    def forward(self, theta: Any) -> Any:
+        """T_0n(θ) of eq. 6: the pose of the end frame in frame 0, shape (4, 4)."""
+        T = ca.DM(self.base)
+        for Ti in self._transforms(theta):
+            T = ca.mtimes(T, Ti)
+        return ca.mtimes(T, ca.DM(self.end))
+
+    @numeric_or_symbolic
+    def jacobian(self, theta: Any) -> Any:
+        """J of eq. 9: γ1(T_0n^{-1} dT_0n/dt) = J θ̇ (body velocity of the end frame).
+
+        Column i is γ2(T_{i+1} ⋯ T_n · end) γ1(T_i^{-1} dT_i/dθ_i).
+
+        Returns
+        -------
+        shape (6, n)
+        """
+        transforms = self._transforms(theta)
+        columns = []
+        outer = ca.DM(self.end)  # T_{i+1} ⋯ T_n · end, built from the tip inwards
+        for i in reversed(range(self.n_joints)):
+            columns.append(ca.mtimes(se3.gamma2(outer), ca.DM(self.joints[i].twist)))
+            outer = ca.mtimes(transforms[i], outer)
+        if not columns:
+            return ca.DM.zeros(6, 0)
+        return ca.horzcat(*reversed(columns))
+
+    @numeric_or_symbolic
+    def inverse_jacobian(self, theta: Any) -> Any:
+        """J_n0 = -γ2(T_0n^{-1}) J_0n of eq. 10: the Jacobian of the inverted chain, (6, n)."""
+        return -ca.mtimes(se3.gamma2(se3.inverse(self.forward(theta))), self.jacobian(theta))
