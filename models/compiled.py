@@ -1,0 +1,170 @@
+"""Fast numeric evaluation of CasADi functions: generated C, compiled once, called via ctypes.
+
+A ``casadi.Function`` called from Python costs 20-36 µs a call; OMPL callbacks and the
+velocity integrator call the closure residual and its Jacobian hundreds of thousands of
+times. ``compile_function`` turns a CasADi function into C (``Function.generate``), compiles
+it with the system C compiler into a shared library cached by the hash of its source, and
+returns a ``CompiledFunction`` whose call costs a few µs.
+
+The cache lives in ``$HYPERJUMP_CACHE`` or ``~/.cache/hyperjump``. When no C compiler is
+available the ``casadi.Function`` itself is used (same results, slower) and a warning is
+logged once.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+#: Compiler flags for the generated code: optimised, position independent, no fast-math
+#: (results must equal the CasADi virtual machine's to rounding).
+_CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99"]
+
+_casadi_int = ctypes.c_longlong
+_warned_no_compiler = False
+
+
+def cache_dir() -> Path:
+    """Where compiled libraries are kept (created on demand)."""
+    path = Path(os.environ.get("HYPERJUMP_CACHE", Path.home() / ".cache" / "hyperjump"))
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def _compiler() -> str | None:
+    return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+
+
+class CompiledFunction:
+    """A CasADi function evaluated through its generated, compiled C code.
+
+    Call it with one numeric array per input; it returns a tuple of dense numpy arrays, one
+    per output, shaped as the CasADi outputs (column vectors as 1-D arrays). The returned
+    arrays are fresh copies.
+
+    Parameters
+    ----------
+    function
+        The CasADi function (SX or MX). Outputs are densified before generation.
+    """
+
+    def __init__(self, function: ca.Function) -> None:
+        self.name = function.name()
+        self._in_shapes = [function.size_in(i) for i in range(function.n_in())]
+        self._out_shapes = [function.size_out(i) for i in range(function.n_out())]
+        self._dense = _densified(function)
+        self._lib = _load(self._dense)
+        if self._lib is None:
+            self._call = self._dense
+            return
+        symbol = getattr(self._lib, self._dense.name())
+        symbol.restype = ctypes.c_int
+        work = getattr(self._lib, self._dense.name() + "_work")
+        sizes = [_casadi_int() for _ in range(4)]
+        work(*[ctypes.byref(s) for s in sizes])
+        n_arg, n_res, n_iw, n_w = (max(int(s.value), 1) for s in sizes)
+        self._inputs = [np.zeros(r * c) for r, c in self._in_shapes]
+        self._outputs = [np.zeros(r * c) for r, c in self._out_shapes]
+        # Views shaped like the outputs (Fortran order: CasADi stores columns contiguously).
+        self._views = [
+            buf if c == 1 else buf.reshape((r, c), order="F")
+            for buf, (r, c) in zip(self._outputs, self._out_shapes, strict=True)
+        ]
+        self._arg = (ctypes.c_void_p * n_arg)(*[a.ctypes.data for a in self._inputs])
+        self._res = (ctypes.c_void_p * n_res)(*[r.ctypes.data for r in self._outputs])
+        self._iw = np.zeros(n_iw, dtype=np.int64)
+        self._w = np.zeros(n_w)
+        self._symbol = symbol
+        self._pointers = (
+            ctypes.c_void_p(ctypes.addressof(self._arg)),
+            ctypes.c_void_p(ctypes.addressof(self._res)),
+            ctypes.c_void_p(self._iw.ctypes.data),
+            ctypes.c_void_p(self._w.ctypes.data),
+            0,
+        )
+
+    @property
+    def is_compiled(self) -> bool:
+        """True when calls run the compiled C code (False: the CasADi fallback)."""
+        return self._lib is not None
+
+    def __call__(self, *args: np.ndarray) -> tuple[np.ndarray, ...]:
+        if len(args) != len(self._in_shapes):
+            raise ValueError(
+                f"{self.name}: expected {len(self._in_shapes)} inputs, got {len(args)}"
+            )
+        if self._lib is None:
+            out = self._call(*args)
+            out = out if isinstance(out, tuple | list) else [out]
+            shapes = self._out_shapes
+            return tuple(_shape(np.asarray(o.full()), s) for o, s in zip(out, shapes, strict=True))
+        for buffer, value in zip(self._inputs, args, strict=True):
+            try:
+                buffer[:] = value
+            except ValueError:
+                got = np.shape(value)
+                raise ValueError(
+                    f"{self.name}: expected an input of shape ({buffer.size},), got {got}"
+                ) from None
+        if self._symbol(*self._pointers):
+            raise RuntimeError(f"{self.name}: the generated code reported an error")
+        return tuple([view.copy() for view in self._views])
+
+
+def _shape(value: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    rows, cols = shape
+    value = np.asarray(value, dtype=float).reshape((rows, cols), order="F")
+    return value.ravel() if cols == 1 else value
+
+
+def _densified(function: ca.Function) -> ca.Function:
+    sym = ca.MX if function.is_a("MXFunction") else ca.SX
+    inputs = [sym.sym(f"i{i}", *function.size_in(i)) for i in range(function.n_in())]
+    outputs = function(*inputs)
+    outputs = outputs if isinstance(outputs, tuple | list) else [outputs]
+    return ca.Function("hj_" + function.name(), inputs, [ca.densify(o) for o in outputs])
+
+
+def _load(function: ca.Function) -> ctypes.CDLL | None:
+    global _warned_no_compiler
+    compiler = _compiler()
+    if compiler is None:
+        if not _warned_no_compiler:
+            log.warning("no C compiler found: kinematics run through CasADi (slower)")
+            _warned_no_compiler = True
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        source_name = function.name() + ".c"
+        cg = ca.CodeGenerator(source_name, {"with_header": False})
+        cg.add(function)
+        cg.generate(tmp + os.sep)
+        source = Path(tmp, source_name).read_text()
+        digest = hashlib.sha256((source + " ".join(_CFLAGS)).encode()).hexdigest()[:20]
+        library = cache_dir() / f"{function.name()}_{digest}.so"
+        if not library.exists():
+            partial = library.with_suffix(f".{os.getpid()}.tmp")
+            command = [compiler, *_CFLAGS, "-o", str(partial), str(Path(tmp, source_name)), "-lm"]
+            log.info("compiling %s", function.name())
+            result = subprocess.run(command, capture_output=True, text=True, check=False)
+            if result.returncode != 0:
+                log.warning("compiling %s failed, using CasADi: %s", function.name(), result.stderr)
+                partial.unlink(missing_ok=True)
+                return None
+            os.replace(partial, library)  # atomic: concurrent builds never see a partial file
+    return ctypes.CDLL(str(library))
+
+
+def compile_function(function: ca.Function) -> CompiledFunction:
+    """Generate, compile (or take from the cache) and load ``function`` (``CompiledFunction``)."""
+    return CompiledFunction(function)
