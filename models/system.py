@@ -1,0 +1,393 @@
+"""The fingers-plus-object system as one closed virtual chain (paper §3.1, §3.3).
+
+Frames: P the palm, O the object, F_i the body frame of fingertip i. Finger i is a chain
+``T_PFi(θ_i)``; contact i a virtual 5-DOF chain ``T_FiO(φ_i)`` (Theorem 1); together the
+*extended finger* ``T_ei = T_PFi T_FiO`` (eq. 30), the pose of the object in the palm as
+seen through finger i. The Fundamental Theorem (eq. 35) says T_e1 = ... = T_em.
+
+State layout (fixed, pinned by a test): ``q = [θ_1; φ_1; θ_2; φ_2; …; θ_m; φ_m]`` with
+``φ_i = [u_oi; u_fi; ψ_i]`` (ERRATA item B).
+
+Closure residual (eq. 35): for i = 2..m, ``E_i = T_e1^{-1} T_ei`` and
+``r_i = [d(E_i); vee(R(E_i))]`` (metres; the skew part of the rotation, sin of the angle,
+radians to first order). At a closed configuration its Jacobian equals eq. 36,
+``dr_i = J_ei q̇_i - J_e1 q̇_1``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import scipy.linalg
+
+from models import se3
+from models.chain import Chain
+from models.compiled import CompiledFunction, compile_function
+from models.contact import contact_kinematics
+from models.contact_types import ContactType, constraint_rows, virtual_joint_basis
+from models.surface import ParametricSurface
+from models.symbolic import as_column, numeric_or_symbolic
+from models.tolerances import RANK_RTOL
+
+
+@dataclass(frozen=True)
+class Finger:
+    """A finger: a chain from the palm to the fingertip body frame, and the fingertip surface.
+
+    Parameters
+    ----------
+    name
+        Unique within the hand (``f1``, ``thumb``, ...).
+    chain
+        ``T_PF(θ)``: palm -> fingertip body frame.
+    tip
+        The fingertip surface, in the fingertip body frame.
+    """
+
+    name: str
+    chain: Chain
+    tip: ParametricSurface
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"finger name: expected a non-empty string, got {self.name!r}")
+        if not isinstance(self.chain, Chain):
+            raise ValueError(
+                f"{self.name}.chain: expected a Chain, got {type(self.chain).__name__}"
+            )
+        if not isinstance(self.tip, ParametricSurface):
+            raise ValueError(f"{self.name}.tip: expected a surface, got {type(self.tip).__name__}")
+
+    @property
+    def n_joints(self) -> int:
+        """Number of physical joints n_i."""
+        return self.chain.n_joints
+
+
+@dataclass(frozen=True)
+class KinematicDetermination:
+    """The rank test of eq. 45 for the contact velocities.
+
+    Attributes
+    ----------
+    rank
+        rank([J~_c; Q~]).
+    n_contact_velocities
+        6m, the number of contact-velocity components.
+    rank_closure
+        rank(J~_c); below 6(m-1), eq. 38 also constrains θ̇ (§3.3.1).
+    """
+
+    rank: int
+    n_contact_velocities: int
+    rank_closure: int
+
+    @property
+    def determined(self) -> bool:
+        """True when the contact velocities are kinematically determined (rank = 6m)."""
+        return self.rank == self.n_contact_velocities
+
+    @property
+    def deficiency(self) -> int:
+        """6m - rank: how many contact-velocity directions the kinematics leave free."""
+        return self.n_contact_velocities - self.rank
+
+
+def numerical_rank(A: np.ndarray) -> int:
+    """Rank of A: singular values above ``RANK_RTOL`` times the largest one."""
+    if A.size == 0:
+        return 0
+    s = np.linalg.svd(A, compute_uv=False)
+    return int(np.sum(s > RANK_RTOL * max(s[0], np.finfo(float).tiny)))
+
+
+class GraspedSystem:
+    """Fingers, their contacts with one object, and the closure of the chain (§3.1).
+
+    Parameters
+    ----------
+    fingers
+        The fingers in contact, in order (finger 1 is the reference of eqs. 38-39).
+    object_surface
+        The object's surface in the object body frame.
+    contact_types
+        One type per finger (or one for all), for the physical constraints (eq. 43).
+    """
+
+    def __init__(
+        self,
+        fingers: Sequence[Finger],
+        object_surface: ParametricSurface,
+        contact_types: ContactType | Sequence[ContactType] = ContactType.POINT_WITH_FRICTION,
+    ) -> None:
+        self.fingers: tuple[Finger, ...] = tuple(fingers)
+        if not self.fingers:
+            raise ValueError("fingers: expected at least one finger")
+        names = [f.name for f in self.fingers]
+        if len(set(names)) != len(names):
+            raise ValueError(f"fingers: expected unique names, got {names}")
+        if not isinstance(object_surface, ParametricSurface):
+            raise ValueError(
+                f"object_surface: expected a surface, got {type(object_surface).__name__}"
+            )
+        self.object_surface = object_surface
+        if isinstance(contact_types, ContactType):
+            contact_types = [contact_types] * len(self.fingers)
+        self.contact_types: tuple[ContactType, ...] = tuple(contact_types)
+        if len(self.contact_types) != len(self.fingers) or not all(
+            isinstance(c, ContactType) for c in self.contact_types
+        ):
+            raise ValueError(
+                f"contact_types: expected {len(self.fingers)} ContactType values, "
+                f"got {list(contact_types)}"
+            )
+        sizes = [f.n_joints + 5 for f in self.fingers]
+        self._offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+
+    # ------------------------------------------------------------------ layout
+    @property
+    def m(self) -> int:
+        """Number of fingers."""
+        return len(self.fingers)
+
+    @property
+    def n_q(self) -> int:
+        """Length of the configuration q = [θ_1; φ_1; …; θ_m; φ_m]."""
+        return int(self._offsets[-1])
+
+    def theta_slice(self, i: int) -> slice:
+        """Where θ_i sits in q."""
+        start = int(self._offsets[i])
+        return slice(start, start + self.fingers[i].n_joints)
+
+    def phi_slice(self, i: int) -> slice:
+        """Where φ_i = [u_oi; u_fi; ψ_i] sits in q."""
+        end = int(self._offsets[i + 1])
+        return slice(end - 5, end)
+
+    def finger_slice(self, i: int) -> slice:
+        """Where [θ_i; φ_i] sits in q."""
+        return slice(int(self._offsets[i]), int(self._offsets[i + 1]))
+
+    def join(self, thetas: Sequence[Any], phis: Sequence[Any]) -> np.ndarray:
+        """Assemble q from per-finger θ_i (n_i,) and φ_i (5,). Returns shape (n_q,)."""
+        if len(thetas) != self.m or len(phis) != self.m:
+            raise ValueError(f"expected {self.m} theta and {self.m} phi vectors")
+        q = np.empty(self.n_q)
+        for i in range(self.m):
+            theta = np.asarray(thetas[i], dtype=float).ravel()
+            phi = np.asarray(phis[i], dtype=float).ravel()
+            if theta.size != self.fingers[i].n_joints or phi.size != 5:
+                raise ValueError(
+                    f"{self.fingers[i].name}: expected theta ({self.fingers[i].n_joints},) "
+                    f"and phi (5,), got {theta.shape} and {phi.shape}"
+                )
+            q[self.theta_slice(i)] = theta
+            q[self.phi_slice(i)] = phi
+        return q
+
+    def _q(self, q: Any) -> Any:
+        return as_column(q, self.n_q, "q")
+
+    # ------------------------------------------------------------------ per finger
+    def _finger_kinematics(self, q: Any, i: int) -> tuple[Any, Any, Any, Any, Any]:
+        """(T_PF, J_f, T_FO, T_co, J~) of finger i (CasADi values)."""
+        q = self._q(q)
+        finger = self.fingers[i]
+        theta = q[self.theta_slice(i)]
+        T_PF = finger.chain.forward(theta)
+        J_f = finger.chain.jacobian(theta)
+        T_FO, T_co, J_tilde = contact_kinematics(
+            self.object_surface, finger.tip, q[self.phi_slice(i)]
+        )
+        return T_PF, J_f, T_FO, T_co, J_tilde
+
+    @numeric_or_symbolic
+    def extended_transform(self, q: Any, i: int) -> Any:
+        """T_ei = T_PFi(θ_i) T_FiO(φ_i) (eq. 30): palm -> object through finger i, (4, 4)."""
+        T_PF, _, T_FO, _, _ = self._finger_kinematics(q, i)
+        return ca.mtimes(T_PF, T_FO)
+
+    @numeric_or_symbolic
+    def extended_jacobian(self, q: Any, i: int) -> Any:
+        """J_ei = [γ2(T_ci) J_fi, J_ci] (eq. 32), J_ci = γ2(T_coi^{-1}) J~_i (eq. 29).
+
+        ``γ1(T_ei^{-1} dT_ei/dt) = J_ei [θ̇_i; φ̇_i]`` (eq. 31); shape (6, n_i + 5).
+        """
+        _, J_f, T_FO, T_co, J_tilde = self._finger_kinematics(q, i)
+        return ca.horzcat(
+            ca.mtimes(se3.gamma2(T_FO), J_f),
+            ca.mtimes(se3.gamma2(se3.inverse(T_co)), J_tilde),
+        )
+
+    @numeric_or_symbolic
+    def extended_jacobian_tilde(self, q: Any, i: int) -> Any:
+        """J~_ei = [γ2(T_ci) J_fi, γ2(T_coi^{-1})] (eq. 34): for [θ̇_i; ṽ_ci], shape (6, n_i + 6)."""
+        _, J_f, T_FO, T_co, _ = self._finger_kinematics(q, i)
+        return ca.horzcat(ca.mtimes(se3.gamma2(T_FO), J_f), se3.gamma2(se3.inverse(T_co)))
+
+    @numeric_or_symbolic
+    def object_pose(self, q: Any) -> Any:
+        """T_PO, the object's pose in the palm, read through finger 1 (T_e1), (4, 4)."""
+        return self.extended_transform(q, 0)
+
+    @numeric_or_symbolic
+    def contact_frame(self, q: Any, i: int) -> Any:
+        """T_PCoi: the object contact frame of contact i (origin at the contact, z the object's
+        outward normal) in the palm frame, (4, 4)."""
+        T_PF, _, T_FO, T_co, _ = self._finger_kinematics(q, i)
+        return ca.mtimes([T_PF, T_FO, T_co])
+
+    # ------------------------------------------------------------------ closure
+    @numeric_or_symbolic
+    def closure_residual(self, q: Any) -> Any:
+        """The closure residual of eq. 35, shape (6(m-1),) (m and rad); zero iff closed."""
+        T_e1_inv = se3.inverse(self.extended_transform(q, 0))
+        parts = []
+        for i in range(1, self.m):
+            E = ca.mtimes(T_e1_inv, self.extended_transform(q, i))
+            parts += [E[:3, 3], se3.vee(E[:3, :3])]
+        return ca.vertcat(*parts) if parts else ca.DM.zeros(0, 1)
+
+    @numeric_or_symbolic
+    def closure_error(self, q: Any) -> Any:
+        """Per finger i = 2..m, log(T_e1^{-1} T_ei) (m, rad), shape (6(m-1),): for reports."""
+        T_e1_inv = se3.inverse(self.extended_transform(q, 0))
+        parts = [
+            se3.log(ca.mtimes(T_e1_inv, self.extended_transform(q, i))) for i in range(1, self.m)
+        ]
+        return ca.vertcat(*parts) if parts else ca.DM.zeros(0, 1)
+
+    @numeric_or_symbolic
+    def closure_velocity_jacobian(self, q: Any) -> Any:
+        """Eq. 36 as one matrix: row block i-1 is [-J_e1, 0, …, J_ei, …], (6(m-1), n_q).
+
+        Equal to the Jacobian of ``closure_residual`` at every closed configuration.
+        """
+        J_e1 = self.extended_jacobian(q, 0)
+        rows = []
+        for i in range(1, self.m):
+            blocks = [ca.DM.zeros(6, f.n_joints + 5) for f in self.fingers]
+            blocks[0] = -J_e1
+            blocks[i] = self.extended_jacobian(q, i)
+            rows.append(ca.horzcat(*blocks))
+        return ca.vertcat(*rows) if rows else ca.DM.zeros(0, self.n_q)
+
+    @cached_property
+    def _closure_function(self) -> ca.Function:
+        q = ca.SX.sym("q", self.n_q)
+        r = self.closure_residual(q)
+        return ca.Function("closure", [q], [r, ca.jacobian(r, q)], ["q"], ["r", "dr_dq"])
+
+    @numeric_or_symbolic
+    def closure_jacobian(self, q: Any) -> Any:
+        """The exact Jacobian of ``closure_residual`` (CasADi AD), shape (6(m-1), n_q)."""
+        return self._closure_function(self._q(q))[1]
+
+    @cached_property
+    def closure_compiled(self) -> CompiledFunction:
+        """Compiled q -> (r (6(m-1),), dr/dq (6(m-1), n_q)): the hot path for OMPL and Newton."""
+        return compile_function(self._closure_function)
+
+    # ------------------------------------------------------------------ eqs. 38-39
+    @numeric_or_symbolic
+    def contact_closure_matrices(self, q: Any) -> tuple[Any, Any]:
+        """J~_c and J_f of eqs. 38-39, with the corrected diagonal blocks (ERRATA item 4).
+
+        ``J~_c ṽ_c = J_f θ̇``; row block i-1 (i = 2..m), written in C_bfi:
+
+        * J~_c: γ2(T_c1o^{-1} T_ci^{-1}) in column block 1, -γ2(T_cio^{-1} T_ci^{-1}) in block i;
+        * J_f: -γ2(T_f1^{-1} T_fi) J_f1 in block 1, J_fi in block i.
+
+        Returns
+        -------
+        J_tilde_c : shape (6(m-1), 6m)
+        J_f : shape (6(m-1), Σ n_i)
+        """
+        kin = [self._finger_kinematics(q, i) for i in range(self.m)]
+        T_PF1, J_f1, _, T_co1, _ = kin[0]
+        n = [f.n_joints for f in self.fingers]
+        Jc_rows, Jf_rows = [], []
+        for i in range(1, self.m):
+            T_PF, J_fi, T_FO, T_co, _ = kin[i]
+            T_c_inv = se3.inverse(T_FO)
+            Jc_blocks = [ca.DM.zeros(6, 6) for _ in range(self.m)]
+            Jc_blocks[0] = se3.gamma2(ca.mtimes(se3.inverse(T_co1), T_c_inv))
+            Jc_blocks[i] = -se3.gamma2(ca.mtimes(se3.inverse(T_co), T_c_inv))
+            Jf_blocks = [ca.DM.zeros(6, n[k]) for k in range(self.m)]
+            Jf_blocks[0] = -ca.mtimes(se3.gamma2(ca.mtimes(se3.inverse(T_PF1), T_PF)), J_f1)
+            Jf_blocks[i] = J_fi
+            Jc_rows.append(ca.horzcat(*Jc_blocks))
+            Jf_rows.append(ca.horzcat(*Jf_blocks))
+        if not Jc_rows:
+            return ca.DM.zeros(0, 6 * self.m), ca.DM.zeros(0, sum(n))
+        return ca.vertcat(*Jc_rows), ca.vertcat(*Jf_rows)
+
+    # ------------------------------------------------------------------ eqs. 43-50
+    def physical_constraints(self, maintain_contact: bool = True) -> np.ndarray:
+        """Q~ = diag(Q~_1, …, Q~_m) of eq. 44 (with the v_z rows when ``maintain_contact``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (Σ k_i, 6m)
+        """
+        return scipy.linalg.block_diag(
+            *[constraint_rows(c, maintain_contact) for c in self.contact_types]
+        )
+
+    def kinematic_determination(
+        self, q: Any, maintain_contact: bool = True
+    ) -> KinematicDetermination:
+        """The rank test of eq. 45: are the contact velocities kinematically determined?
+
+        Parameters
+        ----------
+        q : shape (n_q,)
+            A configuration (numbers).
+        maintain_contact
+            Include the contact-maintenance rows v_z = 0 (ERRATA item 6).
+        """
+        J_c, _ = self.contact_closure_matrices(np.asarray(q, dtype=float))
+        A = np.vstack([J_c, self.physical_constraints(maintain_contact)])
+        return KinematicDetermination(numerical_rank(A), 6 * self.m, numerical_rank(J_c))
+
+    @numeric_or_symbolic
+    def reduced_jacobian(self, q: Any, i: int) -> Any:
+        """J~_ri of eq. 46: the object-velocity contribution of contact i's instantaneous
+        virtual joints, γ2(T_coi^{-1}) B_i with B_i the basis of eq. 43 (``virtual_joint_basis``).
+
+        Shape (6, k_i): columns in the order of the unconstrained components of ṽ_i.
+        """
+        _, _, _, T_co, _ = self._finger_kinematics(q, i)
+        return ca.mtimes(
+            se3.gamma2(se3.inverse(T_co)), ca.DM(virtual_joint_basis(self.contact_types[i]))
+        )
+
+    @numeric_or_symbolic
+    def reduced_extended_jacobian(self, q: Any, i: int) -> Any:
+        """J~_eri = [γ2(T_ci) J_fi, J~_ri] of eq. 50: v = J~_eri [θ̇_i; ṽ_cri], (6, n_i + k_i).
+
+        v is the object's body velocity relative to the palm, in the object frame.
+        """
+        _, J_f, T_FO, _, _ = self._finger_kinematics(q, i)
+        return ca.horzcat(ca.mtimes(se3.gamma2(T_FO), J_f), self.reduced_jacobian(q, i))
+
+    def subsystem(
+        self,
+        fingers: Sequence[int],
+        contact_types: ContactType | Sequence[ContactType] | None = None,
+    ) -> GraspedSystem:
+        """The system of a subset of the fingers (e.g. those holding during a jump)."""
+        chosen = [self.fingers[i] for i in fingers]
+        types = [self.contact_types[i] for i in fingers] if contact_types is None else contact_types
+        return GraspedSystem(chosen, self.object_surface, types)
+
+    def restrict(self, q: np.ndarray, fingers: Sequence[int]) -> np.ndarray:
+        """The part of q that belongs to the given fingers, in the subsystem's layout."""
+        q = np.asarray(q, dtype=float)
+        return np.concatenate([q[self.finger_slice(i)] for i in fingers])
