@@ -27,12 +27,12 @@ import scipy.linalg
 
 from models import se3
 from models.chain import Chain
+from models.checks import numerical_rank
 from models.compiled import CompiledFunction, compile_function
 from models.contact import contact_kinematics
 from models.contact_types import ContactType, constraint_rows, virtual_joint_basis
 from models.surface import ParametricSurface
 from models.symbolic import as_column, numeric_or_symbolic
-from models.tolerances import RANK_RTOL
 
 
 @dataclass(frozen=True)
@@ -96,14 +96,6 @@ class KinematicDetermination:
     def deficiency(self) -> int:
         """6m - rank: how many contact-velocity directions the kinematics leave free."""
         return self.n_contact_velocities - self.rank
-
-
-def numerical_rank(A: np.ndarray) -> int:
-    """Rank of A: singular values above ``RANK_RTOL`` times the largest one."""
-    if A.size == 0:
-        return 0
-    s = np.linalg.svd(A, compute_uv=False)
-    return int(np.sum(s > RANK_RTOL * max(s[0], np.finfo(float).tiny)))
 
 
 class GraspedSystem:
