@@ -22,3 +22,28 @@ PROJECTION_TOL = 1e-12
 
 #: Rotation matrices (joint origins, base poses) must satisfy |R^T R - I| below this.
 ROTATION_TOL = 1e-9
+
+#: A grasp is in force closure when its Ferrari-Canny margin exceeds this. N of wrench per N
+#: of summed normal force (torques divided by the characteristic length).
+FORCE_CLOSURE_TOL = 1e-10
+
+#: The form-closure support search stops when the support value exceeds the closest facet
+#: by at most this (N/N).
+SUPPORT_TOL = 1e-12
+
+#: A primitive-wrench set whose spread along a direction is below this is flat there (N/N).
+FLAT_TOL = 1e-12
+
+#: Wolfe's minimum-norm-point test: x·x - min_j x·w_j at most this times max_j |w_j|²
+#: (dimensionless).
+WOLFE_RTOL = 1e-13
+
+#: Barycentric weights at or below this are dropped in Wolfe's minor cycle (dimensionless).
+WOLFE_WEIGHT_TOL = 1e-12
+
+#: An intended contact (a fingertip on the object at its contact point) may penetrate by at
+#: most this (m).
+PENETRATION_TOL = 1e-6
+
+#: Every pair of bodies that is not an intended contact keeps at least this distance (m).
+CLEARANCE = 1e-4
