@@ -18,8 +18,6 @@ import numpy as np
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-Symbolic = ca.SX | ca.MX
-
 
 def is_symbolic(*values: Any) -> bool:
     """True when any argument (or any item of a list/tuple argument) is an SX or MX."""
