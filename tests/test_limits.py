@@ -1,0 +1,93 @@
+"""Generalized joint limits as signed margins (§3.2) on the baton and a limited chain."""
+
+import math
+
+import numpy as np
+import pytest
+
+from models import se3
+from models.chain import Chain, Joint, JointType
+from models.contact_types import ContactType
+from models.examples import BATON_DEFAULT, BATON_SECOND, PI, baton_configuration_a, baton_system
+from models.limits import evaluate_limits, joint_margins, patch_margins
+from models.surface import Sphere
+from models.system import Finger, GraspedSystem
+from tests.test_baton_grasp import configuration_b
+
+MU = 0.5
+
+
+def _legal_half_cylinders(system, r_f):
+    """The baton's legal fingertip patch: |v| ≤ π r_f / 2 (ERRATA item 9)."""
+    return {f.name: (f.tip.u_range, (-PI * r_f / 2, PI * r_f / 2)) for f in system.fingers}
+
+
+@pytest.mark.parametrize("params", [BATON_DEFAULT, BATON_SECOND], ids=["paper", "second"])
+def test_baton_a_and_b_sit_exactly_on_a_fingertip_patch_edge(params):
+    """At (a) contact 2 is at u_f = -π r_f/2 (eq. 54); at (b) contact 3 is at +π r_f/2 (eq. 71):
+    the patch margin is zero there and every other limit holds."""
+    r_o, r_f, h, _ = params
+    system = baton_system(r_o, r_f, h)
+    q_a = baton_configuration_a(system, r_o, r_f)
+    patches = _legal_half_cylinders(system, r_f)
+    for q, edge in ((q_a, "f2"), (configuration_b(system, q_a, r_o, r_f), "f3")):
+        report = evaluate_limits(
+            system,
+            q,
+            MU,
+            characteristic_length=r_o,
+            fingertip_patches=patches,
+            object_patch=((-h / 2, h / 2), (-math.inf, math.inf)),  # the whole circumference
+        )
+        assert report.ok
+        assert (report.tightest.kind, report.tightest.where) == ("fingertip_patch", edge)
+        assert report.tightest.value == pytest.approx(0, abs=1e-18)
+        closure = next(m for m in report.margins if m.kind == "form_closure")
+        assert closure.value > 0.05
+
+
+def test_patch_margin_sign_and_units():
+    r_o, r_f, h, _ = BATON_DEFAULT
+    system = baton_system(r_o, r_f, h)
+    q = baton_configuration_a(system, r_o, r_f)
+    patches = _legal_half_cylinders(system, r_f)
+    q_out = q.copy()
+    q_out[system.phi_slice(1).start + 3] = -PI * r_f / 2 - 1e-4  # 0.1 mm past the edge
+    margins = {(m.kind, m.where): m.value for m in patch_margins(system, q_out, patches)}
+    assert margins[("fingertip_patch", "f2")] == pytest.approx(-1e-4, rel=1e-9)
+    # object patch: contact 1 at u_o = (-π r_f/6, π r_o), the closest edge is v = π r_o
+    assert margins[("object_patch", "f1")] == pytest.approx(0, abs=1e-18)
+
+
+def test_joint_margins_inside_on_and_outside():
+    joints = [
+        Joint(JointType.REVOLUTE, [0, 0, 1], lower=-1.0, upper=0.5, name="j0"),
+        Joint(
+            JointType.PRISMATIC,
+            [1, 0, 0],
+            se3.transform(np.eye(3), [0, 0, 0.1]),
+            lower=0.0,
+            upper=0.2,
+            name="j1",
+        ),
+        Joint(JointType.REVOLUTE, [0, 1, 0], name="free"),
+    ]
+    finger = Finger("f", Chain(joints), Sphere(0.01))
+    system = GraspedSystem([finger], Sphere(0.05), ContactType.POINT_WITH_FRICTION)
+    for theta, expected in (
+        ([0.0, 0.05, 3.0], [0.5, 0.05]),
+        ([0.5, 0.0, 0.0], [0.0, 0.0]),
+        ([0.7, 0.25, 0.0], [-0.2, -0.05]),
+    ):
+        q = system.join([theta], [np.zeros(5)])
+        margins = joint_margins(system, q)
+        assert [m.where for m in margins] == ["j0", "j1"]  # no limit on "free"
+        np.testing.assert_allclose([m.value for m in margins], expected, atol=1e-15)
+        assert [m.unit for m in margins] == ["rad", "m"]
+
+
+def test_bad_q_shape():
+    r_o, r_f, h, _ = BATON_DEFAULT
+    system = baton_system(r_o, r_f, h)
+    with pytest.raises(ValueError, match=r"q: expected shape \(24,\)"):
+        evaluate_limits(system, np.zeros(3), MU)
