@@ -21,9 +21,10 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
-from models import se3
+from models.compiled import compile_function
 from models.form_closure import MARGIN_UNIT, force_closure
 from models.geometry import CollisionScene
 from models.system import GraspedSystem
@@ -119,6 +120,13 @@ def patch_margins(
     return margins
 
 
+def object_contact_frames(system: GraspedSystem, q: np.ndarray) -> np.ndarray:
+    """The object contact frames C_co_i in the object frame: Gauss frames at u_oi, (m, 4, 4)."""
+    return np.array(
+        [system.object_surface.gauss_frame(q[system.phi_slice(i)][:2]) for i in range(system.m)]
+    )
+
+
 def form_closure_margin(
     system: GraspedSystem,
     q: np.ndarray,
@@ -127,17 +135,100 @@ def form_closure_margin(
     characteristic_length: float | None = None,
 ) -> Margin:
     """Frictional form closure of the system's contact set with its contact types (§3.2 (iii))."""
-    T_OP = se3.inverse(system.object_pose(q))
-    frames = np.array([T_OP @ system.contact_frame(q, i) for i in range(system.m)])
+    return _closure_margin(
+        system, object_contact_frames(system, q), mu, torsional_mu, characteristic_length
+    )[0]
+
+
+def _closure_margin(
+    system: GraspedSystem,
+    frames: np.ndarray,
+    mu: float,
+    torsional_mu: float,
+    characteristic_length: float | None,
+    hint: Sequence[int] | None = None,
+) -> tuple[Margin, tuple[int, ...]]:
     result = force_closure(
         frames,
         system.contact_types,
         mu,
         torsional_mu,
         characteristic_length=characteristic_length,
+        hint=hint,
     )
     names = "+".join(f.name for f in system.fingers)
-    return Margin("form_closure", names, float(result.margin), MARGIN_UNIT)
+    return Margin("form_closure", names, float(result.margin), MARGIN_UNIT), result.support
+
+
+class LimitEvaluator:
+    """Every generalized joint limit of one system, evaluated fast and often.
+
+    The object contact frames come from a compiled function of q (generated C) and each
+    form-closure test is warm-started from the previous one's support set (the answer is
+    exact either way; only the time changes). Use one evaluator per system for OMPL
+    validity checks and integrator events.
+
+    Parameters
+    ----------
+    system
+        The grasped system (its contact types decide the friction models).
+    mu, torsional_mu, characteristic_length
+        Friction for the form-closure test (torsional_mu in m, L in m).
+    fingertip_patches, object_patch
+        Legal contact patches (see ``patch_margins``).
+    """
+
+    def __init__(
+        self,
+        system: GraspedSystem,
+        mu: float,
+        torsional_mu: float = 0.0,
+        characteristic_length: float | None = None,
+        fingertip_patches: Mapping[str, Patch] | None = None,
+        object_patch: Patch | None = None,
+    ) -> None:
+        self.system = system
+        self.mu, self.torsional_mu = mu, torsional_mu
+        self.characteristic_length = characteristic_length
+        self.fingertip_patches = fingertip_patches
+        self.object_patch = object_patch
+        q = ca.SX.sym("q", system.n_q)
+        frames = [
+            system.object_surface.gauss_frame(q[system.phi_slice(i)][:2]) for i in range(system.m)
+        ]
+        self._frames = compile_function(ca.Function("contact_frames", [q], [ca.horzcat(*frames)]))
+        self._support: tuple[int, ...] | None = None
+
+    def contact_frames(self, q: np.ndarray) -> np.ndarray:
+        """C_co_i in the object frame, (m, 4, 4), from the compiled function."""
+        (stacked,) = self._frames(q)
+        return stacked.reshape(4, self.system.m, 4).transpose(1, 0, 2)
+
+    def __call__(
+        self, q: Sequence[float] | np.ndarray, scene: CollisionScene | None = None
+    ) -> LimitReport:
+        """All margins at q; ``scene``, already posed at q, adds the solidity margin."""
+        system = self.system
+        q = np.asarray(q, dtype=float)
+        if q.shape != (system.n_q,):
+            raise ValueError(f"q: expected shape ({system.n_q},), got {q.shape}")
+        margins = joint_margins(system, q)
+        margins += patch_margins(system, q, self.fingertip_patches, self.object_patch)
+        closure, self._support = _closure_margin(
+            system,
+            self.contact_frames(q),
+            self.mu,
+            self.torsional_mu,
+            self.characteristic_length,
+            self._support,
+        )
+        margins.append(closure)
+        if scene is not None:
+            report = scene.solidity()
+            worst = report.worst
+            where = f"{worst.body_a}-{worst.body_b}" if worst is not None else "scene"
+            margins.append(Margin("solidity", where, float(report.margin), "m"))
+        return LimitReport(tuple(margins))
 
 
 def evaluate_limits(
@@ -150,7 +241,7 @@ def evaluate_limits(
     object_patch: Patch | None = None,
     scene: CollisionScene | None = None,
 ) -> LimitReport:
-    """Every generalized joint limit at configuration q, as signed margins.
+    """Every generalized joint limit at configuration q, as signed margins (one-off call).
 
     Parameters
     ----------
@@ -162,16 +253,10 @@ def evaluate_limits(
         Legal contact patches (see ``patch_margins``).
     scene
         A collision scene already posed at q; its solidity margin is included when given.
+
+    For repeated calls on one system use a ``LimitEvaluator``.
     """
-    q = np.asarray(q, dtype=float)
-    if q.shape != (system.n_q,):
-        raise ValueError(f"q: expected shape ({system.n_q},), got {q.shape}")
-    margins = joint_margins(system, q)
-    margins += patch_margins(system, q, fingertip_patches, object_patch)
-    margins.append(form_closure_margin(system, q, mu, torsional_mu, characteristic_length))
-    if scene is not None:
-        report = scene.solidity()
-        worst = report.worst
-        where = f"{worst.body_a}-{worst.body_b}" if worst is not None else "scene"
-        margins.append(Margin("solidity", where, float(report.margin), "m"))
-    return LimitReport(tuple(margins))
+    evaluator = LimitEvaluator(
+        system, mu, torsional_mu, characteristic_length, fingertip_patches, object_patch
+    )
+    return evaluator(q, scene)

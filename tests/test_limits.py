@@ -9,12 +9,18 @@ from models import se3
 from models.chain import Chain, Joint, JointType
 from models.contact_types import ContactType
 from models.examples import BATON_DEFAULT, BATON_SECOND, PI, baton_configuration_a, baton_system
-from models.limits import evaluate_limits, joint_margins, patch_margins
+from models.geometry import Capsule, CollisionScene
+from models.limits import LimitEvaluator, evaluate_limits, joint_margins, patch_margins
 from models.surface import Sphere
 from models.system import Finger, GraspedSystem
 from tests.test_baton_grasp import configuration_b
 
 MU = 0.5
+#: FCL's capsule-capsule distance at touching contacts is exact to rounding: ~1e-14 m here.
+FCL_ROUNDING = 1e-12
+#: FCL's signed capsule-capsule depth is approximate (GJK/EPA); 1.2e-7 m measured for a 1 mm
+#: push here, and the library notes report up to 5e-5 m in general.
+FCL_DEPTH_ACCURACY = 1e-6
 
 
 def _legal_half_cylinders(system, r_f):
@@ -91,3 +97,63 @@ def test_bad_q_shape():
     system = baton_system(r_o, r_f, h)
     with pytest.raises(ValueError, match=r"q: expected shape \(24,\)"):
         evaluate_limits(system, np.zeros(3), MU)
+
+
+def _baton_scene(system, r_o, r_f, h):
+    """Object and fingertips as capsules (exact on the lateral surfaces, models/geometry.py)."""
+    scene = CollisionScene()
+    scene.add_body("object", [Capsule(r_o, h)])
+    for finger in system.fingers:
+        scene.add_body(finger.name, [Capsule(r_f, 2 * r_f)])
+        scene.allow_contact(finger.name, "object")
+    return scene
+
+
+def _pose(scene, system, q):
+    poses = {"object": system.object_pose(q)}
+    for i, finger in enumerate(system.fingers):
+        poses[finger.name] = finger.chain.forward(q[system.theta_slice(i)])
+    scene.set_poses(poses)
+
+
+@pytest.mark.parametrize("params", [BATON_DEFAULT, BATON_SECOND], ids=["paper", "second"])
+def test_solidity_of_the_baton_through_the_kinematics(params):
+    """At (a) only the three intended contacts touch; finger 2 pushed 1 mm down is caught.
+
+    (Finger 1 is the reference the object pose is read through, so it is not the one moved.)"""
+    r_o, r_f, h, _ = params
+    system = baton_system(r_o, r_f, h)
+    q = baton_configuration_a(system, r_o, r_f)
+    scene = _baton_scene(system, r_o, r_f, h)
+    _pose(scene, system, q)
+    for finger in system.fingers:
+        assert abs(scene.distance(finger.name, "object").distance) < FCL_ROUNDING
+    gap = scene.distance("f2", "f3").distance  # the two upper fingertips
+    assert gap == pytest.approx(2 * PI * r_f / 3 - 2 * r_f, abs=FCL_ROUNDING)
+    evaluator = LimitEvaluator(system, MU, characteristic_length=r_o)
+    assert evaluator(q, scene).ok
+    pushed = q.copy()
+    pushed[system.theta_slice(1).start + 2] += 1e-3  # palm z is down: finger 2 moves down
+    _pose(scene, system, pushed)
+    depth = scene.distance("f2", "object").distance
+    assert depth == pytest.approx(-1e-3, abs=FCL_DEPTH_ACCURACY)
+    solidity = evaluator(pushed, scene).tightest
+    assert (solidity.kind, solidity.where) == ("solidity", "f2-object")
+    assert solidity.value < -0.9e-3
+
+
+def test_evaluator_matches_the_one_off_route_and_the_palm_frames():
+    """Two routes: compiled object-frame contact frames vs T_PO^{-1} T_PCo from the chain."""
+    r_o, r_f, h, _ = BATON_SECOND
+    system = baton_system(r_o, r_f, h)
+    q_a = baton_configuration_a(system, r_o, r_f)
+    q_b = configuration_b(system, q_a, r_o, r_f)
+    evaluator = LimitEvaluator(system, MU, characteristic_length=r_o)
+    for q in (q_a, q_b, q_a):  # the third call is warm-started from the second
+        T_OP = se3.inverse(system.object_pose(q))
+        palm_route = np.array([T_OP @ system.contact_frame(q, i) for i in range(3)])
+        np.testing.assert_allclose(evaluator.contact_frames(q), palm_route, atol=1e-15)
+        fast, slow = evaluator(q), evaluate_limits(system, q, MU, characteristic_length=r_o)
+        for a, b in zip(fast.margins, slow.margins, strict=True):
+            assert (a.kind, a.where) == (b.kind, b.where)
+            assert a.value == pytest.approx(b.value, abs=1e-12)

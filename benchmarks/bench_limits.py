@@ -1,0 +1,88 @@
+"""Benchmark: every generalized joint limit of the baton system at one configuration.
+
+Medians over many calls, in one run: the whole ``LimitEvaluator`` call (joint, patch,
+form-closure and solidity margins), cold (no warm start: what a random OMPL sample costs)
+and warm (the previous call's support set: what an integrator step costs), with the share of
+its parts: the compiled contact frames, the form-closure test and the FCL scene.
+
+Run: ``python benchmarks/bench_limits.py [--calls N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+from models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
+from models.geometry import Capsule, CollisionScene
+from models.limits import LimitEvaluator, joint_margins, patch_margins
+
+MU = 0.5
+
+
+def median_us(function, calls: int, repeats: int = 7) -> float:
+    """Median over ``repeats`` batches of the time per call (µs)."""
+    samples = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(calls):
+            function()
+        samples.append((time.perf_counter() - start) / calls * 1e6)
+    return statistics.median(samples)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--calls", type=int, default=300)
+    args = parser.parse_args()
+    r_o, r_f, h, _ = BATON_DEFAULT
+    system = baton_system(r_o, r_f, h)
+    q = baton_configuration_a(system, r_o, r_f)
+    patches = {f.name: (f.tip.u_range, (-PI * r_f / 2, PI * r_f / 2)) for f in system.fingers}
+    evaluator = LimitEvaluator(system, MU, characteristic_length=r_o, fingertip_patches=patches)
+    scene = CollisionScene()
+    scene.add_body("object", [Capsule(r_o, h)])
+    for finger in system.fingers:
+        scene.add_body(finger.name, [Capsule(r_f, 2 * r_f)])
+        scene.allow_contact(finger.name, "object")
+    poses = {"object": system.object_pose(q)}
+    for i, finger in enumerate(system.fingers):
+        poses[finger.name] = finger.chain.forward(q[system.theta_slice(i)])
+
+    def cold():
+        evaluator._support = None
+        scene.set_poses(poses)
+        return evaluator(q, scene)
+
+    def warm():
+        scene.set_poses(poses)
+        return evaluator(q, scene)
+
+    report = cold()
+    print(f"tightest at configuration (a): {report.tightest}")
+    calls = args.calls
+    t_cold, t_warm = median_us(cold, calls), median_us(warm, calls)
+    t_frames = median_us(lambda: evaluator.contact_frames(q), calls * 10)
+    t_scene = median_us(lambda: (scene.set_poses(poses), scene.solidity()), calls)
+    t_joint_patch = median_us(
+        lambda: (joint_margins(system, q), patch_margins(system, q, patches)), calls
+    )
+    t_closure_cold = t_cold - t_frames - t_scene - t_joint_patch
+    t_closure_warm = t_warm - t_frames - t_scene - t_joint_patch
+    print("baton, all generalized joint limits at one configuration, median µs per call:")
+    print(f"  whole evaluation, cold       {t_cold:8.1f}")
+    print(f"  whole evaluation, warm       {t_warm:8.1f}")
+    print(f"  contact frames (compiled)    {t_frames:8.1f}")
+    print(f"  joint + patch margins        {t_joint_patch:8.1f}")
+    print(f"  FCL scene: poses + solidity  {t_scene:8.1f}   ({t_scene / t_cold:5.1%} of cold)")
+    print(
+        f"  form closure, cold (rest)    {t_closure_cold:8.1f}   ({t_closure_cold / t_cold:5.1%} of cold)"
+    )
+    print(
+        f"  form closure, warm (rest)    {t_closure_warm:8.1f}   ({t_closure_warm / t_warm:5.1%} of warm)"
+    )
+
+
+if __name__ == "__main__":
+    main()
