@@ -25,26 +25,50 @@ MU = 0.5
 TORSIONAL_MU = 1e-3
 
 
-def configuration_b(system, q_a, r_o, r_f):
-    """q at b: object turned by -π/3 about palm y, contacts at eqs. 69-71, θ from closure."""
-    T_PO = se3.transform(se3.rotation_about([0, 1, 0], -PI / 3), np.zeros(3)) @ system.object_pose(
-        q_a
-    )
-    u = [
-        ((PI * r_f / 6, r_o * PI), (0, PI * r_f / 6)),  # eq. 69
-        ((PI * r_f / 6, 0), (0, -PI * r_f / 6)),  # eq. 70
-        ((-PI * r_f / 2, 0), (0, PI * r_f / 2)),  # eq. 71
-    ]
+def configuration_from_paper(system, q_a, angle, contacts, psis):
+    """q with the object turned by ``angle`` about palm y from (a), the given contact
+    coordinates [(u_o, u_f)] per finger and ψ per finger; θ follows from closure, and the
+    fingertip orientations (fixed on Cartesian fingers) must come out unchanged."""
+    turn = se3.transform(se3.rotation_about([0, 1, 0], angle), np.zeros(3))
+    T_PO = turn @ system.object_pose(q_a)
     thetas, phis = [], []
-    for i, (u_o, u_f) in enumerate(u):
-        psi = q_a[system.phi_slice(i)][4]
+    for finger, (u_o, u_f), psi in zip(system.fingers, contacts, psis, strict=True):
         phi = np.r_[u_o, u_f, psi]
-        finger = system.fingers[i]
         T_PF = T_PO @ se3.inverse(contact_transform(system.object_surface, finger.tip, phi))
         np.testing.assert_allclose(T_PF[:3, :3], finger.chain.end[:3, :3], atol=1e-14)
         thetas.append(T_PF[:3, 3])
         phis.append(phi)
     return system.join(thetas, phis)
+
+
+def configuration_b(system, q_a, r_o, r_f):
+    """b: turned by -π/3, contacts of eqs. 69-71, ψ unchanged from (a) (ψ̇ = 0, eq. 59)."""
+    contacts = [
+        ((PI * r_f / 6, r_o * PI), (0, PI * r_f / 6)),  # eq. 69
+        ((PI * r_f / 6, 0), (0, -PI * r_f / 6)),  # eq. 70
+        ((-PI * r_f / 2, 0), (0, PI * r_f / 2)),  # eq. 71
+    ]
+    return configuration_from_paper(system, q_a, -PI / 3, contacts, (-PI / 2, PI / 2, PI / 2))
+
+
+def configuration_d(system, q_a, r_o, r_f):
+    """d: turned by -2π/3, eqs. 76-78; ψ_3 = -π/2 since finger 3 re-engaged at c (ERRATA 11)."""
+    contacts = [
+        ((PI * r_f / 2, r_o * PI), (0, PI * r_f / 2)),  # eq. 76
+        ((-PI * r_f / 6, 0), (0, PI * r_f / 6)),  # eq. 77
+        ((-PI * r_f / 6, r_o * PI), (0, -PI * r_f / 6)),  # eq. 78
+    ]
+    return configuration_from_paper(system, q_a, -2 * PI / 3, contacts, (-PI / 2, PI / 2, -PI / 2))
+
+
+def configuration_f(system, q_a, r_o, r_f):
+    """f: turned by -π, eqs. 83-85; ψ_1 = +π/2 since finger 1 re-engaged at e (ERRATA 11)."""
+    contacts = [
+        ((PI * r_f / 6, 0), (0, -PI * r_f / 6)),  # eq. 83
+        ((-PI * r_f / 2, 0), (0, PI * r_f / 2)),  # eq. 84
+        ((PI * r_f / 6, r_o * PI), (0, PI * r_f / 6)),  # eq. 85
+    ]
+    return configuration_from_paper(system, q_a, -PI, contacts, (PI / 2, PI / 2, -PI / 2))
 
 
 def object_contact_frames(system, q, fingers):
@@ -61,9 +85,12 @@ def baton(request):
     return system, q_a, configuration_b(system, q_a, r_o, r_f), r_o
 
 
-def test_configuration_b_from_eqs_69_71_closes_the_chain(baton):
-    system, _, q_b, _ = baton
-    assert np.abs(system.closure_residual(q_b)).max() < 1e-15
+@pytest.mark.parametrize("build", [configuration_b, configuration_d, configuration_f])
+def test_configurations_b_d_f_from_the_printed_contacts_close_the_chain(baton, build):
+    system, q_a, _, r_o = baton
+    r_f = system.fingers[0].tip.radius
+    q = build(system, q_a, r_o, r_f)
+    assert np.abs(system.closure_residual(q)).max() < 1e-15
 
 
 def test_three_point_contacts_are_force_closure_at_a_and_b(baton):
@@ -78,11 +105,18 @@ def test_three_point_contacts_are_force_closure_at_a_and_b(baton):
         assert result.is_closure, result
 
 
-def test_two_soft_fingers_hold_the_baton_during_the_jump_at_b(baton):
-    """§3.5: fingers 1 and 2 hold while finger 3 jumps; soft contacts with torsional friction
-    are force closure, point contacts are not (the torque about the line through them)."""
-    system, _, q_b, r_o = baton
-    frames = object_contact_frames(system, q_b, [0, 1])
+@pytest.mark.parametrize(
+    ("build", "holding"),
+    [(configuration_b, [0, 1]), (configuration_d, [1, 2]), (configuration_f, [0, 2])],
+    ids=["b: finger 3 jumps", "d: finger 1 jumps", "f: finger 2 jumps"],
+)
+def test_two_soft_fingers_hold_the_baton_during_each_jump(baton, build, holding):
+    """§3.5: while one finger jumps the other two hold; soft contacts with torsional friction
+    are force closure, point contacts are not (the torque about the line through them), and
+    the object is immobilised: rank 12 with the v_z rows (ERRATA items 6, 16)."""
+    system, q_a, _, r_o = baton
+    q = build(system, q_a, r_o, system.fingers[0].tip.radius)
+    frames = object_contact_frames(system, q, holding)
     soft = force_closure(
         frames, [ContactType.SOFT_FINGER] * 2, MU, TORSIONAL_MU, characteristic_length=r_o
     )
@@ -91,6 +125,6 @@ def test_two_soft_fingers_hold_the_baton_during_the_jump_at_b(baton):
     )
     assert soft.is_closure
     assert not point.is_closure
-    holding = system.subsystem([0, 1], ContactType.SOFT_FINGER)
-    rank = holding.kinematic_determination(system.restrict(q_b, [0, 1]))
-    assert (rank.rank, rank.determined) == (12, True)  # ERRATA item 16: the object is immobilised
+    held = system.subsystem(holding, ContactType.SOFT_FINGER)
+    rank = held.kinematic_determination(system.restrict(q, holding))
+    assert (rank.rank, rank.determined) == (12, True)
