@@ -75,13 +75,13 @@ def main() -> None:
     print(f"  whole evaluation, warm       {t_warm:8.1f}")
     print(f"  contact frames (compiled)    {t_frames:8.1f}")
     print(f"  joint + patch margins        {t_joint_patch:8.1f}")
-    print(f"  FCL scene: poses + solidity  {t_scene:8.1f}   ({t_scene / t_cold:5.1%} of cold)")
-    print(
-        f"  form closure, cold (rest)    {t_closure_cold:8.1f}   ({t_closure_cold / t_cold:5.1%} of cold)"
-    )
-    print(
-        f"  form closure, warm (rest)    {t_closure_warm:8.1f}   ({t_closure_warm / t_warm:5.1%} of warm)"
-    )
+    rows = [
+        ("FCL scene: poses + solidity", t_scene, t_cold, "cold"),
+        ("form closure, cold (rest)", t_closure_cold, t_cold, "cold"),
+        ("form closure, warm (rest)", t_closure_warm, t_warm, "warm"),
+    ]
+    for label, value, whole, which in rows:
+        print(f"  {label:28s} {value:8.1f}   ({value / whole:5.1%} of {which})")
 
 
 if __name__ == "__main__":
