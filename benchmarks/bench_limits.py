@@ -11,6 +11,7 @@ Run: ``python benchmarks/bench_limits.py [--calls N]``.
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import time
 
@@ -40,7 +41,10 @@ def main() -> None:
     system = baton_system(r_o, r_f, h)
     q = baton_configuration_a(system, r_o, r_f)
     patches = {f.name: (f.tip.u_range, (-PI * r_f / 2, PI * r_f / 2)) for f in system.fingers}
-    evaluator = LimitEvaluator(system, MU, characteristic_length=r_o, fingertip_patches=patches)
+    periodic = ((-h / 2, h / 2), (-math.inf, math.inf))  # the whole circumference is legal
+    evaluator = LimitEvaluator(
+        system, MU, characteristic_length=r_o, fingertip_patches=patches, object_patch=periodic
+    )
     scene = CollisionScene()
     scene.add_body("object", [Capsule(r_o, h)])
     for finger in system.fingers:
