@@ -32,7 +32,7 @@ from models.compiled import CompiledFunction, compile_function
 from models.contact import contact_kinematics
 from models.contact_types import ContactType, constraint_rows, virtual_joint_basis
 from models.surface import ParametricSurface
-from models.symbolic import as_column, numeric_or_symbolic
+from models.symbolic import as_column, as_matrix, numeric_or_symbolic
 
 
 @dataclass(frozen=True)
@@ -285,6 +285,32 @@ class GraspedSystem:
     def closure_compiled(self) -> CompiledFunction:
         """Compiled q -> (r (6(m-1),), dr/dq (6(m-1), n_q)): the hot path for OMPL and Newton."""
         return compile_function(self._closure_function)
+
+    @numeric_or_symbolic
+    def pose_residual(self, q: Any, T_PO: Any) -> Any:
+        """Closure of every finger onto a given object pose: for each finger i,
+        ``E_i = T_PO^{-1} T_ei`` and ``[d(E_i); vee(R(E_i))]``, shape (6m,) (m and rad).
+
+        Zero iff every extended finger reaches the object at ``T_PO`` (eq. 35 with the
+        object held still, as during a hyperspace jump).
+        """
+        T_OP = se3.inverse(as_matrix(T_PO, (4, 4), "T_PO"))
+        parts = []
+        for i in range(self.m):
+            E = ca.mtimes(T_OP, self.extended_transform(q, i))
+            parts += [E[:3, 3], se3.vee(E[:3, :3])]
+        return ca.vertcat(*parts)
+
+    @cached_property
+    def pose_compiled(self) -> CompiledFunction:
+        """Compiled (q, vec(T_PO)) -> (pose residual (6m,), its Jacobian in q (6m, n_q)).
+
+        ``vec(T_PO)`` is the 4x4 pose flattened column by column (``T.ravel(order="F")``).
+        """
+        q = ca.SX.sym("q", self.n_q)
+        T = ca.SX.sym("T_PO", 16)
+        r = self.pose_residual(q, ca.reshape(T, 4, 4))
+        return compile_function(ca.Function("pose", [q, T], [r, ca.jacobian(r, q)]))
 
     # ------------------------------------------------------------------ eqs. 38-39
     @numeric_or_symbolic
