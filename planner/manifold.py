@@ -1,0 +1,200 @@
+"""OMPL on the closed-chain configuration space (paper §3.2): constraint, spaces, sampling.
+
+The closure of the chain (eq. 35) is an ``ompl.base.Constraint`` whose function and analytic
+Jacobian come from a compiled kinematics kernel (``models.compiled``: generated C, a few µs a
+call); no numerical differentiation. The constrained space is OMPL's Projected, Atlas or
+TangentBundle space, chosen by name. Validity is any Python predicate, typically the
+generalized joint limits (``models.limits.LimitEvaluator``).
+
+OMPL's Python bindings have sharp edges (``../shared/notes/libraries.md``): callbacks must
+return a Python ``bool``; OMPL objects stay local to the functions here and hold no
+back-references; the random seed is global and set once per process (``seed_ompl``).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from ompl import base as ob
+from ompl import util as ou
+
+from models.compiled import CompiledFunction
+from models.tolerances import PROJECTION_TOL
+
+log = logging.getLogger(__name__)
+
+#: The constrained state spaces that may be chosen by name.
+SPACES = ("projected", "atlas", "tangent_bundle")
+
+#: Newton iterations OMPL may use to project a state onto the manifold (count).
+PROJECTION_ITERATIONS = 50
+
+_seeded: list[int] = []
+
+
+def seed_ompl(seed: int) -> None:
+    """Seed OMPL's global random generator; OMPL allows this once per process.
+
+    A second call with the same seed does nothing; with another seed it raises, because OMPL
+    would silently keep the first (plans are deterministic only per process and seed).
+    """
+    if _seeded:
+        if _seeded[0] != seed:
+            raise RuntimeError(
+                f"OMPL was seeded with {_seeded[0]} in this process; it cannot be reseeded "
+                f"with {seed} (run each seed in its own process)"
+            )
+        return
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.RNG.setSeed(int(seed))
+    _seeded.append(int(seed))
+
+
+class KernelConstraint(ob.Constraint):
+    """An OMPL constraint F(x) = 0 evaluated by a compiled kernel x -> (F (k,), dF/dx (k, n)).
+
+    Parameters
+    ----------
+    kernel
+        The compiled function; called with the ambient state and ``extra`` inputs.
+    n_ambient, n_equations
+        Sizes of x and F.
+    extra
+        Further (fixed) inputs of the kernel after x, e.g. a flattened object pose.
+    """
+
+    def __init__(
+        self,
+        kernel: CompiledFunction,
+        n_ambient: int,
+        n_equations: int,
+        extra: Sequence[np.ndarray] = (),
+    ) -> None:
+        super().__init__(n_ambient, n_equations)
+        self._kernel = kernel
+        self._extra = tuple(np.asarray(e, dtype=float) for e in extra)
+
+    def function(self, x, out) -> None:
+        out[:] = self._kernel(x, *self._extra)[0]
+
+    def jacobian(self, x, out) -> None:
+        out[:, :] = self._kernel(x, *self._extra)[1]
+
+
+@dataclass(frozen=True)
+class ManifoldSamples:
+    """What ``sample_manifold`` found.
+
+    Attributes
+    ----------
+    states : shape (k, n_ambient)
+        Valid states on the manifold.
+    attempts
+        Samples drawn (valid or not).
+    max_residual
+        Largest constraint residual over ``states`` (the constraint's unit).
+    """
+
+    states: np.ndarray
+    attempts: int
+    max_residual: float
+
+
+def _constrained_space(kind: str, ambient: ob.StateSpace, constraint: ob.Constraint):
+    if kind == "projected":
+        space = ob.ProjectedStateSpace(ambient, constraint)
+        return space, ob.ConstrainedSpaceInformation(space)
+    if kind == "atlas":
+        space = ob.AtlasStateSpace(ambient, constraint)
+        return space, ob.ConstrainedSpaceInformation(space)
+    if kind == "tangent_bundle":
+        space = ob.TangentBundleStateSpace(ambient, constraint)
+        return space, ob.TangentBundleSpaceInformation(space)
+    raise ValueError(f"space: expected one of {', '.join(SPACES)}, got {kind!r}")
+
+
+def sample_manifold(
+    constraint: KernelConstraint,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    is_valid: Callable[[np.ndarray], bool],
+    n_samples: int,
+    anchors: Sequence[np.ndarray] = (),
+    space: str = "projected",
+    max_attempts: int | None = None,
+) -> ManifoldSamples:
+    """Sample valid states of the constraint manifold inside a box, with OMPL.
+
+    Parameters
+    ----------
+    constraint
+        The manifold F(x) = 0 (e.g. ``KernelConstraint`` on ``GraspedSystem.pose_compiled``).
+    lower, upper : shape (n_ambient,)
+        The ambient box (joint limits, patch boxes); finite.
+    is_valid
+        Predicate on a state (numpy (n_ambient,)); e.g. every generalized joint limit holds.
+    n_samples
+        How many valid states to return (at most).
+    anchors
+        States on the manifold; Atlas and TangentBundle spaces need at least one to chart
+        from, and sample near them.
+    space
+        One of ``SPACES``.
+    max_attempts
+        Stop after this many draws (default 50 n_samples).
+
+    Returns
+    -------
+    ManifoldSamples
+    """
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    n = lower.size
+    if upper.shape != (n,) or not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+        raise ValueError(f"bounds: expected two finite arrays of shape ({n},)")
+    if np.any(lower >= upper):
+        raise ValueError("bounds: expected lower < upper in every coordinate")
+    if space in ("atlas", "tangent_bundle") and not anchors:
+        raise ValueError(f"space {space!r}: expected at least one anchor state on the manifold")
+    ambient = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for i in range(n):
+        bounds.setLow(i, float(lower[i]))
+        bounds.setHigh(i, float(upper[i]))
+    ambient.setBounds(bounds)
+    constraint.setTolerance(PROJECTION_TOL)
+    constraint.setMaxIterations(PROJECTION_ITERATIONS)
+    css, csi = _constrained_space(space, ambient, constraint)
+
+    def checker(state) -> bool:
+        x = np.array([state[i] for i in range(n)])
+        return bool(np.all(x >= lower) and np.all(x <= upper) and is_valid(x))
+
+    csi.setStateValidityChecker(checker)
+    csi.setup()
+    state = css.allocState()
+    for anchor in anchors:
+        state.copy([float(v) for v in anchor])
+        if space != "projected":
+            css.anchorChart(state)
+    sampler = css.allocStateSampler()
+    out: list[np.ndarray] = []
+    attempts = 0
+    limit = max_attempts if max_attempts is not None else 50 * n_samples
+    residual = np.zeros(constraint.getCoDimension())
+    worst = 0.0
+    while len(out) < n_samples and attempts < limit:
+        attempts += 1
+        sampler.sampleUniform(state)
+        x = np.array([state[i] for i in range(n)])
+        constraint.function(x, residual)
+        error = float(np.abs(residual).max())
+        if error > PROJECTION_TOL * 1e3 or not checker(state):
+            continue
+        worst = max(worst, error)
+        out.append(x)
+    log.debug("sampled %d valid states in %d attempts (%s)", len(out), attempts, space)
+    states = np.array(out) if out else np.zeros((0, n))
+    return ManifoldSamples(states, attempts, worst)

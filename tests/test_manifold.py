@@ -1,0 +1,185 @@
+"""OMPL on the closure manifold: the constraint, the three spaces, seeded sampling.
+
+The case is the re-engagement of finger 3 at configuration b of the baton (§3.5): the object
+is held still by fingers 1 and 2, finger 3's joints and contact coordinates (8 numbers) must
+close onto the object (6 equations), and the new three-finger grasp must be in form closure.
+"""
+
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
+from models.limits import LimitEvaluator
+from planner.manifold import SPACES, KernelConstraint, sample_manifold
+from tests.test_baton_grasp import configuration_b, configuration_from_paper
+
+#: Central-difference step (m or rad) and the tolerance it supports for the pose Jacobian.
+FD_STEP = 1e-7
+FD_TOL = 1e-7
+#: States returned by the sampler satisfy the constraint to this (m or rad).
+ON_MANIFOLD = 1e-9
+
+R_O, R_F, H, _ = BATON_DEFAULT
+
+
+def reengagement_case():
+    """The re-engagement of finger 3 at b: constraint data, bounds and the validity test."""
+    system = baton_system(R_O, R_F, H)
+    q_a = baton_configuration_a(system, R_O, R_F)
+    q_b = configuration_b(system, q_a, R_O, R_F)
+    finger3 = system.subsystem([2])
+    T_PO = system.object_pose(q_b)
+    x_b = system.restrict(q_b, [2])
+    lower = np.r_[x_b[:3] - 0.05, -H / 2, -PI * R_O, -R_F, -PI * R_F / 2, -PI]
+    upper = np.r_[x_b[:3] + 0.05, H / 2, PI * R_O, R_F, PI * R_F / 2, PI]
+    limits = LimitEvaluator(system, 0.5, characteristic_length=R_O)
+
+    def grasp(x):
+        q = q_b.copy()
+        q[system.finger_slice(2)] = x
+        return q
+
+    def valid(x):
+        closure = next(m for m in limits(grasp(x)).margins if m.kind == "form_closure")
+        return closure.value > 0
+
+    return {
+        "system": system,
+        "finger3": finger3,
+        "T_PO": T_PO,
+        "x_b": x_b,
+        "q_a": q_a,
+        "lower": lower,
+        "upper": upper,
+        "valid": valid,
+        "grasp": grasp,
+    }
+
+
+@pytest.fixture(scope="module")
+def reengagement():
+    return reengagement_case()
+
+
+def _constraint(case):
+    return KernelConstraint(case["finger3"].pose_compiled, 8, 6, [case["T_PO"].ravel(order="F")])
+
+
+def test_pose_jacobian_against_finite_differences(reengagement):
+    case = reengagement
+    f3, T_PO = case["finger3"], case["T_PO"]
+    rng = np.random.default_rng(0)
+    x = case["x_b"] + rng.normal(size=8) * 1e-3
+    dx = rng.normal(size=8)
+    measured = f3.pose_residual(x + FD_STEP * dx, T_PO) - f3.pose_residual(x - FD_STEP * dx, T_PO)
+    _, J = f3.pose_compiled(x, T_PO.ravel(order="F"))
+    np.testing.assert_allclose(measured / (2 * FD_STEP), J @ dx, atol=FD_TOL)
+
+
+def test_constraint_callbacks_write_the_kernel_values(reengagement):
+    case = reengagement
+    constraint = _constraint(case)
+    x = case["x_b"] + 1e-3
+    out, jac = np.zeros(6), np.zeros((6, 8))
+    constraint.function(x, out)
+    constraint.jacobian(x, jac)
+    np.testing.assert_allclose(out, case["finger3"].pose_residual(x, case["T_PO"]), atol=1e-15)
+    np.testing.assert_allclose(jac, case["finger3"].pose_compiled(x, case["T_PO"].ravel("F"))[1])
+
+
+def test_the_papers_reengagement_c_is_on_the_manifold_and_valid(reengagement):
+    """Eq. 72 with ψ_3 = -π/2 (ERRATA item 11) closes onto the object held at b."""
+    case = reengagement
+    system = case["system"]
+    contacts = [
+        ((PI * R_F / 6, R_O * PI), (0, PI * R_F / 6)),
+        ((PI * R_F / 6, 0), (0, -PI * R_F / 6)),
+        ((-PI * R_F / 2, R_O * PI), (0, -PI * R_F / 2)),  # eq. 72
+    ]
+    q_c = configuration_from_paper(
+        system, case["q_a"], -PI / 3, contacts, (-PI / 2, PI / 2, -PI / 2)
+    )
+    x_c = system.restrict(q_c, [2])
+    assert np.abs(case["finger3"].pose_residual(x_c, case["T_PO"])).max() < 1e-15
+    assert case["valid"](x_c)
+    translation = x_c[:3] - case["x_b"][:3]  # ERRATA item 10: [-√3, 0, 1](r_o + r_f)
+    np.testing.assert_allclose(translation, np.array([-np.sqrt(3), 0, 1]) * (R_O + R_F), atol=1e-15)
+
+
+@pytest.mark.parametrize("space", SPACES)
+def test_sampled_reengagements_are_on_the_manifold_and_valid(reengagement, space):
+    case = reengagement
+    result = sample_manifold(
+        _constraint(case),
+        case["lower"],
+        case["upper"],
+        case["valid"],
+        5,
+        anchors=[case["x_b"]],
+        space=space,
+        max_attempts=2000,
+    )
+    assert len(result.states) >= 1, f"{space}: no valid sample in {result.attempts} attempts"
+    for x in result.states:
+        assert np.abs(case["finger3"].pose_residual(x, case["T_PO"])).max() < ON_MANIFOLD
+        assert np.all(x >= case["lower"])
+        assert np.all(x <= case["upper"])
+        assert case["valid"](x)
+    assert result.max_residual < ON_MANIFOLD
+
+
+def test_bad_space_and_bounds(reengagement):
+    case = reengagement
+    with pytest.raises(ValueError, match="expected one of projected, atlas, tangent_bundle"):
+        sample_manifold(
+            _constraint(case),
+            case["lower"],
+            case["upper"],
+            case["valid"],
+            1,
+            anchors=[case["x_b"]],
+            space="flat",
+        )
+    with pytest.raises(ValueError, match="expected at least one anchor"):
+        sample_manifold(
+            _constraint(case), case["lower"], case["upper"], case["valid"], 1, space="atlas"
+        )
+    with pytest.raises(ValueError, match="lower < upper"):
+        sample_manifold(_constraint(case), case["upper"], case["lower"], case["valid"], 1)
+
+
+_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    import numpy as np
+    from planner.manifold import sample_manifold, seed_ompl
+    from tests.test_manifold import _constraint, reengagement_case
+    seed_ompl(int(sys.argv[1]))
+    case = reengagement_case()
+    result = sample_manifold(_constraint(case), case["lower"], case["upper"], case["valid"], 3)
+    states = result.states
+    sys.stdout.write(states.tobytes().hex())
+    """
+)
+
+
+def test_sampling_is_deterministic_per_seed():
+    """OMPL's seed is global and once per process: each run is its own subprocess."""
+
+    def run(seed):
+        return subprocess.run(
+            [sys.executable, "-c", _SCRIPT, str(seed)],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=120,
+        ).stdout
+
+    first, second, other = run(11), run(11), run(12)
+    assert first
+    assert first == second
+    assert first != other
