@@ -47,3 +47,27 @@ PENETRATION_TOL = 1e-6
 
 #: Every pair of bodies that is not an intended contact keeps at least this distance (m).
 CLEARANCE = 1e-4
+
+#: A twist is achievable by object-velocity control when the largest entry of every finger's
+#: eq. 50 least-squares residual J~_eri x_i - v is at most this times the largest entry of v,
+#: plus ``VELOCITY_ATOL``. Dimensionless (relative).
+TWIST_RESIDUAL_RTOL = 1e-9
+
+#: Contact velocities are achievable by contact-velocity control when the largest entry of the
+#: eq. 38 residual J_f θ̇ - J~_c ṽ_c is at most this times the largest entry of J~_c ṽ_c, plus
+#: ``VELOCITY_ATOL``. Dimensionless (relative).
+CONTACT_RESIDUAL_RTOL = 1e-9
+
+#: Absolute floor of the two residual tests above, for zero wanted velocities (m/s or rad/s).
+VELOCITY_ATOL = 1e-15
+
+#: Relative tolerance of the ODE solver (``solve_ivp`` rtol), dimensionless.
+INTEGRATION_RTOL = 1e-12
+
+#: Absolute tolerance of the ODE solver per state entry (``solve_ivp`` atol): m for prismatic
+#: joints and surface coordinates in metres, rad for revolute joints and ψ.
+INTEGRATION_ATOL = 1e-14
+
+#: A limit whose margin at the start is below minus this (in the margin's unit) is already
+#: crossed: the motion does not start.
+START_MARGIN_TOL = 1e-12

@@ -1,0 +1,769 @@
+"""Kinematics-based velocity control (paper §3.3.3) and its integration with limit events.
+
+Two paradigms, both written on the kinematics of ``models`` (every formula is a CasADi
+expression there; here it is compiled to C with ``models.compiled.compile_function`` and the
+linear algebra is done in numpy on its outputs):
+
+* **object-velocity control** (eqs. 49-50): for a wanted object body velocity ``v`` solve
+  ``v = J~_eri [θ̇_i; ṽ_cri]`` finger by finger (``GraspedSystem.reduced_extended_jacobian``),
+  then ``ṽ_ci = B_i ṽ_cri`` (``virtual_joint_basis``) and ``φ̇_i`` by the contact equations
+  (``models.contact.contact_equations``);
+* **contact-velocity control** (eq. 38): for wanted contact velocities ``ṽ_c`` solve
+  ``J~_c ṽ_c = J_f θ̇`` for θ̇ (``GraspedSystem.contact_closure_matrices``), then φ̇ as above.
+
+``integrate`` follows an object motion: q̇ = [θ̇_1; φ̇_1; …] from object-velocity control,
+``scipy.integrate.solve_ivp`` (DOP853), terminal events where a signed limit margin (e.g. a
+contact patch edge, ``models.limits.patch_margins``) reaches zero, an optional goal (total
+rotation angle, time), and a closure check (and Gauss-Newton projection) of the samples.
+
+Conventions: SI units, radians. Twists are ``[v; ω]``. The object velocity is the body
+velocity of T_PO in the object frame, ``v = γ1(T_PO^{-1} dT_PO/dt)`` (what eqs. 49-50 give).
+Contact velocities ``ṽ_ci = [v_x, v_y, v_z, ω_x, ω_y, ω_z]`` are the object's velocity
+relative to fingertip i in the object contact frame C_coi (ERRATA item B). The configuration
+is ``q = [θ_1; φ_1; …; θ_m; φ_m]`` with ``φ_i = [u_oi; u_fi; ψ_i]``.
+
+Least squares mixes units: the residual of eq. 50 is the Euclidean norm of a twist (m/s and
+rad/s together) and the minimum-norm solution the Euclidean norm of [θ̇_i; ṽ_cri] (m/s or
+rad/s per joint, rad/s per virtual joint). Where that matters, scale the problem first.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import weakref
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.integrate
+
+from models import se3
+from models.checks import check_unit_vector
+from models.compiled import CompiledFunction, compile_function
+from models.contact import contact_equations
+from models.contact_types import virtual_joint_basis
+from models.limits import Patch, patch_margins
+from models.system import GraspedSystem
+from models.tolerances import (
+    CLOSURE_TOL,
+    CONTACT_RESIDUAL_RTOL,
+    INTEGRATION_ATOL,
+    INTEGRATION_RTOL,
+    PROJECTION_TOL,
+    RANK_RTOL,
+    START_MARGIN_TOL,
+    TWIST_RESIDUAL_RTOL,
+    VELOCITY_ATOL,
+)
+
+# ---------------------------------------------------------------- settings (tolerances are
+# in models/tolerances.py)
+
+#: The ODE method: an explicit 8th-order Runge-Kutta with 7th-order dense output.
+INTEGRATION_METHOD = "DOP853"
+
+#: After a run, samples whose closure residual (largest entry, m or rad) exceeds this are
+#: projected back onto the closure manifold.
+DRIFT_TOL = CLOSURE_TOL
+
+#: Gauss-Newton projection onto the closure manifold: stop when the residual's largest entry
+#: (m or rad) is below ``PROJECTION_TOL`` (models.tolerances) or after this many steps.
+PROJECTION_ITERATIONS = 20
+
+
+# ---------------------------------------------------------------- results
+
+
+@dataclass(frozen=True)
+class ObjectVelocityResult:
+    """Object-velocity control at one configuration (eqs. 49-50).
+
+    Attributes
+    ----------
+    v_object : (6,)
+        The wanted object body velocity [v; ω] (m/s, rad/s), object frame.
+    theta_dot : (Σ n_i,)
+        Joint rates θ̇ = [θ̇_1; …; θ̇_m] (m/s or rad/s).
+    virtual_joint_rates : tuple of (k_i,)
+        ṽ_cri per finger: the instantaneous virtual-joint rates (eq. 46), rad/s or m/s.
+    contact_velocities : (m, 6)
+        ṽ_ci = B_i ṽ_cri per finger, in C_coi.
+    phi_dot : (m, 5)
+        φ̇_i = [u̇_oi; u̇_fi; ψ̇_i] from the contact equations.
+    q_dot : (n_q,)
+        [θ̇_1; φ̇_1; …] in the layout of q.
+    ranks : tuple of int
+        rank(J~_eri) per finger.
+    columns : tuple of int
+        n_i + k_i per finger: J~_eri is 6 x columns[i].
+    residuals : (m, 6)
+        J~_eri [θ̇_i; ṽ_cri] - v per finger (m/s, rad/s).
+    tolerance : float
+        The residual bound of the achievability test (m/s or rad/s).
+    """
+
+    v_object: np.ndarray
+    theta_dot: np.ndarray
+    virtual_joint_rates: tuple[np.ndarray, ...]
+    contact_velocities: np.ndarray
+    phi_dot: np.ndarray
+    q_dot: np.ndarray
+    ranks: tuple[int, ...]
+    columns: tuple[int, ...]
+    residuals: np.ndarray
+    tolerance: float
+
+    @property
+    def residual(self) -> float:
+        """Largest entry of any finger's eq. 50 residual (m/s or rad/s)."""
+        return float(np.abs(self.residuals).max())
+
+    @property
+    def full_rank(self) -> bool:
+        """rank(J~_eri) = 6 for every finger: any twist is achievable (§3.3.3)."""
+        return all(r == 6 for r in self.ranks)
+
+    @property
+    def least_squares(self) -> tuple[bool, ...]:
+        """Per finger: J~_eri is not square and full rank, so the solution is the
+        minimum-norm least-squares one (unique only when square and full rank)."""
+        return tuple(not (r == 6 and c == 6) for r, c in zip(self.ranks, self.columns, strict=True))
+
+    @property
+    def achievable(self) -> bool:
+        """Every finger follows v: full rank, or the residual within ``tolerance``."""
+        return self.full_rank or self.residual <= self.tolerance
+
+
+@dataclass(frozen=True)
+class ContactVelocityResult:
+    """Contact-velocity control at one configuration (eq. 38).
+
+    Attributes
+    ----------
+    v_contacts : (m, 6)
+        The wanted contact velocities ṽ_ci, in C_coi.
+    theta_dot : (Σ n_i,)
+        Joint rates solving J_f θ̇ = J~_c ṽ_c (minimum norm, or with the redundant part chosen
+        to give ``v_object_wanted``).
+    phi_dot : (m, 5)
+        φ̇_i from the contact equations.
+    q_dot : (n_q,)
+        [θ̇_1; φ̇_1; …].
+    rank : int
+        rank(J_f); below Σ n_i the joint rates have Σ n_i - rank redundant directions, below
+        6(m-1) only a restricted set of contact velocities is achievable (§3.3.3).
+    residuals : (6(m-1),)
+        J_f θ̇ - J~_c ṽ_c (m/s, rad/s, in the frames of eq. 39).
+    tolerance : float
+        The residual bound of the achievability test (m/s or rad/s).
+    v_object : (6,)
+        The object body velocity that results, J~_e1 [θ̇_1; ṽ_c1] (eq. 34).
+    physical_residual : float
+        Largest entry of Q~ ṽ_c (eq. 44 with the contact-maintenance rows): how far the
+        wanted contact velocities violate the physical constraints (m/s or rad/s).
+    """
+
+    v_contacts: np.ndarray
+    theta_dot: np.ndarray
+    phi_dot: np.ndarray
+    q_dot: np.ndarray
+    rank: int
+    residuals: np.ndarray
+    tolerance: float
+    v_object: np.ndarray
+    physical_residual: float
+
+    @property
+    def residual(self) -> float:
+        """Largest entry of the eq. 38 residual (m/s or rad/s)."""
+        return float(np.abs(self.residuals).max()) if self.residuals.size else 0.0
+
+    @property
+    def redundancy(self) -> int:
+        """Σ n_i - rank(J_f): joint-rate directions eq. 38 leaves free."""
+        return self.theta_dot.size - self.rank
+
+    @property
+    def achievable(self) -> bool:
+        """J_f θ̇ = J~_c ṽ_c within ``tolerance``."""
+        return self.residual <= self.tolerance
+
+
+@dataclass(frozen=True)
+class Limit:
+    """A generalized joint limit as a signed margin function of q.
+
+    Attributes
+    ----------
+    name
+        For reports, e.g. ``fingertip_patch:f3``.
+    margin
+        q (n_q,) -> float: > 0 inside, 0 on the boundary, < 0 outside.
+    """
+
+    name: str
+    margin: Callable[[np.ndarray], float]
+
+
+class Status(enum.Enum):
+    """How an integration ended."""
+
+    LIMIT = "limit"  # a limit margin reached zero (terminal event)
+    GOAL_ANGLE = "goal_angle"  # the object turned by the goal angle
+    TIME = "time"  # t_max reached
+    NOT_ACHIEVABLE = "not_achievable"  # the twist could not be followed (eq. 50 residual)
+    LIMIT_AT_START = "limit_at_start"  # a limit was already crossed at q0
+    SOLVER_FAILED = "solver_failed"  # solve_ivp reported a failure
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One velocity segment: samples of the motion and how it ended.
+
+    Attributes
+    ----------
+    t : (N,)
+        Sample times (s), from 0 to the end time.
+    q : (N, n_q)
+        Configurations (after projection, when it was needed).
+    theta_dot : (N, Σ n_i)
+        Joint rates at the samples.
+    q_dot : (N, n_q)
+        [θ̇; φ̇] at the samples.
+    T_PO : (N, 4, 4)
+        Object poses in the palm.
+    rotation_angle : (N,)
+        Accumulated object rotation ∫|ω| dt (rad).
+    closure_before, closure_after : (N,)
+        Largest entry of the closure residual (m or rad) before and after projection.
+    projected : bool
+        Whether any sample was projected (its drift exceeded ``DRIFT_TOL``).
+    status
+        How it ended.
+    event
+        The name of the limit (or goal) that ended it, or None.
+    n_steps, nfev
+        Accepted solver steps and right-hand-side evaluations.
+    max_twist_residual : float
+        Largest eq. 50 residual seen at the samples (m/s or rad/s).
+    message : str
+        The solver's message or the reason it did not start.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    theta_dot: np.ndarray
+    q_dot: np.ndarray
+    T_PO: np.ndarray
+    rotation_angle: np.ndarray
+    closure_before: np.ndarray
+    closure_after: np.ndarray
+    projected: bool
+    status: Status
+    event: str | None
+    n_steps: int
+    nfev: int
+    max_twist_residual: float
+    message: str = ""
+
+    @property
+    def t_end(self) -> float:
+        """End time (s)."""
+        return float(self.t[-1])
+
+    @property
+    def q_end(self) -> np.ndarray:
+        """The final configuration (n_q,)."""
+        return self.q[-1]
+
+
+# ---------------------------------------------------------------- the compiled kinematics
+
+
+class VelocityKinematics:
+    """The compiled functions of one system that velocity control needs (built once).
+
+    * ``reduced_extended``: q -> (J~_er_1, …, J~_er_m) (eq. 50);
+    * ``phi_dot``: (q, ṽ_c (6m,)) -> φ̇ (5m,) (the contact equations, per finger);
+    * ``closure_matrices``: q -> (J~_c, J_f, J~_e1) (eqs. 38-39 and eq. 34 for finger 1);
+    * ``object_pose``: q -> T_PO.
+    """
+
+    def __init__(self, system: GraspedSystem) -> None:
+        self.system = system
+        m = system.m
+        q = ca.SX.sym("q", system.n_q)
+        v_c = ca.SX.sym("v_c", 6 * m)
+        self.reduced_extended: CompiledFunction = compile_function(
+            ca.Function(
+                "velocity_reduced_extended",
+                [q],
+                [system.reduced_extended_jacobian(q, i) for i in range(m)],
+            )
+        )
+        phi_dot = [
+            contact_equations(
+                system.object_surface,
+                system.fingers[i].tip,
+                q[system.phi_slice(i)],
+                v_c[6 * i : 6 * i + 6],
+            )
+            for i in range(m)
+        ]
+        self.phi_dot: CompiledFunction = compile_function(
+            ca.Function("velocity_phi_dot", [q, v_c], [ca.vertcat(*phi_dot)])
+        )
+        J_c, J_f = system.contact_closure_matrices(q)
+        self.closure_matrices: CompiledFunction = compile_function(
+            ca.Function(
+                "velocity_closure_matrices",
+                [q],
+                [J_c, J_f, system.extended_jacobian_tilde(q, 0)],
+            )
+        )
+        self.object_pose: CompiledFunction = compile_function(
+            ca.Function("velocity_object_pose", [q], [system.object_pose(q)])
+        )
+        self.bases = [virtual_joint_basis(c) for c in system.contact_types]
+        self.n_joints = [f.n_joints for f in system.fingers]
+        self.theta_index = np.concatenate(
+            [np.arange(system.n_q)[system.theta_slice(i)] for i in range(m)]
+        )
+        self.phi_index = np.concatenate(
+            [np.arange(system.n_q)[system.phi_slice(i)] for i in range(m)]
+        )
+        self.physical = system.physical_constraints(maintain_contact=True)
+
+
+_cache: weakref.WeakKeyDictionary[GraspedSystem, VelocityKinematics] = weakref.WeakKeyDictionary()
+
+
+def velocity_kinematics(system: GraspedSystem) -> VelocityKinematics:
+    """The compiled velocity kinematics of ``system`` (cached per system object)."""
+    if not isinstance(system, GraspedSystem):
+        raise ValueError(f"system: expected a GraspedSystem, got {type(system).__name__}")
+    kin = _cache.get(system)
+    if kin is None:
+        kin = _cache[system] = VelocityKinematics(system)
+    return kin
+
+
+def _vector(value, size: int, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.shape != (size,):
+        raise ValueError(f"{name}: expected shape ({size},), got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: expected finite numbers, got {array.tolist()}")
+    return array
+
+
+# ---------------------------------------------------------------- eqs. 49-50
+
+
+def object_velocity_control(
+    system: GraspedSystem, q: np.ndarray, v_object: np.ndarray
+) -> ObjectVelocityResult:
+    """Joint and contact rates that move the object with body velocity ``v_object`` (eq. 50).
+
+    Parameters
+    ----------
+    system
+        The grasped system.
+    q : (n_q,)
+        A closed configuration [θ_1; φ_1; …].
+    v_object : (6,)
+        Wanted object body velocity [v; ω] in the object frame (m/s, rad/s).
+
+    Returns
+    -------
+    ObjectVelocityResult
+        Per finger the minimum-norm least-squares solution of J~_eri x_i = v (exact and unique
+        when J~_eri is square with rank 6), ranks, residuals and the achievability test.
+    """
+    kin = velocity_kinematics(system)
+    q = _vector(q, system.n_q, "q")
+    v = _vector(v_object, 6, "v_object")
+    return _object_velocity(kin, q, v)
+
+
+def _min_norm_solutions(
+    matrices: Sequence[np.ndarray], v: np.ndarray
+) -> list[tuple[np.ndarray, int]]:
+    """Minimum-norm least-squares solutions of J x = v and rank(J) for each J (LAPACK gelsd:
+    singular values above ``RANK_RTOL`` times the largest count, as in ``numerical_rank``)."""
+    out = []
+    for J in matrices:
+        x, _, rank, _ = np.linalg.lstsq(J, v, rcond=RANK_RTOL)
+        out.append((x, int(rank)))
+    return out
+
+
+def _object_velocity(kin: VelocityKinematics, q: np.ndarray, v: np.ndarray) -> ObjectVelocityResult:
+    system = kin.system
+    J_er = kin.reduced_extended(q)
+    thetas, rates, v_c, ranks, cols, residuals = [], [], [], [], [], []
+    for i, (J, (x, rank)) in enumerate(zip(J_er, _min_norm_solutions(J_er, v), strict=True)):
+        n = kin.n_joints[i]
+        thetas.append(x[:n])
+        rates.append(x[n:])
+        v_c.append(kin.bases[i] @ x[n:])
+        ranks.append(rank)
+        cols.append(J.shape[1])
+        residuals.append(J @ x - v)
+    v_c = np.array(v_c)
+    phi_dot = kin.phi_dot(q, v_c.ravel())[0]
+    theta_dot = np.concatenate(thetas)
+    q_dot = np.empty(system.n_q)
+    q_dot[kin.theta_index] = theta_dot
+    q_dot[kin.phi_index] = phi_dot
+    return ObjectVelocityResult(
+        v_object=v,
+        theta_dot=theta_dot,
+        virtual_joint_rates=tuple(rates),
+        contact_velocities=v_c,
+        phi_dot=phi_dot.reshape(system.m, 5),
+        q_dot=q_dot,
+        ranks=tuple(ranks),
+        columns=tuple(cols),
+        residuals=np.array(residuals),
+        tolerance=TWIST_RESIDUAL_RTOL * float(np.abs(v).max()) + VELOCITY_ATOL,
+    )
+
+
+# ---------------------------------------------------------------- eq. 38
+
+
+def contact_velocity_control(
+    system: GraspedSystem,
+    q: np.ndarray,
+    v_contacts: np.ndarray,
+    v_object: np.ndarray | None = None,
+) -> ContactVelocityResult:
+    """Joint rates that give the contact velocities ``v_contacts`` (eq. 38, §3.3.3).
+
+    Eq. 38 fixes only the fingers' motion relative to each other: the motions of J_f's null
+    space (for the baton, all three Cartesian fingertips translating together) move the
+    whole grasp and are left free (§3.3.3, "redundant degrees of freedom which can be chosen
+    as desired"). They are chosen for minimum norm, or, when ``v_object`` is given, so that
+    the object's body velocity (eq. 34 through finger 1) is ``v_object`` as closely as the
+    null space allows (eq. 38 keeps priority).
+
+    Parameters
+    ----------
+    q : (n_q,)
+        A closed configuration.
+    v_contacts : (m, 6) or (6m,)
+        ṽ_ci per finger, in C_coi.
+    v_object : (6,), optional
+        Secondary objective: the object body velocity (m/s, rad/s).
+    """
+    kin = velocity_kinematics(system)
+    q = _vector(q, system.n_q, "q")
+    m = system.m
+    v_c = np.asarray(v_contacts, dtype=float)
+    if v_c.shape == (m, 6):
+        v_c = v_c.ravel()
+    v_c = _vector(v_c, 6 * m, "v_contacts")
+    J_c, J_f, J_e1 = kin.closure_matrices(q)
+    b = J_c @ v_c
+    ((theta_dot, rank),) = _min_norm_solutions([J_f], b)
+    n1 = kin.n_joints[0]
+    if v_object is not None:
+        v_wanted = _vector(v_object, 6, "v_object")
+        null = np.linalg.svd(J_f)[2][rank:].T  # J_f's null space
+        A = J_e1[:, :n1] @ null[:n1]
+        c = v_wanted - J_e1[:, :n1] @ theta_dot[:n1] - J_e1[:, n1:] @ v_c[:6]
+        theta_dot = theta_dot + null @ np.linalg.lstsq(A, c, rcond=RANK_RTOL)[0]
+    phi_dot = kin.phi_dot(q, v_c)[0]
+    q_dot = np.empty(system.n_q)
+    q_dot[kin.theta_index] = theta_dot
+    q_dot[kin.phi_index] = phi_dot
+    scale = float(np.abs(b).max()) if b.size else 0.0
+    return ContactVelocityResult(
+        v_contacts=v_c.reshape(m, 6),
+        theta_dot=theta_dot,
+        phi_dot=phi_dot.reshape(m, 5),
+        q_dot=q_dot,
+        rank=rank,
+        residuals=J_f @ theta_dot - b,
+        tolerance=CONTACT_RESIDUAL_RTOL * scale + VELOCITY_ATOL,
+        v_object=J_e1 @ np.r_[theta_dot[:n1], v_c[:6]],
+        physical_residual=float(np.abs(kin.physical @ v_c).max()),
+    )
+
+
+# ---------------------------------------------------------------- limits and twists
+
+
+def patch_limits(
+    system: GraspedSystem,
+    fingertip_patches: Mapping[str, Patch] | None = None,
+    object_patch: Patch | None = None,
+) -> list[Limit]:
+    """The contact-patch limits of ``models.limits.patch_margins`` as one ``Limit`` each.
+
+    Names are ``fingertip_patch:<finger>`` and ``object_patch:<finger>``. A periodic
+    coordinate is given an infinite range (e.g. ``(-math.inf, math.inf)`` for the angle
+    around a cylinder). All limits evaluate ``patch_margins`` once per configuration.
+    """
+    memo: dict[str, object] = {"q": None, "values": None}
+
+    def values(q: np.ndarray) -> list[float]:
+        if memo["q"] is None or not np.array_equal(memo["q"], q):
+            margins = patch_margins(system, q, fingertip_patches, object_patch)
+            memo["q"], memo["values"] = q.copy(), [mg.value for mg in margins]
+        return memo["values"]  # type: ignore[return-value]
+
+    names = [
+        f"{mg.kind}:{mg.where}"
+        for mg in patch_margins(system, np.zeros(system.n_q), fingertip_patches, object_patch)
+    ]
+    return [Limit(name, lambda q, k=k: values(q)[k]) for k, name in enumerate(names)]
+
+
+def rotation_twist(
+    T_PO: np.ndarray, axis: np.ndarray, rate: float, centre: np.ndarray | None = None
+) -> np.ndarray:
+    """The constant body twist of a rotation at ``rate`` (rad/s) about a palm-fixed axis.
+
+    Parameters
+    ----------
+    T_PO : (4, 4)
+        The object's pose at the start (any pose along the motion gives the same twist).
+    axis : (3,)
+        Unit axis in the palm frame; positive rate turns right-handedly about it.
+    rate
+        Angular speed (rad/s).
+    centre : (3,), optional
+        A palm point on the axis (m); default the palm origin.
+
+    Returns
+    -------
+    (6,)
+        ``γ2(T_PO) [-ω × c; ω]``, ω = rate axis: the spatial twist about the axis written as
+        the body twist γ1(T_PO^{-1} dT_PO/dt).
+    """
+    axis = check_unit_vector(axis, "axis")
+    c = np.zeros(3) if centre is None else _vector(centre, 3, "centre")
+    w = rate * axis
+    return se3.gamma2(T_PO) @ np.r_[-np.cross(w, c), w]
+
+
+# ---------------------------------------------------------------- integration
+
+TwistSource = np.ndarray | Sequence[float] | Callable[[float, np.ndarray], np.ndarray]
+
+
+def integrate(
+    system: GraspedSystem,
+    q0: np.ndarray,
+    twist: TwistSource,
+    t_max: float,
+    limits: Sequence[Limit] = (),
+    goal_angle: float | None = None,
+    samples: int | Sequence[float] | None = None,
+    project: str = "auto",
+    rtol: float = INTEGRATION_RTOL,
+    atol: float = INTEGRATION_ATOL,
+    max_step: float = math.inf,
+) -> Trajectory:
+    """Move the object with a body twist under object-velocity control until an event.
+
+    The state is q = [θ_1; φ_1; …] (plus the accumulated rotation angle ∫|ω| dt); its rate
+    is ``object_velocity_control(system, q, twist).q_dot``: joints and contact coordinates
+    evolve together.
+
+    Parameters
+    ----------
+    q0 : (n_q,)
+        A closed start configuration.
+    twist
+        The object body twist [v; ω] (6,) (constant), or ``twist(t, q) -> (6,)``.
+    t_max
+        Stop at this time at the latest (s).
+    limits
+        Signed margins (``Limit``); the motion stops exactly where one reaches zero from
+        inside (a terminal event, located by root finding on the dense output).
+    goal_angle
+        Stop when the object has turned by this total angle (rad), if given.
+    samples
+        None: the solver's steps; an int: that many uniform times over the motion; a
+        sequence: those times (those before the end), always with the end time.
+    project
+        ``"auto"``: project samples whose closure residual exceeds ``DRIFT_TOL`` back onto
+        the manifold (Gauss-Newton, minimum-norm steps); ``"always"``; ``"never"``.
+    rtol, atol
+        ODE tolerances (``INTEGRATION_RTOL``, ``INTEGRATION_ATOL``).
+    max_step
+        Largest solver step (s). Events are detected by a sign change between steps: a
+        limit that is crossed and re-entered within one step is missed, so bound the step
+        when margins are not monotonic along the motion (the baton phase takes 6 steps).
+
+    Returns
+    -------
+    Trajectory
+        Ends with ``Status.LIMIT`` (``event`` names the limit), ``GOAL_ANGLE``, ``TIME``,
+        ``NOT_ACHIEVABLE`` (at the start, or when the eq. 50 residual leaves the tolerance),
+        ``LIMIT_AT_START`` or ``SOLVER_FAILED``.
+    """
+    kin = velocity_kinematics(system)
+    n_q = system.n_q
+    q0 = _vector(q0, n_q, "q0")
+    if not (math.isfinite(t_max) and t_max > 0):
+        raise ValueError(f"t_max: expected a positive finite time, got {t_max}")
+    if project not in ("auto", "always", "never"):
+        raise ValueError(f"project: expected 'auto', 'always' or 'never', got {project!r}")
+    if goal_angle is not None and not (math.isfinite(goal_angle) and goal_angle > 0):
+        raise ValueError(f"goal_angle: expected a positive angle (rad), got {goal_angle}")
+    if callable(twist):
+        twist_fn = twist
+    else:
+        constant = _vector(twist, 6, "twist")
+
+        def twist_fn(t: float, q: np.ndarray) -> np.ndarray:
+            return constant
+
+    memo: dict[str, object] = {"key": None, "result": None}
+
+    def control(t: float, q: np.ndarray) -> ObjectVelocityResult:
+        key = (t, q.tobytes())
+        if memo["key"] != key:
+            v = _vector(twist_fn(t, q), 6, "twist(t, q)")
+            memo["key"], memo["result"] = key, _object_velocity(kin, q, v)
+        return memo["result"]  # type: ignore[return-value]
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        result = control(t, y[:n_q])
+        return np.r_[result.q_dot, np.linalg.norm(result.v_object[3:])]
+
+    def finish(status, event, message, t, Y, n_steps=0, nfev=0):
+        return _trajectory(kin, status, event, message, t, Y, n_steps, nfev, control, project)
+
+    start = control(0.0, q0)
+    if not start.achievable:
+        message = f"eq. 50 residual {start.residual:.3g} > {start.tolerance:.3g} at the start"
+        return finish(Status.NOT_ACHIEVABLE, None, message, np.zeros(1), np.r_[q0, 0.0][None])
+    for limit in limits:
+        value = float(limit.margin(q0))
+        if value < -START_MARGIN_TOL:
+            message = f"{limit.name} is crossed at the start (margin {value:.3g})"
+            return finish(
+                Status.LIMIT_AT_START, limit.name, message, np.zeros(1), np.r_[q0, 0.0][None]
+            )
+
+    events, names = [], []
+    for limit in limits:
+        events.append(_terminal(lambda t, y, f=limit.margin: float(f(y[:n_q]))))
+        names.append(limit.name)
+    if goal_angle is not None:
+        events.append(_terminal(lambda t, y: goal_angle - y[n_q]))
+        names.append("goal_angle")
+
+    def achievable_margin(t: float, y: np.ndarray) -> float:
+        result = control(t, y[:n_q])
+        return 1.0 - result.residual / result.tolerance if not result.full_rank else 1.0
+
+    events.append(_terminal(achievable_margin))
+    names.append("achievable")
+
+    sol = scipy.integrate.solve_ivp(
+        rhs,
+        (0.0, float(t_max)),
+        np.r_[q0, 0.0],
+        method=INTEGRATION_METHOD,
+        rtol=rtol,
+        atol=atol,
+        events=events,
+        dense_output=True,
+        max_step=max_step,
+    )
+    n_steps, nfev = len(sol.t) - 1, int(sol.nfev)
+    if sol.status == -1:
+        return finish(Status.SOLVER_FAILED, None, sol.message, sol.t, sol.y.T, n_steps, nfev)
+    status, event = Status.TIME, None
+    if sol.status == 1:
+        fired = [k for k, te in enumerate(sol.t_events) if te.size]
+        k = min(fired, key=lambda j: sol.t_events[j][0])
+        event = names[k]
+        status = {"goal_angle": Status.GOAL_ANGLE, "achievable": Status.NOT_ACHIEVABLE}.get(
+            event, Status.LIMIT
+        )
+    t_end = float(sol.t[-1])
+    if samples is None:
+        t = sol.t
+        Y = sol.y.T
+    else:
+        if isinstance(samples, int | np.integer):
+            if samples < 2:
+                raise ValueError(f"samples: expected at least 2, got {samples}")
+            t = np.linspace(0.0, t_end, int(samples))
+        else:
+            t = np.asarray(samples, dtype=float).ravel()
+            t = np.r_[t[(t >= 0) & (t < t_end)], t_end]
+        Y = sol.sol(t).T
+        Y[-1] = sol.y[:, -1]  # the end state exactly as the solver (and the event) left it
+    return finish(status, event, sol.message, t, Y, n_steps, nfev)
+
+
+def _terminal(fn: Callable[[float, np.ndarray], float]) -> Callable[[float, np.ndarray], float]:
+    fn.terminal = True  # type: ignore[attr-defined]
+    fn.direction = -1  # type: ignore[attr-defined]
+    return fn
+
+
+def project_to_closure(system: GraspedSystem, q: np.ndarray) -> tuple[np.ndarray, float, int]:
+    """Gauss-Newton onto the closure manifold (eq. 35) with minimum-norm steps.
+
+    Returns
+    -------
+    q : (n_q,)
+        The projected configuration.
+    residual : float
+        Largest entry of the closure residual there (m or rad).
+    iterations : int
+        Steps taken (at most ``PROJECTION_ITERATIONS``).
+    """
+    q = _vector(q, system.n_q, "q").copy()
+    closure = system.closure_compiled
+    r, J = closure(q)
+    for k in range(PROJECTION_ITERATIONS):
+        if np.abs(r).max() < PROJECTION_TOL:
+            return q, float(np.abs(r).max()), k
+        q -= np.linalg.lstsq(J, r, rcond=RANK_RTOL)[0]
+        r, J = closure(q)
+    return q, float(np.abs(r).max()), PROJECTION_ITERATIONS
+
+
+def _trajectory(kin, status, event, message, t, Y, n_steps, nfev, control, project):
+    system = kin.system
+    n_q = system.n_q
+    Q = np.array(Y[:, :n_q])
+    closure = system.closure_compiled
+    before = np.array([np.abs(closure(q)[0]).max() for q in Q])
+    projected = False
+    after = before.copy()
+    for k, q in enumerate(Q):
+        if project == "always" or (project == "auto" and before[k] > DRIFT_TOL):
+            Q[k], after[k], _ = project_to_closure(system, q)
+            projected = True
+    results = [control(float(tk), q) for tk, q in zip(t, Q, strict=True)]
+    return Trajectory(
+        t=np.asarray(t, dtype=float),
+        q=Q,
+        theta_dot=np.array([r.theta_dot for r in results]),
+        q_dot=np.array([r.q_dot for r in results]),
+        T_PO=np.array([kin.object_pose(q)[0] for q in Q]),
+        rotation_angle=np.asarray(Y[:, n_q], dtype=float),
+        closure_before=before,
+        closure_after=after,
+        projected=projected,
+        status=status,
+        event=event,
+        n_steps=n_steps,
+        nfev=nfev,
+        max_twist_residual=max(r.residual for r in results),
+        message=str(message),
+    )
