@@ -15,10 +15,13 @@ Run: ``python benchmarks/bench_closure.py [--calls N]``.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
+import sys
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from timing import median_us
 
 from models.examples import BATON_DEFAULT, baton_configuration_a, baton_system
 
@@ -87,17 +90,6 @@ def numpy_closure(q, r_o, r_f, tip_rotations):
         J[6 * (i - 1) : 6 * i, 0:8] = -J_e[0]
         J[6 * (i - 1) : 6 * i, 8 * i : 8 * i + 8] = J_e[i]
     return r, J
-
-
-def median_us(function, calls: int, repeats: int = 7) -> float:
-    """Median over ``repeats`` batches of the time per call (µs)."""
-    samples = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            function()
-        samples.append((time.perf_counter() - start) / calls * 1e6)
-    return statistics.median(samples)
 
 
 def main() -> None:

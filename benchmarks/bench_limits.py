@@ -12,25 +12,17 @@ from __future__ import annotations
 
 import argparse
 import math
-import statistics
-import time
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from timing import median_us
 
 from models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
 from models.geometry import Capsule, CollisionScene
 from models.limits import LimitEvaluator, joint_margins, patch_margins
 
 MU = 0.5
-
-
-def median_us(function, calls: int, repeats: int = 7) -> float:
-    """Median over ``repeats`` batches of the time per call (µs)."""
-    samples = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            function()
-        samples.append((time.perf_counter() - start) / calls * 1e6)
-    return statistics.median(samples)
 
 
 def main() -> None:
