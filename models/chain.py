@@ -20,6 +20,7 @@ import numpy as np
 
 from models import se3
 from models.checks import check_transform, check_unit_vector
+from models.pose_solve import solve_pose
 from models.symbolic import as_column, numeric_or_symbolic
 
 
@@ -163,6 +164,14 @@ class Chain:
         if not columns:
             return ca.DM.zeros(6, 0)
         return ca.horzcat(*reversed(columns))
+
+    def inverse_kinematics(self, T_target: Any, theta0: Any) -> tuple[np.ndarray, float]:
+        """θ with T_0n(θ) = T_target (Gauss-Newton on eqs. 6 and 9, ``models.pose_solve``).
+
+        Returns the best θ (n,) found and its remaining pose error (m or rad); the caller
+        decides whether that is close enough (``POSE_SOLVE_ACCEPT``).
+        """
+        return solve_pose(self.forward, self.jacobian, T_target, np.asarray(theta0, dtype=float))
 
     @numeric_or_symbolic
     def inverse_jacobian(self, theta: Any) -> Any:

@@ -18,8 +18,10 @@ import casadi as ca
 import numpy as np
 
 from models import se3
+from models.pose_solve import solve_pose
 from models.surface import ParametricSurface
 from models.symbolic import as_column, numeric_or_symbolic
+from models.tolerances import POSE_SOLVE_ACCEPT
 
 #: R0 of eq. 26.
 R0 = ca.DM([[0, 1], [-1, 0]])
@@ -153,12 +155,6 @@ def contact_equations(
     return ca.solve(J_tilde[_NONZERO_ROWS, :], v_tilde[_NONZERO_ROWS])
 
 
-#: Gauss-Newton iterations of ``solve_contact_coordinates`` stop when the pose error's
-#: largest entry (m, rad) falls below this, or after ``_SOLVE_ITERATIONS`` steps.
-_SOLVE_TOL = 1e-14
-_SOLVE_ITERATIONS = 50
-
-
 def solve_contact_coordinates(
     object_surface: ParametricSurface,
     finger_surface: ParametricSurface,
@@ -184,20 +180,15 @@ def solve_contact_coordinates(
         If the iteration does not reach the pose: the surfaces do not touch at T_FO (the
         message gives the remaining error), or the guess is too far.
     """
-
-    T_FO = np.asarray(T_FO, dtype=float)
-    phi = np.asarray(phi0, dtype=float).reshape(5).copy()
-    error = np.full(6, np.inf)
-    for _ in range(_SOLVE_ITERATIONS):
-        T = contact_transform(object_surface, finger_surface, phi)
-        error = se3.log(se3.inverse(T) @ T_FO)
-        if np.abs(error).max() < _SOLVE_TOL:
-            return phi
-        J = contact_body_jacobian(object_surface, finger_surface, phi)
-        phi = phi + np.linalg.lstsq(J, error, rcond=None)[0]
-    if np.abs(error).max() < 1e3 * _SOLVE_TOL:
-        return phi
-    raise ValueError(
-        f"no contact coordinates reach the pose: remaining error {np.abs(error).max():.3g} "
-        "(m or rad); the surfaces do not touch there, or the guess is too far"
+    phi, error = solve_pose(
+        lambda p: contact_transform(object_surface, finger_surface, p),
+        lambda p: contact_body_jacobian(object_surface, finger_surface, p),
+        T_FO,
+        np.asarray(phi0, dtype=float).reshape(5),
     )
+    if error > POSE_SOLVE_ACCEPT:
+        raise ValueError(
+            f"no contact coordinates reach the pose: remaining error {error:.3g} "
+            "(m or rad); the surfaces do not touch there, or the guess is too far"
+        )
+    return phi

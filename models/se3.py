@@ -73,6 +73,17 @@ def rotation_about(axis: Any, angle: Any) -> Any:
 
 
 @numeric_or_symbolic
+def quaternion_rotation(quaternion: Any) -> Any:
+    """The rotation matrix of a unit quaternion (w, x, y, z) (files use this order), (3, 3)."""
+    w, x, y, z = (as_column(quaternion, 4, "quaternion")[k] for k in range(4))
+    return ca.vertcat(
+        ca.horzcat(1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+        ca.horzcat(2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+        ca.horzcat(2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
+    )
+
+
+@numeric_or_symbolic
 def inverse(T: Any) -> Any:
     """T^{-1} = [[R^T, -R^T d], [0, 1]] for T in SE(3), shape (4, 4)."""
     T = as_matrix(T, (4, 4), "T")

@@ -71,3 +71,17 @@ INTEGRATION_ATOL = 1e-14
 #: A limit whose margin at the start is below minus this (in the margin's unit) is already
 #: crossed: the motion does not start.
 START_MARGIN_TOL = 1e-12
+
+#: Gauss-Newton on a pose (inverse kinematics, contact coordinates: ``models.pose_solve``)
+#: has reached its target when the largest entry of the pose error is below this (m, rad).
+POSE_SOLVE_TOL = 1e-14
+
+#: A pose solve whose remaining error is below this (m, rad) still counts as reached: the
+#: last digits of a Gauss-Newton step are rounding.
+POSE_SOLVE_ACCEPT = 1e-11
+
+#: Iteration cap of the pose solver (count).
+POSE_SOLVE_ITERATIONS = 100
+
+#: Smallest step fraction of the pose solver's backtracking line search (dimensionless).
+POSE_SOLVE_MIN_STEP = 1e-4

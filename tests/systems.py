@@ -18,15 +18,7 @@ PI = math.pi
 
 def random_rotation(rng: np.random.Generator) -> np.ndarray:
     q = rng.normal(size=4)
-    q /= np.linalg.norm(q)
-    w, x, y, z = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    return se3.quaternion_rotation(q / np.linalg.norm(q))
 
 
 def random_transform(rng: np.random.Generator, scale: float = 0.1) -> np.ndarray:

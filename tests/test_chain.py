@@ -81,3 +81,16 @@ def test_bad_joint_input_is_a_clear_value_error():
     chain = Chain([Joint(JointType.PRISMATIC, [1, 0, 0])])
     with pytest.raises(ValueError, match=r"theta: expected shape \(1,\)"):
         chain.forward([0.0, 1.0])
+
+
+def test_inverse_kinematics_round_trip():
+    """Two routes: forward kinematics of a random θ, then Gauss-Newton back to it."""
+    rng = np.random.default_rng(8)
+    chain = Chain(random_chain_joints(rng, 6, "j"), end=random_transform(rng))
+    theta = rng.uniform(-1, 1, 6)
+    found, error = chain.inverse_kinematics(chain.forward(theta), theta + rng.normal(size=6) * 0.05)
+    assert error < 1e-14
+    np.testing.assert_allclose(chain.forward(found), chain.forward(theta), atol=1e-14)
+    unreachable = se3.transform(np.eye(3), [10.0, 0, 0])  # far outside a 6 x ~0.1 m arm
+    _, error = Chain([Joint(JointType.REVOLUTE, [0, 0, 1])]).inverse_kinematics(unreachable, [0.0])
+    assert error > 1.0

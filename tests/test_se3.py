@@ -77,3 +77,17 @@ def test_bad_shapes_are_value_errors():
         se3.hodge([1.0, 2.0])
     with pytest.raises(ValueError, match="finite"):
         se3.hodge([1.0, np.nan, 0.0])
+
+
+def test_quaternion_rotation_is_w_first_and_a_rotation(rng):
+    np.testing.assert_allclose(se3.quaternion_rotation([1, 0, 0, 0]), np.eye(3))
+    half = np.sqrt(0.5)
+    np.testing.assert_allclose(  # 90 deg about z: (cos 45°, 0, 0, sin 45°)
+        se3.quaternion_rotation([half, 0, 0, half]),
+        se3.rotation_about([0, 0, 1], np.pi / 2),
+        atol=1e-15,
+    )
+    q = rng.normal(size=4)
+    R = se3.quaternion_rotation(q / np.linalg.norm(q))
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-15)
+    assert np.linalg.det(R) == pytest.approx(1.0, abs=1e-15)
