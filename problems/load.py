@@ -1,0 +1,719 @@
+"""YAML task file -> ``Problem``: read, evaluate the parameters, validate against the schema,
+build the ``models`` objects and solve the initial grasp.
+
+``load(path, overrides)`` raises ``TaskFileError`` for a file that cannot be read or does not
+follow the schema (one line per problem: the file, the key path, the value, what was
+expected) and ``InfeasibleTaskError`` for a well-formed task whose initial grasp does not close.
+
+The initial grasp: a finger that gives contact coordinates φ gets its joints θ from
+``T_PF(θ) = T_PO · T_FO(φ)^{-1}`` (Gauss-Newton on the chain's body Jacobian, from its
+``joints`` guess or zeros); a finger that gives joints gets φ from
+``models.contact.solve_contact_coordinates`` (started from the best pair of a grid of points
+on the two legal patches). Then every finger's object pose ``T_ei`` (eq. 30) must match the
+file's ``T_PO`` and the closure residual (eq. 35) must be zero, both within ``CLOSURE_TOL``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from types import MappingProxyType, UnionType
+from typing import Annotated, Any, Union, get_args, get_origin
+
+import casadi as ca
+import numpy as np
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from models import geometry, se3
+from models.chain import Chain, Joint, JointType
+from models.contact import contact_body_jacobian, contact_transform
+from models.expression import ExpressionError, evaluate
+from models.limits import Patch
+from models.pose_solve import solve_pose
+from models.surface import (
+    Cylinder,
+    Ellipsoid,
+    ParametricSurface,
+    Plane,
+    Sphere,
+    Torus,
+)
+from models.system import Finger, GraspedSystem
+from models.tolerances import CLOSURE_TOL
+from problems import schema
+from problems.errors import InfeasibleTaskError, TaskFileError
+from problems.problem import OBJECT_BODY, CollisionBody, PoseGoal, Problem, RotateGoal
+
+#: Points per coordinate of the grid that seeds the contact coordinates of a finger given
+#: by its joints (interior points of the legal patch, clipped to the surface's box).
+_GUESS_GRID = 24
+#: Weight of the normal mismatch against the point distance in that seed, as a fraction of
+#: the size of the sampled surfaces (dimensionless).
+_GUESS_NORMAL_WEIGHT = 0.1
+#: Longest rendering of a value in an error message (characters).
+_MAX_SHOWN = 80
+
+_LINK_NAME = re.compile(r"_link\d+$")
+
+
+# ---------------------------------------------------------------------------- public
+
+
+def load(path: str | Path, overrides: Mapping[str, float] | None = None) -> Problem:
+    """Load a task file.
+
+    Parameters
+    ----------
+    path
+        The YAML task file.
+    overrides
+        Parameter values that replace the file's before anything is evaluated (numbers or
+        expression strings); each must name a parameter of the file.
+
+    Returns
+    -------
+    Problem
+
+    Raises
+    ------
+    TaskFileError
+        The file cannot be read, is not YAML, or does not follow the schema.
+    InfeasibleTaskError
+        The initial grasp does not close: the message names each finger that is off and by
+        how much (m, rad).
+    """
+    path = Path(path)
+    file = str(path)
+    data = _read(path)
+    parameters = _evaluate_parameters(data.get("parameters"), overrides or {}, file)
+    try:
+        spec = schema.TaskFile.model_validate(
+            {**data, "parameters": parameters}, context={"parameters": parameters}
+        )
+    except ValidationError as error:
+        raise TaskFileError(path, _format_errors(error, data, file, parameters)) from None
+    lines = _cross_check(spec, file)
+    if lines:
+        raise TaskFileError(path, lines)
+    return _Builder(spec, path, parameters).build()
+
+
+# ---------------------------------------------------------------------------- reading
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, except that a repeated key in a mapping is an error."""
+
+
+def _construct_unique_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep=False):
+    seen = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            duplicate = key in seen
+        except TypeError:  # an unhashable key: let PyYAML report it
+            break
+        if duplicate:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", key_node.start_mark
+            )
+        seen.add(key)
+    return loader.construct_mapping(node, deep)
+
+
+_UniqueKeyLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping
+)
+
+
+def _read(path: Path) -> dict[str, Any]:
+    file = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise TaskFileError(path, [f"{file}: cannot read the task file: {error}"]) from None
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
+        problem = getattr(error, "problem", None) or str(error)
+        raise TaskFileError(path, [f"{file}{where}: not valid YAML: {problem}"]) from None
+    if not isinstance(data, dict):
+        raise TaskFileError(
+            path, [f"{file}: expected a mapping of keys at the top level, got {_show(data)}"]
+        )
+    return data
+
+
+def _evaluate_parameters(raw: Any, overrides: Mapping[str, Any], file: str) -> dict[str, float]:
+    """The parameter values in file order, each an expression over the earlier ones; an
+    override replaces the file's value before it is evaluated."""
+    raw = {} if raw is None else raw
+    if not isinstance(raw, dict):
+        raise TaskFileError(
+            file,
+            [f"{file}: parameters = {_show(raw)}: expected a mapping name -> number or expression"],
+        )
+    lines = []
+    for name, value in overrides.items():
+        if name not in raw:
+            known = ", ".join(str(k) for k in raw) or "none"
+            lines.append(
+                f"{file}: parameters.{name} = {_show(value)} (override): unknown parameter; "
+                f"expected one of the file's parameters: {known}"
+            )
+    values: dict[str, float] = {}
+    for name, value in raw.items():
+        key = f"parameters.{name}"
+        if not isinstance(name, str) or not schema.NAME_PATTERN.match(name):
+            lines.append(f"{file}: {key}: {schema.NAME_RULE}")
+            continue
+        if name in schema.RESERVED_NAMES:
+            reserved = ", ".join(sorted(schema.RESERVED_NAMES))
+            lines.append(f"{file}: {key}: the name is reserved ({reserved})")
+            continue
+        source, note = (overrides[name], " (override)") if name in overrides else (value, "")
+        try:
+            number = schema.evaluate_number(source, values)
+        except ValueError as error:
+            lines.append(f"{file}: {key} = {_show(source)}{note}: {error}")
+            continue
+        if not isinstance(number, float):
+            lines.append(
+                f"{file}: {key} = {_show(source)}{note}: expected a number or an expression string"
+            )
+            continue
+        values[name] = number
+    if lines:
+        raise TaskFileError(file, lines)
+    return values
+
+
+# ---------------------------------------------------------------------------- error messages
+
+
+def _show(value: Any) -> str:
+    if isinstance(value, dict):  # a mapping: its keys are what a reader needs
+        text = "{" + ", ".join(f"{k!r}: …" for k in value) + "}"
+    else:
+        text = repr(value)
+    return text if len(text) <= _MAX_SHOWN else text[: _MAX_SHOWN - 3] + "..."
+
+
+def _render(parts: Sequence[Any]) -> str:
+    out = ""
+    for part in parts:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def _locate(data: Any, loc: Sequence[Any]) -> tuple[list[Any], Any, bool]:
+    """Follow a pydantic error location through the raw YAML data.
+
+    Returns the key path as written in the file (discriminated-union tags dropped), the raw
+    value there and whether it exists.
+    """
+    current, parts = data, []
+    for k, elem in enumerate(loc):
+        in_dict = isinstance(current, dict) and elem in current
+        in_list = isinstance(current, list) and isinstance(elem, int) and 0 <= elem < len(current)
+        if in_dict or in_list:
+            parts.append(elem)
+            current = current[elem]
+        elif isinstance(current, dict) and current.get("type") == elem and k < len(loc) - 1:
+            continue  # the tag of a discriminated union, not a key of the file
+        else:
+            return [*parts, *loc[k:]], None, False
+    return parts, current, True
+
+
+def _strip(annotation: Any) -> Any:
+    """Remove Annotated and Optional wrappers."""
+    while True:
+        origin = get_origin(annotation)
+        if origin is Annotated:
+            annotation = get_args(annotation)[0]
+        elif origin in (Union, UnionType):
+            members = [a for a in get_args(annotation) if a is not type(None)]
+            if len(members) != 1:
+                return annotation
+            annotation = members[0]
+        else:
+            return annotation
+
+
+def _tag(model: Any) -> Any:
+    field = getattr(model, "model_fields", {}).get("type")
+    return get_args(field.annotation)[0] if field is not None else None
+
+
+def _is_model(annotation: Any) -> bool:
+    return isinstance(annotation, type) and issubclass(annotation, BaseModel)
+
+
+def _schema_at(loc: Sequence[Any]) -> tuple[Any, Any]:
+    """The (annotation, FieldInfo) that a pydantic error location points at (None if lost)."""
+    annotation, field = schema.TaskFile, None
+    for elem in loc:
+        annotation = _strip(annotation)
+        origin = get_origin(annotation)
+        if origin in (Union, UnionType):
+            annotation = next((m for m in get_args(annotation) if _tag(m) == elem), None)
+        elif _is_model(annotation) and elem in annotation.model_fields:
+            field = annotation.model_fields[elem]
+            annotation = field.annotation
+        elif origin is list and isinstance(elem, int):
+            annotation = get_args(annotation)[0]
+        elif origin is dict:
+            annotation = get_args(annotation)[1]
+        else:
+            return None, None
+        if annotation is None:
+            return None, None
+    return _strip(annotation), field
+
+
+_TYPE_WORDS = {
+    "float_type": "a number or an expression string",
+    "float_parsing": "a number or an expression string",
+    "int_type": "an integer",
+    "int_parsing": "an integer",
+    "string_type": "a string",
+    "list_type": "a list",
+    "tuple_type": "a list",
+    "dict_type": "a mapping",
+    "model_type": "a mapping",
+    "model_attributes_type": "a mapping",
+}
+_COMPARISONS = {
+    "greater_than": ("gt", ">"),
+    "greater_than_equal": ("ge", ">="),
+    "less_than": ("lt", "<"),
+    "less_than_equal": ("le", "<="),
+}
+
+
+def _expected(kind: str, message: str, ctx: Mapping[str, Any], description: str | None) -> str:
+    about = f" ({description})" if description else ""
+    if kind == "value_error":
+        return message.removeprefix("Value error, ")
+    if kind in _TYPE_WORDS:
+        return f"expected {_TYPE_WORDS[kind]}{about}"
+    if kind in _COMPARISONS:
+        key, sign = _COMPARISONS[kind]
+        return f"expected a value {sign} {ctx[key]}{about}"
+    if kind == "too_short":
+        return f"expected at least {ctx['min_length']} items, got {ctx['actual_length']}"
+    if kind == "too_long":
+        return f"expected at most {ctx['max_length']} items, got {ctx['actual_length']}"
+    text = message.replace("Input should be", "expected")
+    return text if text.startswith("expected") else f"expected a valid value: {text}"
+
+
+def _format_error(
+    error: Mapping[str, Any], data: Mapping[str, Any], file: str, parameters: dict[str, float]
+) -> str:
+    loc, kind, ctx = tuple(error["loc"]), error["type"], error.get("ctx") or {}
+    parts, raw, found = _locate(data, loc)
+    annotation, field = _schema_at(loc)
+    description = getattr(field, "description", None)
+    if kind == "missing":
+        return f"{file}: {_render(parts)}: missing; expected {description or 'a value'}"
+    if kind == "extra_forbidden":
+        parent, _ = _schema_at(loc[:-1])
+        allowed = ", ".join(parent.model_fields) if _is_model(parent) else "none"
+        return f"{file}: {_render(parts)} = {_show(raw)}: unknown key; expected one of: {allowed}"
+    if kind in ("union_tag_invalid", "union_tag_not_found"):
+        tags = ", ".join(repr(_tag(m)) for m in get_args(annotation)) if annotation else "?"
+        key = _render([*parts, "type"])
+        if kind == "union_tag_not_found" or not isinstance(raw, dict) or "type" not in raw:
+            return f"{file}: {key}: missing; expected one of {tags}"
+        return f"{file}: {key} = {_show(raw['type'])}: expected one of {tags}"
+    shown = _show(raw) if found else "(absent)"
+    if isinstance(raw, str) and kind in _COMPARISONS:  # what the expression came to
+        shown += f" (= {schema.evaluate_number(raw, parameters):.12g})"
+    return f"{file}: {_render(parts)} = {shown}: {_expected(kind, error['msg'], ctx, description)}"
+
+
+def _format_errors(
+    error: ValidationError, data: Mapping[str, Any], file: str, parameters: dict[str, float]
+) -> list[str]:
+    lines: list[str] = []
+    for item in error.errors(include_url=False):
+        line = _format_error(item, data, file, parameters)
+        if line not in lines:
+            lines.append(line)
+    return lines
+
+
+# ---------------------------------------------------------------------------- cross-checks
+
+
+def _cross_check(spec: schema.TaskFile, file: str) -> list[str]:
+    """Checks that relate fields to each other, with their key paths."""
+    lines: list[str] = []
+    fingers = spec.hand.fingers
+    seen: dict[str, str] = {}
+    joint_names: dict[str, str] = {}
+    for i, finger in enumerate(fingers):
+        key = f"hand.fingers[{i}]"
+        if finger.name in seen:
+            lines.append(
+                f"{file}: {key}.name = {finger.name!r}: expected a unique finger name "
+                f"({seen[finger.name]}.name has it)"
+            )
+        elif finger.name == OBJECT_BODY or _LINK_NAME.search(finger.name):
+            lines.append(
+                f"{file}: {key}.name = {finger.name!r}: expected a name other than "
+                f"{OBJECT_BODY!r} and not ending in _link<j> (collision body names)"
+            )
+        seen.setdefault(finger.name, key)
+        for j, joint in enumerate(finger.joints):
+            joint_key = f"{key}.joints[{j}]"
+            if joint.name in joint_names:
+                lines.append(
+                    f"{file}: {joint_key}.name = {joint.name!r}: expected a joint name unique in "
+                    f"the hand ({joint_names[joint.name]}.name has it)"
+                )
+            joint_names.setdefault(joint.name, joint_key)
+        for s, shape in enumerate(finger.collision):
+            if isinstance(shape.attach, int) and shape.attach >= len(finger.joints):
+                lines.append(
+                    f"{file}: {key}.collision[{s}].attach = {shape.attach}: expected 'tip' or a "
+                    f"joint index 0..{len(finger.joints) - 1} of finger {finger.name}"
+                )
+    for s, shape in enumerate(spec.object.collision):
+        if shape.attach is not None:
+            lines.append(
+                f"{file}: object.collision[{s}].attach = {shape.attach!r}: "
+                "expected no 'attach' on an object shape (it moves with the object)"
+            )
+    names = [f.name for f in fingers]
+    if len(set(names)) != len(names):
+        return lines  # the grasp cannot be matched to the fingers
+    for name, grasp in spec.grasp.fingers.items():
+        key = f"grasp.fingers.{name}"
+        if name not in seen:
+            lines.append(
+                f"{file}: {key}: unknown finger; expected one of the hand's fingers: "
+                f"{', '.join(names)}"
+            )
+            continue
+        n = len(fingers[names.index(name)].joints)
+        if grasp.joints is not None and len(grasp.joints) != n:
+            lines.append(
+                f"{file}: {key}.joints = {_show(grasp.joints)}: expected {n} values (one per "
+                f"joint of {name}), got {len(grasp.joints)}"
+            )
+    for name in names:
+        if name not in spec.grasp.fingers:
+            lines.append(
+                f"{file}: grasp.fingers.{name}: missing; expected the initial contact or joints "
+                f"of finger {name}"
+            )
+    limits = spec.joint_velocity_limits
+    if schema.ALL_JOINTS not in limits:
+        for name in limits:
+            if name not in joint_names:
+                lines.append(
+                    f"{file}: joint_velocity_limits.{name}: unknown joint; expected one of: "
+                    f"{', '.join(joint_names)}"
+                )
+        for name in joint_names:
+            if name not in limits:
+                lines.append(
+                    f"{file}: joint_velocity_limits.{name}: missing; expected the velocity "
+                    "limit of every joint (or one number for all)"
+                )
+    return lines
+
+
+# ---------------------------------------------------------------------------- building
+
+
+def _pose(spec: schema.Pose | schema.FullPose) -> np.ndarray:
+    """The 4x4 transformation of a pose."""
+    T = np.eye(4)
+    T[:3, :3] = se3.quaternion_rotation(spec.quaternion)
+    T[:3, 3] = spec.position
+    return T
+
+
+def _box(surface: ParametricSurface, patch: Patch) -> Patch:
+    """The legal patch clipped to the surface's coordinate box (for sampling)."""
+    (u0, u1), (v0, v1) = patch
+    (su0, su1), (sv0, sv1) = surface.u_range, surface.v_range
+    u = (max(u0, su0), min(u1, su1))
+    v = (max(v0, sv0), min(v1, sv1))
+    return (
+        u if u[0] < u[1] else surface.u_range,
+        v if v[0] < v[1] else surface.v_range,
+    )
+
+
+def _samples(surface: ParametricSurface, patch: Patch, T: np.ndarray):
+    """Grid coordinates (N, 2), points (N, 3) and normals (N, 3) in the frame T leads from."""
+    (u0, u1), (v0, v1) = _box(surface, patch)
+    us = np.linspace(u0, u1, _GUESS_GRID + 2)[1:-1]
+    vs = np.linspace(v0, v1, _GUESS_GRID + 2)[1:-1]
+    coords = np.array([(u, v) for u in us for v in vs])
+    frames = np.array([T @ np.asarray(surface.gauss_frame(c)) for c in coords])
+    return coords, frames[:, :3, 3], frames[:, :3, 2]
+
+
+def _contact_guess(
+    object_surface: ParametricSurface,
+    object_patch: Patch,
+    tip: ParametricSurface,
+    tip_patch: Patch,
+    T_FO: np.ndarray,
+) -> np.ndarray:
+    """A starting φ for ``solve_contact_coordinates``: the pair of grid points (object, tip)
+    closest in position with opposite normals, and the ψ that best aligns their frames."""
+    uo, p_o, n_o = _samples(object_surface, object_patch, T_FO)
+    uf, p_f, n_f = _samples(tip, tip_patch, np.eye(4))
+    size = max(np.ptp(np.vstack([p_o, p_f]), axis=0).max(), np.finfo(float).tiny)
+    weight = (_GUESS_NORMAL_WEIGHT * size) ** 2
+    cost = ((p_o[:, None] - p_f[None]) ** 2).sum(-1) + weight * (
+        (n_o[:, None] + n_f[None]) ** 2
+    ).sum(-1)
+    a, b = np.unravel_index(np.argmin(cost), cost.shape)
+    T_psi = (
+        se3.inverse(np.asarray(tip.gauss_frame(uf[b])))
+        @ T_FO
+        @ np.asarray(object_surface.gauss_frame(uo[a]))
+    )
+    R = T_psi[:3, :3]  # [[c, -s, 0], [-s, -c, 0], [0, 0, -1]] (eq. 17)
+    psi = math.atan2(-(R[0, 1] + R[1, 0]), R[0, 0] - R[1, 1])
+    return np.r_[uo[a], uf[b], psi]
+
+
+class _Builder:
+    """Builds the models objects of a validated task; collects errors with their key paths."""
+
+    def __init__(self, spec: schema.TaskFile, path: Path, parameters: dict[str, float]) -> None:
+        self.spec, self.path, self.file = spec, path, str(path)
+        self.parameters = parameters
+        self.lines: list[str] = []
+
+    def _fail(self, key: str, message: str) -> None:
+        self.lines.append(f"{self.file}: {key}: {message}")
+
+    # -- pieces
+    def surface(self, spec: Any, key: str, name: str) -> ParametricSurface | None:
+        try:
+            if isinstance(spec, schema.CylinderSurface):
+                return Cylinder(spec.radius, spec.height, name=name)
+            if isinstance(spec, schema.SphereSurface):
+                return Sphere(spec.radius, name=name)
+            if isinstance(spec, schema.EllipsoidSurface):
+                return Ellipsoid(spec.a, spec.b, spec.c, name=name)
+            if isinstance(spec, schema.TorusSurface):
+                return Torus(spec.major_radius, spec.minor_radius, name=name)
+            if isinstance(spec, schema.PlaneSurface):
+                return Plane(spec.u_range, spec.v_range, name=name)
+            return self.parametric(spec, key, name)
+        except ValueError as error:
+            self._fail(key, f"expected a valid {spec.type} surface: {error}")
+            return None
+
+    def parametric(
+        self, spec: schema.ParametricSurfaceSpec, key: str, name: str
+    ) -> ParametricSurface | None:
+        u, v = ca.SX.sym("u"), ca.SX.sym("v")
+        texts = (spec.x, spec.y, spec.z)
+        ok = True
+        for axis, text in zip("xyz", texts, strict=True):
+            try:
+                evaluate(text, {**self.parameters, "u": u, "v": v})
+            except ExpressionError as error:
+                self._fail(
+                    f"{key}.{axis} = {_show(text)}", f"expected an expression in u, v: {error}"
+                )
+                ok = False
+        if not ok:
+            return None
+        return ParametricSurface(texts, spec.u_range, spec.v_range, self.parameters, name=name)
+
+    def patch(self, spec: schema.PatchSpec | None, surface: ParametricSurface) -> Patch:
+        u = spec.u if spec is not None and spec.u is not None else surface.u_range
+        v = spec.v if spec is not None and spec.v is not None else surface.v_range
+        return (tuple(u), tuple(v))  # type: ignore[return-value]
+
+    def shape(self, spec: Any, key: str) -> geometry.Shape | None:
+        T = _pose(spec.pose)
+        try:
+            if isinstance(spec, schema.CapsuleShape):
+                return geometry.Capsule(spec.radius, spec.length, T_BS=T)
+            if isinstance(spec, schema.CylinderShape):
+                return geometry.Cylinder(spec.radius, spec.length, spec.model, T_BS=T)
+            if isinstance(spec, schema.SphereShape):
+                return geometry.Sphere(spec.radius, T_BS=T)
+            if isinstance(spec, schema.BoxShape):
+                return geometry.Box(spec.extents, T_BS=T)
+            mesh = Path(spec.path)
+            mesh = mesh if mesh.is_absolute() else self.path.parent / mesh
+            if not mesh.is_file():
+                self._fail(
+                    f"{key}.path = {spec.path!r}", f"expected a mesh file; there is none at {mesh}"
+                )
+                return None
+            return geometry.Mesh(mesh, T_BS=T)
+        except (ValueError, OSError) as error:
+            self._fail(key, f"expected a valid {spec.type} shape: {error}")
+            return None
+
+    def finger(self, i: int, spec: schema.FingerSpec) -> Finger | None:
+        key = f"hand.fingers[{i}]"
+        joints = [
+            Joint(
+                JointType(j.type),
+                np.array(j.axis),
+                _pose(j.origin),
+                j.limits[0],
+                j.limits[1],
+                j.name,
+            )
+            for j in spec.joints
+        ]
+        chain = Chain(joints, base=_pose(spec.base), end=_pose(spec.tip))
+        tip = self.surface(spec.tip_surface, f"{key}.tip_surface", f"{spec.name}_tip")
+        return None if tip is None else Finger(spec.name, chain, tip)
+
+    def bodies(self) -> tuple[CollisionBody, ...]:
+        bodies = []
+        shapes = [
+            self.shape(s, f"object.collision[{k}]")
+            for k, s in enumerate(self.spec.object.collision)
+        ]
+        if shapes:
+            bodies.append(CollisionBody(OBJECT_BODY, None, None, tuple(shapes)))
+        for i, finger in enumerate(self.spec.hand.fingers):
+            groups: dict[int | None, list[geometry.Shape | None]] = {}
+            for k, s in enumerate(finger.collision):
+                link = s.attach if isinstance(s.attach, int) else None
+                groups.setdefault(link, []).append(
+                    self.shape(s, f"hand.fingers[{i}].collision[{k}]")
+                )
+            for link in sorted(groups, key=lambda j: -1 if j is None else j):
+                name = finger.name if link is None else f"{finger.name}_link{link}"
+                bodies.append(CollisionBody(name, i, link, tuple(groups[link])))
+        return tuple(bodies)
+
+    # -- the initial grasp
+    def grasp(
+        self, system: GraspedSystem, patches: Mapping[str, Patch], object_patch: Patch
+    ) -> tuple[np.ndarray, np.ndarray]:
+        T_PO = _pose(self.spec.grasp.object_pose)
+        surface = system.object_surface
+        thetas, phis = [], []
+        for finger in system.fingers:
+            given = self.spec.grasp.fingers[finger.name]
+            chain = finger.chain
+            if given.contact is not None:
+                phi = np.array(given.contact)
+                T_FO = np.asarray(contact_transform(surface, finger.tip, phi))
+                guess = np.zeros(finger.n_joints) if given.joints is None else given.joints
+                theta, _ = chain.inverse_kinematics(T_PO @ se3.inverse(T_FO), guess)
+            else:
+                theta = np.array(given.joints)
+                T_FO = np.asarray(se3.inverse(chain.forward(theta))) @ T_PO
+                guess = _contact_guess(
+                    surface, object_patch, finger.tip, patches[finger.name], T_FO
+                )
+                # the best φ even when the surfaces do not touch: check_closure says how far
+                phi, _ = solve_pose(
+                    lambda p, tip=finger.tip: contact_transform(surface, tip, p),
+                    lambda p, tip=finger.tip: contact_body_jacobian(surface, tip, p),
+                    T_FO,
+                    guess,
+                )
+            thetas.append(theta)
+            phis.append(phi)
+        q0 = system.join(thetas, phis)
+        self.check_closure(system, q0, T_PO)
+        return q0, T_PO
+
+    def check_closure(self, system: GraspedSystem, q0: np.ndarray, T_PO: np.ndarray) -> None:
+        offsets, lines = {}, []
+        for i, finger in enumerate(system.fingers):
+            E = se3.inverse(np.asarray(system.extended_transform(q0, i))) @ T_PO
+            translation = float(np.linalg.norm(E[:3, 3]))
+            rotation = float(np.linalg.norm(np.asarray(se3.log(E))[3:]))
+            if max(translation, rotation) > CLOSURE_TOL:
+                offsets[finger.name] = (translation, rotation)
+                given = self.spec.grasp.fingers[finger.name]
+                how = "contact" if given.contact is not None else "joints"
+                lines.append(
+                    f"{self.file}: grasp.fingers.{finger.name}: the initial grasp does not close: "
+                    f"finger {finger.name} is off by {translation:.3g} m and {rotation:.3g} rad "
+                    f"(the object pose through the finger, from its {how}, against "
+                    f"grasp.object_pose; tolerance {CLOSURE_TOL:g})"
+                )
+        residual = float(np.abs(np.asarray(system.closure_residual(q0))).max(initial=0.0))
+        if residual > CLOSURE_TOL:
+            lines.append(
+                f"{self.file}: grasp: closure residual {residual:.3g} (eq. 35, m and rad) above "
+                f"{CLOSURE_TOL:g}"
+            )
+        if lines:
+            raise InfeasibleTaskError(self.path, offsets, lines)
+
+    # -- all of it
+    def build(self) -> Problem:
+        spec = self.spec
+        object_surface = self.surface(spec.object.surface, "object.surface", "object")
+        fingers = [self.finger(i, f) for i, f in enumerate(spec.hand.fingers)]
+        bodies = self.bodies()
+        if self.lines or object_surface is None:
+            raise TaskFileError(self.path, self.lines)
+        grasp = spec.grasp
+        moving, holding = [], []
+        for finger in fingers:
+            given = grasp.fingers[finger.name]
+            kind = given.contact_type or grasp.contact_type
+            moving.append(kind)
+            holding.append(given.holding_contact_type or grasp.holding_contact_type or kind)
+        system = GraspedSystem(fingers, object_surface, moving)
+        patches = {
+            f.name: self.patch(s.tip_patch, f.tip)
+            for f, s in zip(fingers, spec.hand.fingers, strict=True)
+        }
+        object_patch = self.patch(spec.object.patch, object_surface)
+        q0, T_PO = self.grasp(system, patches, object_patch)
+        q0.setflags(write=False)
+        T_PO.setflags(write=False)
+        limits = spec.joint_velocity_limits
+        joint_names = [j.name for f in fingers for j in f.chain.joints]
+        velocity = np.array(
+            [limits.get(schema.ALL_JOINTS, limits.get(name)) for name in joint_names], dtype=float
+        )
+        velocity.setflags(write=False)
+        if spec.goal.rotate is not None:
+            rotate = spec.goal.rotate
+            goal = RotateGoal(np.array(rotate.axis), rotate.angle, rotate.rate)
+        else:
+            goal = PoseGoal(_pose(spec.goal.pose))
+        return Problem(
+            name=spec.name or self.path.stem,
+            path=self.path,
+            parameters=MappingProxyType(dict(self.parameters)),
+            system=system,
+            holding_contact_types=tuple(holding),
+            q0=q0,
+            T_PO0=T_PO,
+            fingertip_patches=MappingProxyType(patches),
+            object_patch=object_patch,
+            mu=spec.friction.mu,
+            torsional_mu=spec.friction.torsional_mu,
+            characteristic_length=spec.friction.characteristic_length,
+            goal=goal,
+            joint_velocity_limits=velocity,
+            seed=spec.planner.seed,
+            time_limit=spec.planner.time_limit,
+            bodies=bodies,
+        )

@@ -1,0 +1,460 @@
+"""The task-file schema (strict pydantic v2 models: unknown keys, wrong types, missing keys and
+out-of-range values are errors).
+
+Units are SI (m, rad, s), quaternions (w, x, y, z) of unit norm, poses ``T_ab`` (the pose of
+frame b in frame a, DESIGN.md). Every numeric field takes a number or an expression string
+over the file's ``parameters``, ``pi``, ``e`` and the functions of ``models.expression``
+(parsed, never ``eval``'d). The expressions are evaluated during validation: pass the final
+parameter values as ``context={"parameters": {...}}`` to ``TaskFile.model_validate``.
+
+Checks that need more than one field (grasp finger names against the hand, joint counts,
+``attach`` indices, joint names of ``joint_velocity_limits``) live in ``problems.load``, with
+their key paths.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PlainValidator,
+    ValidationInfo,
+    model_validator,
+)
+
+from models.contact_types import ContactType
+from models.expression import CONSTANTS, FUNCTIONS, ExpressionError, evaluate
+from models.tolerances import ROTATION_TOL
+
+#: Names a parameter may not take: the expression constants and functions, and the surface
+#: coordinates of a ``parametric`` surface.
+RESERVED_NAMES = frozenset(CONSTANTS) | frozenset(FUNCTIONS) | {"u", "v"}
+
+#: What a finger, joint or parameter name must look like.
+NAME_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+NAME_RULE = "expected a name of letters, digits and underscores, not starting with a digit"
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# ---------------------------------------------------------------------------- numbers
+
+
+def _parameters(info: ValidationInfo) -> dict[str, float]:
+    return dict((info.context or {}).get("parameters", {}))
+
+
+def evaluate_number(value: Any, parameters: dict[str, float], allow_inf: bool = False) -> Any:
+    """A number, or the value of an expression string over ``parameters``.
+
+    Anything else (a list, a mapping) is returned unchanged for pydantic to reject.
+
+    Raises
+    ------
+    ValueError
+        For a bool, an expression that does not evaluate (unknown name, syntax, a call outside
+        the allowed functions), NaN, or an infinity when ``allow_inf`` is false.
+    """
+    if isinstance(value, bool):
+        raise ValueError("expected a number or an expression string, got a boolean")
+    if isinstance(value, str):
+        try:
+            value = evaluate(value, parameters)
+        except ExpressionError as error:
+            raise ValueError(f"expected a number or an expression string: {error}") from None
+        if not isinstance(value, float):
+            raise ValueError("expected an expression that evaluates to a number")
+    if isinstance(value, int | float):
+        if math.isnan(value):
+            raise ValueError("expected a number, got NaN")
+        if math.isinf(value) and not allow_inf:
+            raise ValueError("expected a finite number")
+        return float(value)
+    return value
+
+
+def _number(value: Any, info: ValidationInfo) -> Any:
+    return evaluate_number(value, _parameters(info))
+
+
+def _bound(value: Any, info: ValidationInfo) -> Any:
+    return evaluate_number(value, _parameters(info), allow_inf=True)
+
+
+def _non_negative_integer(value: Any, info: ValidationInfo) -> int:
+    number = evaluate_number(value, _parameters(info))
+    if not isinstance(number, float) or number != int(number) or number < 0:
+        raise ValueError("expected an integer >= 0 (or an expression with such a value)")
+    return int(number)
+
+
+#: A finite number (or expression).
+Num = Annotated[float, BeforeValidator(_number)]
+Positive = Annotated[float, BeforeValidator(_number), Field(gt=0)]
+NonNegative = Annotated[float, BeforeValidator(_number), Field(ge=0)]
+NonNegativeInt = Annotated[int, PlainValidator(_non_negative_integer)]
+#: A number that may be infinite (``.inf``, ``-.inf``); in an interval, null means unbounded.
+Bound = Annotated[float, BeforeValidator(_bound)]
+
+
+def _nulls_unbounded(value: Any) -> Any:
+    if isinstance(value, list) and len(value) == 2:
+        low, high = value
+        return [-math.inf if low is None else low, math.inf if high is None else high]
+    return value
+
+
+def _increasing(interval: list[float]) -> tuple[float, float]:
+    if not interval[0] < interval[1]:
+        raise ValueError(f"expected [lo, hi] with lo < hi, got {interval}")
+    return interval[0], interval[1]
+
+
+def _non_decreasing(interval: list[float]) -> tuple[float, float]:
+    if not interval[0] <= interval[1]:
+        raise ValueError(f"expected [lo, hi] with lo <= hi, got {interval}")
+    return interval[0], interval[1]
+
+
+def _finite(interval: tuple[float, float]) -> tuple[float, float]:
+    if not all(math.isfinite(x) for x in interval):
+        raise ValueError(f"expected a finite range, got {list(interval)}")
+    return interval
+
+
+_Pair = Annotated[list[Bound], Field(min_length=2, max_length=2)]
+#: An open interval (lo, hi), lo < hi; null or .inf for an unbounded side.
+Interval = Annotated[_Pair, BeforeValidator(_nulls_unbounded), AfterValidator(_increasing)]
+#: A finite interval lo < hi (a surface's coordinate box).
+FiniteInterval = Annotated[Interval, AfterValidator(_finite)]
+#: Joint limits [lower, upper], lower <= upper; null or .inf for no limit.
+Limits = Annotated[_Pair, BeforeValidator(_nulls_unbounded), AfterValidator(_non_decreasing)]
+
+
+def _norm_one(vector: list[float], what: str, example: str) -> None:
+    norm = math.sqrt(sum(x * x for x in vector))
+    if abs(norm - 1) > ROTATION_TOL:
+        raise ValueError(
+            f"expected a unit {what} (norm 1 within {ROTATION_TOL:g}), got norm {norm:.12g}; "
+            f"write irrational entries as expressions, e.g. {example}"
+        )
+
+
+def _unit_vector(vector: list[float]) -> tuple[float, float, float]:
+    _norm_one(vector, "vector", "[sqrt(1/2), sqrt(1/2), 0]")
+    return tuple(vector)  # type: ignore[return-value]
+
+
+def _unit_quaternion(q: list[float]) -> tuple[float, float, float, float]:
+    _norm_one(q, "quaternion (w, x, y, z)", "[sqrt(1/2), 0, sqrt(1/2), 0]")
+    norm = math.sqrt(sum(x * x for x in q))
+    return tuple(x / norm for x in q)  # type: ignore[return-value]
+
+
+def _positive_entries(vector: list[float]) -> tuple[float, ...]:
+    if not all(x > 0 for x in vector):
+        raise ValueError(f"expected positive entries, got {vector}")
+    return tuple(vector)
+
+
+def _name(value: str) -> str:
+    if not NAME_PATTERN.match(value):
+        raise ValueError(NAME_RULE)
+    return value
+
+
+Vector3 = Annotated[list[Num], Field(min_length=3, max_length=3)]
+UnitVector3 = Annotated[Vector3, AfterValidator(_unit_vector)]
+Quaternion = Annotated[
+    list[Num], Field(min_length=4, max_length=4), AfterValidator(_unit_quaternion)
+]
+Name = Annotated[str, AfterValidator(_name)]
+
+
+# ---------------------------------------------------------------------------- poses
+
+
+class Pose(_Strict):
+    """A rigid transformation: ``position`` (m) and unit ``quaternion`` (w, x, y, z)."""
+
+    position: Vector3 = Field((0.0, 0.0, 0.0), description="a position [x, y, z] (m)")
+    quaternion: Quaternion = Field(
+        (1.0, 0.0, 0.0, 0.0), description="a unit quaternion [w, x, y, z]"
+    )
+
+
+class FullPose(_Strict):
+    """A pose whose position and quaternion are both required (a goal)."""
+
+    position: Vector3 = Field(description="a position [x, y, z] (m)")
+    quaternion: Quaternion = Field(description="a unit quaternion [w, x, y, z]")
+
+
+# ---------------------------------------------------------------------------- surfaces
+
+
+class CylinderSurface(_Strict):
+    """Lateral surface of a cylinder about body z (``models.surface.Cylinder``, eq. 51 corrected):
+    u axial in (-height/2, height/2), v arc length in (-pi r, pi r), both m."""
+
+    type: Literal["cylinder"]
+    radius: Positive = Field(description="the radius (m), > 0")
+    height: Positive = Field(description="the height (m), > 0")
+
+
+class SphereSurface(_Strict):
+    """Sphere in latitude/longitude (eq. 14): u in (-pi/2, pi/2), v in (-pi, pi), rad."""
+
+    type: Literal["sphere"]
+    radius: Positive = Field(description="the radius (m), > 0")
+
+
+class EllipsoidSurface(_Strict):
+    """Ellipsoid with semi-axes a, b, c along body x, y, z: a == b, or a > b > c."""
+
+    type: Literal["ellipsoid"]
+    a: Positive = Field(description="the semi-axis along body x (m), > 0")
+    b: Positive = Field(description="the semi-axis along body y (m), > 0")
+    c: Positive = Field(description="the semi-axis along body z (m), > 0")
+
+
+class TorusSurface(_Strict):
+    """Torus about body z, minor_radius < major_radius; u, v in (-pi, pi), rad."""
+
+    type: Literal["torus"]
+    major_radius: Positive = Field(description="the major radius (m), > 0")
+    minor_radius: Positive = Field(description="the minor radius (m), > 0 and < major_radius")
+
+
+class PlaneSurface(_Strict):
+    """The plane z = 0 of its body frame facing +z, f(u, v) = (u, v, 0) on the given box (m)."""
+
+    type: Literal["plane"]
+    u_range: FiniteInterval = Field((-1.0, 1.0), description="the u range [lo, hi] (m)")
+    v_range: FiniteInterval = Field((-1.0, 1.0), description="the v range [lo, hi] (m)")
+
+
+class ParametricSurfaceSpec(_Strict):
+    """f(u, v) = (x, y, z): expressions in u, v and the parameters, right-handed and orthogonal."""
+
+    type: Literal["parametric"]
+    x: str = Field(description="an expression in u, v for f_x (m)")
+    y: str = Field(description="an expression in u, v for f_y (m)")
+    z: str = Field(description="an expression in u, v for f_z (m)")
+    u_range: FiniteInterval = Field(description="the u range [lo, hi]")
+    v_range: FiniteInterval = Field(description="the v range [lo, hi]")
+
+
+Surface = Annotated[
+    CylinderSurface
+    | SphereSurface
+    | EllipsoidSurface
+    | TorusSurface
+    | PlaneSurface
+    | ParametricSurfaceSpec,
+    Field(discriminator="type"),
+]
+
+
+class PatchSpec(_Strict):
+    """A legal contact patch, the box (u_lo, u_hi) x (v_lo, v_hi) in the surface's coordinates.
+
+    A side left out is the surface's own coordinate range; .inf or null for an unbounded side
+    (a periodic coordinate)."""
+
+    u: Interval | None = Field(None, description="the u range [lo, hi]")
+    v: Interval | None = Field(None, description="the v range [lo, hi]")
+
+
+# ---------------------------------------------------------------------------- collision shapes
+
+
+def _attach(value: Any) -> int | str:
+    if value == "tip" or (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
+        return value
+    raise ValueError("expected 'tip' or a joint frame index 0, 1, … (the link that joint moves)")
+
+
+Attach = Annotated[int | str, PlainValidator(_attach)]
+
+
+class _ShapeSpec(_Strict):
+    pose: Pose = Field(default_factory=Pose, description="the shape's pose in its body frame")
+    attach: Attach | None = Field(
+        None, description="(fingers only) 'tip' (default) or the index of the joint whose frame"
+    )
+
+
+class CapsuleShape(_ShapeSpec):
+    """Points within ``radius`` of the segment of ``length`` along the shape's z (m)."""
+
+    type: Literal["capsule"]
+    radius: Positive = Field(description="the radius (m), > 0")
+    length: Positive = Field(description="the length of the cylindrical part (m), > 0")
+
+
+class CylinderShape(_ShapeSpec):
+    """Cylinder along the shape's z; ``model`` as ``models.geometry.Cylinder``."""
+
+    type: Literal["cylinder"]
+    radius: Positive = Field(description="the radius (m), > 0")
+    length: Positive = Field(description="the length (m), > 0")
+    model: Literal["capsule", "fcl"] = "capsule"
+
+
+class SphereShape(_ShapeSpec):
+    type: Literal["sphere"]
+    radius: Positive = Field(description="the radius (m), > 0")
+
+
+class BoxShape(_ShapeSpec):
+    type: Literal["box"]
+    extents: Annotated[Vector3, AfterValidator(_positive_entries)] = Field(
+        description="the full side lengths [x, y, z] (m), > 0"
+    )
+
+
+class MeshShape(_ShapeSpec):
+    type: Literal["mesh"]
+    path: str = Field(description="a mesh file (m), relative to the task file")
+
+
+Shape = Annotated[
+    CapsuleShape | CylinderShape | SphereShape | BoxShape | MeshShape,
+    Field(discriminator="type"),
+]
+
+
+# ---------------------------------------------------------------------------- object, hand
+
+
+class ObjectSpec(_Strict):
+    surface: Surface = Field(description="the object's surface (a mapping with a 'type')")
+    patch: PatchSpec | None = Field(None, description="the legal contact patch {u, v}")
+    collision: list[Shape] = Field(default_factory=list, description="the collision shapes")
+
+
+class JointSpec(_Strict):
+    name: Name = Field(description="the joint's name, unique in the hand")
+    type: Literal["revolute", "prismatic"] = Field(description="'revolute' or 'prismatic'")
+    axis: UnitVector3 = Field(description="the unit axis [x, y, z] in the joint frame")
+    origin: Pose = Field(default_factory=Pose, description="the previous frame -> the joint frame")
+    limits: Limits = Field(description="the joint limits [lower, upper] (rad or m)")
+
+
+class FingerSpec(_Strict):
+    name: Name = Field(description="the finger's name, unique in the hand")
+    base: Pose = Field(default_factory=Pose, description="the palm -> the first joint's parent")
+    joints: list[JointSpec] = Field(description="the joints from the palm outwards")
+    tip: Pose = Field(default_factory=Pose, description="the last joint frame -> the fingertip")
+    tip_surface: Surface = Field(description="the fingertip surface (a mapping with a 'type')")
+    tip_patch: PatchSpec | None = Field(None, description="the legal fingertip patch {u, v}")
+    collision: list[Shape] = Field(default_factory=list, description="the collision shapes")
+
+
+class HandSpec(_Strict):
+    fingers: list[FingerSpec] = Field(min_length=1, description="at least one finger")
+
+
+# ---------------------------------------------------------------------------- grasp, goal, …
+
+
+class FingerGrasp(_Strict):
+    """One finger's initial state: ``contact`` [u_o1, u_o2, u_f1, u_f2, psi] (the joints are
+    solved; ``joints``, if also given, is the starting guess) or ``joints`` alone (the contact
+    coordinates are solved)."""
+
+    contact: Annotated[list[Num], Field(min_length=5, max_length=5)] | None = Field(
+        None, description="the contact coordinates [u_o1, u_o2, u_f1, u_f2, psi]"
+    )
+    joints: list[Num] | None = Field(None, description="the joint values (rad or m)")
+    contact_type: ContactType | None = None
+    holding_contact_type: ContactType | None = None
+
+    @model_validator(mode="after")
+    def _contact_or_joints(self) -> FingerGrasp:
+        if self.contact is None and self.joints is None:
+            raise ValueError("expected 'contact' or 'joints' (or both: joints are then a guess)")
+        return self
+
+
+class GraspSpec(_Strict):
+    object_pose: Pose = Field(description="the object's pose in the palm, T_PO")
+    contact_type: ContactType = Field(description="the contact type while all fingers move")
+    holding_contact_type: ContactType | None = Field(
+        None, description="the contact type while another finger jumps (default contact_type)"
+    )
+    fingers: dict[str, FingerGrasp] = Field(description="per finger name: contact or joints")
+
+
+class FrictionSpec(_Strict):
+    mu: NonNegative = Field(description="the Coulomb friction coefficient, >= 0")
+    torsional_mu: NonNegative = Field(0.0, description="the torsional friction (m), >= 0")
+    characteristic_length: Positive | None = Field(
+        None, description="the length (m) dividing torques in the form-closure margin"
+    )
+
+
+class RotateGoal(_Strict):
+    """Turn the object by ``angle`` about ``axis`` (palm frame, through the object origin)."""
+
+    axis: UnitVector3 = Field(description="the unit axis [x, y, z] in the palm frame")
+    angle: Num = Field(description="the angle (rad), signed by the right-hand rule")
+    rate: Positive = Field(description="the angular speed (rad/s), > 0")
+
+
+class GoalSpec(_Strict):
+    rotate: RotateGoal | None = None
+    pose: FullPose | None = None
+
+    @model_validator(mode="after")
+    def _one_goal(self) -> GoalSpec:
+        if (self.rotate is None) == (self.pose is None):
+            raise ValueError("expected exactly one of 'rotate' and 'pose'")
+        return self
+
+
+#: Key of ``joint_velocity_limits`` when one number is given for every joint.
+ALL_JOINTS = "*"
+
+
+def _velocity_limits(value: Any, info: ValidationInfo) -> Any:
+    if isinstance(value, dict):
+        if ALL_JOINTS in value:
+            raise ValueError(f"expected joint names as keys, got {ALL_JOINTS!r}")
+        return value
+    number = evaluate_number(value, _parameters(info))
+    if isinstance(number, float) and not number > 0:
+        raise ValueError("expected a number > 0 (rad/s or m/s)")
+    return {ALL_JOINTS: number}
+
+
+class PlannerSpec(_Strict):
+    seed: NonNegativeInt = Field(0, description="the random seed, an integer >= 0")
+    time_limit: Positive = Field(10.0, description="the planning time limit (s), > 0")
+
+
+class TaskFile(_Strict):
+    """A whole task file."""
+
+    name: str | None = Field(None, description="the task's name (default: the file name)")
+    description: str | None = None
+    parameters: dict[str, float] = Field(default_factory=dict)
+    object: ObjectSpec = Field(description="the object: surface, patch, collision")
+    hand: HandSpec = Field(description="the hand: fingers")
+    grasp: GraspSpec = Field(description="the initial grasp")
+    friction: FrictionSpec = Field(description="friction: mu, torsional_mu")
+    goal: GoalSpec = Field(description="the goal: rotate or pose")
+    joint_velocity_limits: Annotated[dict[str, Positive], BeforeValidator(_velocity_limits)] = (
+        Field(description="one number (rad/s or m/s) or a mapping joint name -> number")
+    )
+    planner: PlannerSpec = Field(default_factory=PlannerSpec)
