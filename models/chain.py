@@ -145,7 +145,7 @@ class Chain:
             T = ca.mtimes(T, Ti)
         return ca.mtimes(T, ca.DM(self.end))
 
-    @numeric_or_symbolic
+    @numeric_or_symbolic(matrix=True)
     def jacobian(self, theta: Any) -> Any:
         """J of eq. 9: γ1(T_0n^{-1} dT_0n/dt) = J θ̇ (body velocity of the end frame).
 
@@ -173,7 +173,7 @@ class Chain:
         """
         return solve_pose(self.forward, self.jacobian, T_target, np.asarray(theta0, dtype=float))
 
-    @numeric_or_symbolic
+    @numeric_or_symbolic(matrix=True)
     def inverse_jacobian(self, theta: Any) -> Any:
         """J_n0 = -γ2(T_0n^{-1}) J_0n of eq. 10: the Jacobian of the inverted chain, (6, n)."""
         return -ca.mtimes(se3.gamma2(se3.inverse(self.forward(theta))), self.jacobian(theta))

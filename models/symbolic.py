@@ -29,14 +29,17 @@ def is_symbolic(*values: Any) -> bool:
     return False
 
 
-def to_numpy(value: Any) -> Any:
-    """Turn a ``DM`` (or a tuple of them) into numpy: column vectors become 1-D, 1x1 a float."""
+def to_numpy(value: Any, matrix: bool = False) -> Any:
+    """Turn a ``DM`` (or a tuple of them) into numpy: column vectors become 1-D, 1x1 a float,
+    unless ``matrix`` (results that are matrices whatever their shape, e.g. a 6x1 Jacobian)."""
     if isinstance(value, tuple):
-        return tuple(to_numpy(v) for v in value)
+        return tuple(to_numpy(v, matrix) for v in value)
     if isinstance(value, list):
-        return [to_numpy(v) for v in value]
+        return [to_numpy(v, matrix) for v in value]
     if isinstance(value, ca.DM):
         array = np.array(value.full(), dtype=float)
+        if matrix:
+            return array
         if array.ndim == 2 and array.shape[1] == 1 and array.shape[0] != 1:
             return array.ravel()
         if array.shape == (1, 1):
@@ -48,13 +51,17 @@ def to_numpy(value: Any) -> Any:
 _nesting = threading.local()
 
 
-def numeric_or_symbolic(func: F) -> F:
+def numeric_or_symbolic(func: F | None = None, *, matrix: bool = False) -> Any:
     """Decorate a CasADi formula so that numeric input gives numpy output.
 
     The formula itself is written once, with CasADi operations; numeric arguments are
     evaluated through ``DM``. Only the outermost decorated call converts its result to
-    numpy: formulas that call each other exchange CasADi values (``DM`` or symbols).
+    numpy: formulas that call each other exchange CasADi values (``DM`` or symbols). With
+    ``matrix=True`` (``@numeric_or_symbolic(matrix=True)``) the result stays 2-D even when
+    it has one column.
     """
+    if func is None:
+        return functools.partial(numeric_or_symbolic, matrix=matrix)
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -66,7 +73,7 @@ def numeric_or_symbolic(func: F) -> F:
             _nesting.depth = depth
         if depth > 0 or is_symbolic(*args, *kwargs.values()):
             return result
-        return to_numpy(result)
+        return to_numpy(result, matrix)
 
     return wrapper  # type: ignore[return-value]
 

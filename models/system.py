@@ -205,7 +205,7 @@ class GraspedSystem:
         T_PF, _, T_FO, _, _ = self._finger_kinematics(q, i)
         return ca.mtimes(T_PF, T_FO)
 
-    @numeric_or_symbolic
+    @numeric_or_symbolic(matrix=True)
     def extended_jacobian(self, q: Any, i: int) -> Any:
         """J_ei = [γ2(T_ci) J_fi, J_ci] (eq. 32), J_ci = γ2(T_coi^{-1}) J~_i (eq. 29).
 
@@ -217,7 +217,7 @@ class GraspedSystem:
             ca.mtimes(se3.gamma2(se3.inverse(T_co)), J_tilde),
         )
 
-    @numeric_or_symbolic
+    @numeric_or_symbolic(matrix=True)
     def extended_jacobian_tilde(self, q: Any, i: int) -> Any:
         """J~_ei = [γ2(T_ci) J_fi, γ2(T_coi^{-1})] (eq. 34): for [θ̇_i; ṽ_ci], shape (6, n_i + 6)."""
         _, J_f, T_FO, T_co, _ = self._finger_kinematics(q, i)
@@ -255,7 +255,7 @@ class GraspedSystem:
         ]
         return ca.vertcat(*parts) if parts else ca.DM.zeros(0, 1)
 
-    @numeric_or_symbolic
+    @numeric_or_symbolic(matrix=True)
     def closure_velocity_jacobian(self, q: Any) -> Any:
         """Eq. 36 as one matrix: row block i-1 is [-J_e1, 0, …, J_ei, …], (6(m-1), n_q).
 
@@ -276,7 +276,7 @@ class GraspedSystem:
         r = self.closure_residual(q)
         return ca.Function("closure", [q], [r, ca.jacobian(r, q)], ["q"], ["r", "dr_dq"])
 
-    @numeric_or_symbolic
+    @numeric_or_symbolic(matrix=True)
     def closure_jacobian(self, q: Any) -> Any:
         """The exact Jacobian of ``closure_residual`` (CasADi AD), shape (6(m-1), n_q)."""
         return self._closure_function(self._q(q))[1]
@@ -374,7 +374,7 @@ class GraspedSystem:
         A = np.vstack([J_c, self.physical_constraints(maintain_contact)])
         return KinematicDetermination(numerical_rank(A), 6 * self.m, numerical_rank(J_c))
 
-    @numeric_or_symbolic
+    @numeric_or_symbolic(matrix=True)
     def reduced_jacobian(self, q: Any, i: int) -> Any:
         """J~_ri of eq. 46: the object-velocity contribution of contact i's instantaneous
         virtual joints, γ2(T_coi^{-1}) B_i with B_i the basis of eq. 43 (``virtual_joint_basis``).
@@ -386,7 +386,7 @@ class GraspedSystem:
             se3.gamma2(se3.inverse(T_co)), ca.DM(virtual_joint_basis(self.contact_types[i]))
         )
 
-    @numeric_or_symbolic
+    @numeric_or_symbolic(matrix=True)
     def reduced_extended_jacobian(self, q: Any, i: int) -> Any:
         """J~_eri = [γ2(T_ci) J_fi, J~_ri] of eq. 50: v = J~_eri [θ̇_i; ṽ_cri], (6, n_i + k_i).
 

@@ -94,3 +94,8 @@ def test_inverse_kinematics_round_trip():
     unreachable = se3.transform(np.eye(3), [10.0, 0, 0])  # far outside a 6 x ~0.1 m arm
     _, error = Chain([Joint(JointType.REVOLUTE, [0, 0, 1])]).inverse_kinematics(unreachable, [0.0])
     assert error > 1.0
+
+
+def test_one_joint_jacobian_stays_a_matrix():
+    J = Chain([Joint(JointType.REVOLUTE, [0, 0, 1])]).jacobian([0.2])
+    assert J.shape == (6, 1)
