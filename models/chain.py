@@ -13,6 +13,7 @@ import enum
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import casadi as ca
@@ -20,6 +21,7 @@ import numpy as np
 
 from models import se3
 from models.checks import check_transform, check_unit_vector
+from models.compiled import CompiledFunction, compile_function
 from models.pose_solve import solve_pose
 from models.symbolic import as_column, numeric_or_symbolic
 
@@ -165,13 +167,27 @@ class Chain:
             return ca.DM.zeros(6, 0)
         return ca.horzcat(*reversed(columns))
 
+    @cached_property
+    def forward_compiled(self) -> CompiledFunction:
+        """Compiled θ -> (T_0n (4, 4), J (6, n)): forward kinematics and eq. 9 for hot paths."""
+        theta = ca.SX.sym("theta", self.n_joints)
+        return compile_function(
+            ca.Function("chain", [theta], [self.forward(theta), self.jacobian(theta)])
+        )
+
     def inverse_kinematics(self, T_target: Any, theta0: Any) -> tuple[np.ndarray, float]:
         """θ with T_0n(θ) = T_target (Gauss-Newton on eqs. 6 and 9, ``models.pose_solve``).
 
         Returns the best θ (n,) found and its remaining pose error (m or rad); the caller
         decides whether that is close enough (``POSE_SOLVE_ACCEPT``).
         """
-        return solve_pose(self.forward, self.jacobian, T_target, np.asarray(theta0, dtype=float))
+        kernel = self.forward_compiled
+        return solve_pose(
+            lambda t: kernel(t)[0],
+            lambda t: kernel(t)[1],
+            T_target,
+            np.asarray(theta0, dtype=float),
+        )
 
     @numeric_or_symbolic(matrix=True)
     def inverse_jacobian(self, theta: Any) -> Any:

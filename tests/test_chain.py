@@ -99,3 +99,14 @@ def test_inverse_kinematics_round_trip():
 def test_one_joint_jacobian_stays_a_matrix():
     J = Chain([Joint(JointType.REVOLUTE, [0, 0, 1])]).jacobian([0.2])
     assert J.shape == (6, 1)
+
+
+def test_compiled_forward_kinematics_equals_casadi():
+    rng = np.random.default_rng(9)
+    chain = Chain(
+        random_chain_joints(rng, 5, "j"), base=random_transform(rng), end=random_transform(rng)
+    )
+    theta = rng.uniform(-1, 1, 5)
+    T, J = chain.forward_compiled(theta)
+    np.testing.assert_allclose(T, chain.forward(theta), atol=1e-15)
+    np.testing.assert_allclose(J, chain.jacobian(theta), atol=1e-15)
