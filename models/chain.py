@@ -184,7 +184,7 @@ class Chain:
         kernel = self.forward_compiled
         return solve_pose(
             lambda t: kernel(t)[0],
-            lambda t: kernel(t)[1],
+            lambda t: kernel(t)[1].reshape(6, -1),  # a one-joint Jacobian comes back 1-D
             T_target,
             np.asarray(theta0, dtype=float),
         )
