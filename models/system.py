@@ -358,6 +358,29 @@ class GraspedSystem:
             *[constraint_rows(c, maintain_contact) for c in self.contact_types]
         )
 
+    @numeric_or_symbolic
+    def physical_residual(self, q: Any, q_dot: Any) -> Any:
+        """The physical constraints of eq. 45 along a motion: Q~_i ṽ_ci with ṽ_ci = J~_i φ̇_i
+        (eqs. 27, 43), stacked over the contacts (rows of each type without v_z, which J~
+        keeps at zero identically). Zero for a motion that respects every contact type
+        (m/s, rad/s)."""
+        q, q_dot = self._q(q), as_column(q_dot, self.n_q, "q_dot")
+        rows = []
+        for i, finger in enumerate(self.fingers):
+            J_tilde = contact_kinematics(self.object_surface, finger.tip, q[self.phi_slice(i)])[2]
+            Q = ca.DM(constraint_rows(self.contact_types[i], maintain_contact=False))
+            if Q.shape[0]:
+                rows.append(ca.mtimes([Q, J_tilde, q_dot[self.phi_slice(i)]]))
+        return ca.vertcat(*rows) if rows else ca.DM.zeros(0, 1)
+
+    @cached_property
+    def physical_compiled(self) -> CompiledFunction:
+        """Compiled (q, q̇) -> ``physical_residual`` (the eq. 45 residual of a motion)."""
+        q, q_dot = ca.SX.sym("q", self.n_q), ca.SX.sym("q_dot", self.n_q)
+        return compile_function(
+            ca.Function("physical", [q, q_dot], [self.physical_residual(q, q_dot)])
+        )
+
     def kinematic_determination(
         self, q: Any, maintain_contact: bool = True
     ) -> KinematicDetermination:

@@ -328,3 +328,23 @@ def test_bad_system_input():
     with pytest.raises(ValueError, match="unique names"):
         type(system)([system.fingers[0]] * 2, system.object_surface)
     assert math.isfinite(system.closure_residual(q)[0])
+
+
+def test_eq45_physical_residual_is_zero_for_rolling_and_not_for_sliding(baton):
+    """The baton's phase a->b rolls (eq. 59): Q~ J~ φ̇ = 0; a sliding φ̇ violates it."""
+    system, q, (_, r_f, _, omega) = baton
+    rolling = np.zeros(system.n_q)
+    for i, phi_dot in enumerate(
+        [
+            [r_f * omega, 0, 0, r_f * omega, 0],
+            [-r_f * omega, 0, 0, r_f * omega, 0],
+            [-r_f * omega, 0, 0, r_f * omega, 0],
+        ]
+    ):
+        rolling[system.phi_slice(i)] = phi_dot
+    assert np.abs(system.physical_residual(q, rolling)).max() < 1e-15 * omega
+    sliding = rolling.copy()
+    sliding[system.phi_slice(0).start] += 1e-3  # u_o1 slides: v_x = -1e-3 m/s
+    residual = system.physical_residual(q, sliding)
+    assert np.abs(residual).max() == pytest.approx(1e-3, rel=1e-12)
+    np.testing.assert_allclose(system.physical_compiled(q, sliding)[0], residual, atol=1e-18)
