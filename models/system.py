@@ -9,9 +9,9 @@ State layout (fixed, pinned by a test): ``q = [θ_1; φ_1; θ_2; φ_2; …; θ_m
 ``φ_i = [u_oi; u_fi; ψ_i]`` (ERRATA item B).
 
 Closure residual (eq. 35): for i = 2..m, ``E_i = T_e1^{-1} T_ei`` and
-``r_i = [d(E_i); vee(R(E_i))]`` (metres; the skew part of the rotation, sin of the angle,
-radians to first order). At a closed configuration its Jacobian equals eq. 36,
-``dr_i = J_ei q̇_i - J_e1 q̇_1``.
+``r_i = [d(E_i); 2 sin(θ_i/2) a_i]`` (metres; the doubled vector part of E_i's rotation
+quaternion, radians to first order, zero only when the rotation is the identity). At a
+closed configuration its Jacobian equals eq. 36, ``dr_i = J_ei q̇_i - J_e1 q̇_1``.
 """
 
 from __future__ import annotations
@@ -33,6 +33,23 @@ from models.contact import contact_kinematics
 from models.contact_types import ContactType, constraint_rows, virtual_joint_basis
 from models.surface import ParametricSurface
 from models.symbolic import as_column, as_matrix, numeric_or_symbolic
+
+#: Floor of 1 + trace(R) in the rotation residual (dimensionless): it keeps the residual finite
+#: at a half-turn error, where its magnitude is 2 whatever the floor.
+_HALF_TURN_FLOOR = 1e-12
+
+
+def _pose_error(E: Any) -> list[Any]:
+    """How far E in SE(3) is from the identity: [d (m); 2 sin(θ/2) a (rad to first order)].
+
+    The rotational part is the vector part of E's unit quaternion, doubled: ``2 vee(R) /
+    sqrt(1 + tr R)``. It vanishes only at θ = 0 (not at θ = π, as vee(R) = sin θ a would: a
+    body turned by a half turn about a symmetry axis of its surface would close such a chain
+    too), and to first order it equals θ a, so its Jacobian at closure is that of eq. 36.
+    """
+    R = E[:3, :3]
+    w2 = ca.fmax(1 + ca.trace(R), _HALF_TURN_FLOOR)
+    return [E[:3, 3], 2 * se3.vee(R) / ca.sqrt(w2)]
 
 
 @dataclass(frozen=True)
@@ -243,7 +260,7 @@ class GraspedSystem:
         parts = []
         for i in range(1, self.m):
             E = ca.mtimes(T_e1_inv, self.extended_transform(q, i))
-            parts += [E[:3, 3], se3.vee(E[:3, :3])]
+            parts += _pose_error(E)
         return ca.vertcat(*parts) if parts else ca.DM.zeros(0, 1)
 
     @numeric_or_symbolic
@@ -289,16 +306,17 @@ class GraspedSystem:
     @numeric_or_symbolic
     def pose_residual(self, q: Any, T_PO: Any) -> Any:
         """Closure of every finger onto a given object pose: for each finger i,
-        ``E_i = T_PO^{-1} T_ei`` and ``[d(E_i); vee(R(E_i))]``, shape (6m,) (m and rad).
+        ``E_i = T_PO^{-1} T_ei`` and ``[d(E_i); 2 sin(θ_i/2) a_i]``, shape (6m,) (m, rad).
 
         Zero iff every extended finger reaches the object at ``T_PO`` (eq. 35 with the
-        object held still, as during a hyperspace jump).
+        object held still, as during a hyperspace jump); the rotational part as in
+        ``closure_residual``.
         """
         T_OP = se3.inverse(as_matrix(T_PO, (4, 4), "T_PO"))
         parts = []
         for i in range(self.m):
             E = ca.mtimes(T_OP, self.extended_transform(q, i))
-            parts += [E[:3, 3], se3.vee(E[:3, :3])]
+            parts += _pose_error(E)
         return ca.vertcat(*parts)
 
     @cached_property
@@ -345,6 +363,21 @@ class GraspedSystem:
         if not Jc_rows:
             return ca.DM.zeros(0, 6 * self.m), ca.DM.zeros(0, sum(n))
         return ca.vertcat(*Jc_rows), ca.vertcat(*Jf_rows)
+
+    @cached_property
+    def contact_closure_compiled(self) -> CompiledFunction:
+        """Compiled q -> (J~_c, J_f) of eqs. 38-39 (``contact_closure_matrices``)."""
+        q = ca.SX.sym("q", self.n_q)
+        return compile_function(
+            ca.Function("contact_closure", [q], list(self.contact_closure_matrices(q)))
+        )
+
+    @cached_property
+    def extended_compiled(self) -> CompiledFunction:
+        """Compiled q -> [T_e1, …, T_em] (4, 4m): every extended finger's object pose (eq. 30)."""
+        q = ca.SX.sym("q", self.n_q)
+        poses = [self.extended_transform(q, i) for i in range(self.m)]
+        return compile_function(ca.Function("extended", [q], [ca.horzcat(*poses)]))
 
     # ------------------------------------------------------------------ eqs. 43-50
     def physical_constraints(self, maintain_contact: bool = True) -> np.ndarray:
@@ -393,7 +426,11 @@ class GraspedSystem:
         maintain_contact
             Include the contact-maintenance rows v_z = 0 (ERRATA item 6).
         """
-        J_c, _ = self.contact_closure_matrices(np.asarray(q, dtype=float))
+        if self.m == 1:
+            J_c = np.zeros((0, 6))
+        else:
+            J_c, _ = self.contact_closure_compiled(np.asarray(q, dtype=float))
+            J_c = J_c.reshape(6 * (self.m - 1), 6 * self.m)
         A = np.vstack([J_c, self.physical_constraints(maintain_contact)])
         return KinematicDetermination(numerical_rank(A), 6 * self.m, numerical_rank(J_c))
 

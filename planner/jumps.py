@@ -1,0 +1,617 @@
+"""Hyperspace jumps (paper §3.4): which finger lets go, where it re-engages, how it gets there.
+
+A jump releases one finger while the others hold the object still with their holding
+contact type (the baton's soft fingers, §3.5), then re-engages it elsewhere:
+
+1. **Release** (``holding_check``): the remaining fingers must immobilise the object: the
+   eq. 45 rank test with the contact-maintenance rows (ERRATA item 6) and frictional form
+   closure of their holding contacts.
+2. **Re-engagement** (``reengage``): candidates are valid states of the released finger's
+   closed chain onto the held object (``GraspedSystem.pose_residual``), sampled with OMPL
+   (``planner.manifold``) under every limit of the new grasp. Each is scored by looking ahead
+   with velocity control: the time each finger may keep moving before one of its limits is
+   crossed. Candidates are ranked by those times, smallest first (the room for the next
+   segment, then for the ones after: a lexicographic max-min), then by the fingertip's
+   travel. The best is refined locally so that the answer does not depend on sampling luck:
+   the coordinate that limits the released finger is moved to the far edge of its patch and
+   the travel is minimised on the manifold (IPOPT).
+3. **Transit** (``transit``): the free finger leaves along the contact normal, travels in
+   joint space with OMPL (RRTConnect) kept clear of the object and the other fingers by FCL,
+   and approaches along the new contact normal.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cache
+
+import casadi as ca
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+
+from models import se3
+from models.compiled import compile_function
+from models.contact import contact_equations
+from models.contact_types import virtual_joint_basis
+from models.form_closure import force_closure
+from models.geometry import CollisionScene
+from models.limits import LimitEvaluator, Patch, joint_margins, patch_margins
+from models.system import GraspedSystem
+from models.tolerances import CLOSURE_TOL, START_MARGIN_TOL
+from planner.manifold import KernelConstraint, sample_manifold
+from planner.velocity import Status, integrate
+from problems import Problem
+
+log = logging.getLogger(__name__)
+
+#: How far the free fingertip retreats along the contact normal before it travels, and
+#: stands off before it approaches (m).
+LIFT_DISTANCE = 2e-3
+#: Candidate re-engagements drawn from the manifold (count) and the draws allowed (count).
+CANDIDATES = 24
+CANDIDATE_ATTEMPTS = 2000
+#: A re-engagement must let the next segment run for at least this fraction of the horizon.
+MIN_ROOM = 1e-3
+#: Candidates verified by a look-ahead (best first by their own room) and refined (count).
+REFINED = 2
+#: A coordinate whose rate would move it by less than this fraction of its range over the
+#: horizon counts as not moving in the refinement (dimensionless).
+RATE_FLOOR = 1e-9
+#: A refined coordinate this close to a bound of its patch (m or rad) is put on the bound.
+SNAP = 1e-10
+#: Samples of the look-ahead integration that scores a candidate (count).
+LOOKAHEAD_SAMPLES = 16
+#: ODE tolerances of the look-ahead (relative; m or rad): it ranks, it is not a plan.
+LOOKAHEAD_RTOL = 1e-8
+LOOKAHEAD_ATOL = 1e-11
+#: Two candidates' look-ahead times are equal when they differ by less than this fraction
+#: of the horizon (dimensionless): then the next criterion decides.
+ROOM_TIE = 1e-6
+#: A margin counts as crossed in the look-ahead when it falls below minus this (its unit).
+CROSSING_TOL = 1e-12
+#: Time OMPL may spend on one transit (s), and the joint-space resolution of its motion
+#: checks as a fraction of the space's extent (dimensionless).
+TRANSIT_TIME = 2.0
+TRANSIT_RESOLUTION = 0.005
+#: Points on each straight lift or approach (count).
+LIFT_POINTS = 5
+
+
+@dataclass(frozen=True)
+class Holding:
+    """Whether the fingers that stay can hold the object while one finger jumps."""
+
+    ok: bool
+    reason: str
+    rank: int
+    closure_margin: float
+
+
+@dataclass(frozen=True)
+class Reengagement:
+    """Where the released finger touches again.
+
+    Attributes
+    ----------
+    q : (n_q,)
+        The new configuration of the whole system (the object where it was held).
+    rooms : tuple of float
+        Per finger, the look-ahead time (s) before one of its limits is crossed.
+    travel : float
+        Distance between the fingertip origins before and after (m).
+    candidates, attempts
+        Valid samples scored, and manifold draws made.
+    refined
+        True when the local refinement improved on the best sample.
+    """
+
+    q: np.ndarray
+    rooms: tuple[float, ...]
+    travel: float
+    candidates: int
+    attempts: int
+    refined: bool
+
+
+@cache
+def _held(system: GraspedSystem, keep: tuple[int, ...], types: tuple) -> GraspedSystem:
+    """The holding subsystem (built once: its compiled kernels are reused)."""
+    return system.subsystem(keep, types)
+
+
+def holding_check(problem: Problem, q: np.ndarray, release: int) -> Holding:
+    """Can every finger but ``release`` hold the object with its holding contact type?"""
+    system = problem.system
+    keep = [i for i in range(system.m) if i != release]
+    if not keep:
+        return Holding(False, "no finger would be left to hold the object", 0, -math.inf)
+    types = tuple(problem.holding_contact_types[i] for i in keep)
+    held = _held(system, tuple(keep), types)
+    q_held = system.restrict(q, keep)
+    rank = held.kinematic_determination(q_held)
+    frames = np.array([system.object_surface.gauss_frame(q[system.phi_slice(i)][:2]) for i in keep])
+    closure = force_closure(
+        frames,
+        types,
+        problem.mu,
+        problem.torsional_mu,
+        characteristic_length=problem.characteristic_length,
+    )
+    names = ", ".join(system.fingers[i].name for i in keep)
+    if not rank.determined:
+        reason = (
+            f"fingers {names} leave {rank.deficiency} contact-velocity direction(s) free "
+            f"(eq. 45 rank {rank.rank} of {rank.n_contact_velocities})"
+        )
+        return Holding(False, reason, rank.rank, closure.margin)
+    if not closure.is_closure:
+        reason = f"fingers {names} are not in form closure (margin {closure.margin:.3g})"
+        return Holding(False, reason, rank.rank, closure.margin)
+    return Holding(True, "", rank.rank, closure.margin)
+
+
+def _margins(problem: Problem, q: np.ndarray) -> list[tuple[int, str, float]]:
+    """(finger, name, margin) of every per-finger limit: joints and contact patches."""
+    system = problem.system
+    names = {f.name: i for i, f in enumerate(system.fingers)}
+    joint_finger = {j.name: i for i, f in enumerate(system.fingers) for j in f.chain.joints}
+    out = [(joint_finger[m.where], f"joint:{m.where}", m.value) for m in joint_margins(system, q)]
+    for m in patch_margins(system, q, problem.fingertip_patches, problem.object_patch):
+        out.append((names[m.where], f"{m.kind}:{m.where}", m.value))
+    return out
+
+
+@dataclass(frozen=True)
+class Lookahead:
+    """Velocity control run ahead from a candidate configuration.
+
+    Attributes
+    ----------
+    rooms : tuple of float
+        Per finger, the time (s) before one of its limits (joints, contact patches) is
+        crossed, capped at the horizon.
+    q_end : (n_q,)
+        The configuration when the first finger's room runs out (the next segment's end).
+    """
+
+    rooms: tuple[float, ...]
+    q_end: np.ndarray
+
+
+def lookahead(
+    problem: Problem, q: np.ndarray, twist: np.ndarray, horizon: float
+) -> Lookahead | None:
+    """Run velocity control from q for ``horizon`` (s) without stopping at limits, and find
+    when each finger's limits are crossed. None when the twist cannot be followed from q.
+
+    A ranking estimate: looser ODE tolerances (``LOOKAHEAD_RTOL``) than a planned segment."""
+    system = problem.system
+    traj = integrate(
+        system,
+        q,
+        twist,
+        horizon,
+        samples=LOOKAHEAD_SAMPLES,
+        rtol=LOOKAHEAD_RTOL,
+        atol=LOOKAHEAD_ATOL,
+    )
+    if traj.status in (Status.NOT_ACHIEVABLE, Status.SOLVER_FAILED, Status.LIMIT_AT_START):
+        return None
+    rooms = [traj.t_end] * system.m
+    previous = None
+    for k, (t, qk) in enumerate(zip(traj.t, traj.q, strict=True)):
+        margins = _margins(problem, qk)
+        if previous is not None:
+            for (finger, _, value), (_, _, before) in zip(margins, previous, strict=True):
+                if value < -CROSSING_TOL and before >= -CROSSING_TOL:
+                    t0 = traj.t[k - 1]
+                    crossing = t0 + (t - t0) * before / (before - value)
+                    rooms[finger] = min(rooms[finger], crossing)
+        previous = margins
+    first = min(rooms)
+    k_end = max(int(np.searchsorted(traj.t, first, side="right")) - 1, 0)
+    return Lookahead(tuple(rooms), traj.q[k_end])
+
+
+def _closure(evaluator: LimitEvaluator, q: np.ndarray) -> float:
+    return next(m for m in evaluator(q).margins if m.kind == "form_closure").value
+
+
+def _rank_key(rooms: Sequence[float], travel: float, horizon: float) -> tuple[float, ...]:
+    """Sort key, larger is better: the rooms smallest first (max-min), then short travel."""
+    quantum = ROOM_TIE * horizon
+    return (*(math.floor(r / quantum) for r in sorted(rooms)), -travel)
+
+
+def _box(problem: Problem, q: np.ndarray, release: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ambient box of the released finger's [θ; φ]: joint limits (or a reach box) and
+    the legal patches (the surfaces' own boxes where a patch is unbounded), ψ in [-π, π]."""
+    system = problem.system
+    finger = system.fingers[release]
+    theta = q[system.theta_slice(release)]
+    reach = 0.5
+    lower = np.maximum(finger.chain.lower, theta - reach)
+    upper = np.minimum(finger.chain.upper, theta + reach)
+    tip = problem.fingertip_patches.get(finger.name, (finger.tip.u_range, finger.tip.v_range))
+    obj = problem.object_patch
+    own = (system.object_surface.u_range, system.object_surface.v_range)
+
+    def finite(patch: Patch, fallback: Patch) -> list[tuple[float, float]]:
+        return [
+            (lo if math.isfinite(lo) else fb[0], hi if math.isfinite(hi) else fb[1])
+            for (lo, hi), fb in zip(patch, fallback, strict=True)
+        ]
+
+    ranges = [*finite(obj, own), *finite(tip, (finger.tip.u_range, finger.tip.v_range))]
+    lower = np.r_[lower, [r[0] for r in ranges], -math.pi]
+    upper = np.r_[upper, [r[1] for r in ranges], math.pi]
+    return lower, upper
+
+
+@cache
+def _rates(system: GraspedSystem, release: int) -> tuple[ca.Function, ca.Function]:
+    """The released finger's coordinate rates under object-velocity control, as CasADi
+    functions (x = [θ; φ] of the finger, v the object body twist) -> ẋ: eq. 50 solved for
+    [θ̇; ṽ_cr] (minimum norm), ṽ_c = B ṽ_cr, φ̇ from the contact equations. Returns the
+    symbolic-capable function and a compiled one for numbers."""
+    single = system.subsystem([release])
+    n = single.n_q
+    x, v = ca.SX.sym("x", n), ca.SX.sym("v", 6)
+    finger = single.fingers[0]
+    J = single.reduced_extended_jacobian(x, 0)
+    z = ca.mtimes(J.T, ca.solve(ca.mtimes(J, J.T), v))  # minimum norm (J has rank 6)
+    basis = ca.DM(virtual_joint_basis(single.contact_types[0]))
+    v_c = ca.mtimes(basis, z[finger.n_joints :])
+    phi_dot = contact_equations(system.object_surface, finger.tip, x[finger.n_joints :], v_c)
+    rates = ca.Function("rates", [x, v], [ca.vertcat(z[: finger.n_joints], phi_dot)])
+    return rates, compile_function(rates)
+
+
+@cache
+def _refiners(
+    system: GraspedSystem, release: int, pattern: tuple[int, ...]
+) -> tuple[ca.Function, ca.Function]:
+    """Two IPOPT solvers on the released finger's manifold (object held at a parameter pose).
+
+    Decision x = [θ; φ] of the finger and τ (s). A coordinate moving up (``pattern`` +1) at
+    rate ẋ_c(x) lasts (hi_c - x_c)/ẋ_c, one moving down (-1) lasts (x_c - lo_c)/(-ẋ_c);
+    ``pattern`` 0 marks a coordinate that does not move (only its box holds):
+
+    * ``room``: maximise τ subject to every coordinate lasting at least τ;
+    * ``travel``: minimise |p_F(θ) - p0|² subject to every coordinate lasting at least τ_min.
+
+    Parameters p: [vec(T_PO) (16); p0 (3); v (6); lower (n); upper (n); τ_min (1)].
+    """
+    single = system.subsystem([release])
+    n = single.n_q
+    x, tau = ca.SX.sym("x", n), ca.SX.sym("tau")
+    p = ca.SX.sym("p", 26 + 2 * n)
+    v, lower, upper = p[19:25], p[25 : 25 + n], p[25 + n : 25 + 2 * n]
+    rate = _rates(system, release)[0](x, v)
+    finger = single.fingers[0]
+    p_F = finger.chain.forward(x[: finger.n_joints])[:3, 3]
+    pose = single.pose_residual(x, ca.reshape(p[:16], 4, 4))
+    last = []
+    for c, sign in enumerate(pattern):
+        if sign > 0:
+            last += [upper[c] - x[c] - tau * rate[c], x[c] - lower[c]]
+        elif sign < 0:
+            last += [x[c] - lower[c] + tau * rate[c], upper[c] - x[c]]
+        else:
+            last += [upper[c] - x[c], x[c] - lower[c]]
+    options = {
+        "ipopt.print_level": 0,
+        "print_time": False,
+        "ipopt.sb": "yes",
+        "ipopt.tol": 1e-12,
+        "ipopt.constr_viol_tol": 1e-13,
+    }
+    variables = ca.vertcat(x, tau)
+    g = ca.vertcat(pose, *last, tau - p[-1])
+    room = ca.nlpsol("room", "ipopt", {"x": variables, "p": p, "f": -tau, "g": g}, options)
+    travel = ca.nlpsol(
+        "travel",
+        "ipopt",
+        {"x": variables, "p": p, "f": ca.sumsqr(p_F - p[16:19]), "g": g},
+        options,
+    )
+    return room, travel
+
+
+def _refine(
+    problem: Problem,
+    q_candidate: np.ndarray,
+    q_release: np.ndarray,
+    release: int,
+    T_PO: np.ndarray,
+    twist: np.ndarray,
+    horizon: float,
+    bounds: tuple[np.ndarray, np.ndarray],
+) -> np.ndarray | None:
+    """Give the released finger the most room along the motion, then the shortest travel
+    (``_refiners``), starting from a candidate; None when a solve does not converge."""
+    system = problem.system
+    s = system.finger_slice(release)
+    lower, upper = bounds
+    n = lower.size
+    rate = _rates(system, release)[1](q_candidate[s], twist)[0]
+    scale = np.maximum(np.abs(upper - lower), 1e-12)
+    pattern = tuple(
+        int(np.sign(r)) if abs(r) * horizon > RATE_FLOOR * sc else 0
+        for r, sc in zip(rate, scale, strict=True)
+    )
+    room, travel = _refiners(system, release, pattern)
+    p0 = system.fingers[release].chain.forward(q_release[system.theta_slice(release)])[:3, 3]
+    p = np.r_[T_PO.ravel(order="F"), p0, twist, lower, upper, 0.0]
+    lbx, ubx = np.r_[np.full(n, -np.inf), 0.0], np.r_[np.full(n, np.inf), horizon]
+    n_g = 6 + 2 * n + 1
+    lbg, ubg = np.zeros(n_g), np.r_[np.zeros(6), np.full(n_g - 6, np.inf)]
+    first = room(x0=np.r_[q_candidate[s], 0.0], p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    if not room.stats()["success"]:
+        log.debug("room refinement: %s", room.stats()["return_status"])
+        return None
+    tau = float(first["x"][-1])
+    p[-1] = tau * (1 - ROOM_TIE)
+    second = travel(x0=first["x"], p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    if not travel.stats()["success"]:
+        log.debug("travel refinement: %s", travel.stats()["return_status"])
+        return None
+    x = np.asarray(second["x"]).ravel()[:n]
+    # a coordinate the optimiser left on a bound (to its tolerance) sits exactly on it
+    x = np.where(np.abs(x - lower) < SNAP, lower, np.where(np.abs(x - upper) < SNAP, upper, x))
+    log.debug("refinement: the released finger lasts %.9g s", tau)
+    q = q_candidate.copy()
+    q[s] = x
+    return q
+
+
+def reengage(
+    problem: Problem,
+    q: np.ndarray,
+    release: int,
+    twist: np.ndarray,
+    horizon: float,
+    scene: CollisionScene,
+) -> Reengagement | None:
+    """The best valid re-engagement of finger ``release`` with the object held at q.
+
+    Valid: every generalized joint limit of the new grasp holds (``scene`` for solidity);
+    and if the next velocity segment is predicted to end before the horizon, the finger that
+    ends it can be released there (the others hold), so that the search can go on.
+
+    Returns None when no valid re-engagement was found.
+    """
+    system = problem.system
+    T_PO = np.asarray(system.object_pose(q))  # q is closed: any finger gives the same pose
+    single = system.subsystem([release])
+    s = system.finger_slice(release)
+    constraint = KernelConstraint(single.pose_compiled, single.n_q, 6, [T_PO.ravel(order="F")])
+    lower, upper = _box(problem, q, release)
+    evaluator = LimitEvaluator(
+        system,
+        problem.mu,
+        problem.torsional_mu,
+        problem.characteristic_length,
+        problem.fingertip_patches,
+        problem.object_patch,
+    )
+
+    def full(x: np.ndarray) -> np.ndarray:
+        out = q.copy()
+        out[s] = x
+        return out
+
+    T_OP = se3.inverse(T_PO)
+
+    def valid(x: np.ndarray) -> bool:
+        q_x = full(x)
+        T_e = system.extended_compiled(q_x)[0][:, 4 * release : 4 * release + 4]
+        if np.abs(se3.log(T_OP @ T_e)).max() > CLOSURE_TOL:  # not closed (e.g. a half turn)
+            return False
+        scene.set_poses(_poses(problem, q_x, T_PO))
+        return evaluator(q_x, scene).tightest.value >= -START_MARGIN_TOL
+
+    anchor = q[s]
+    samples = sample_manifold(
+        constraint,
+        lower,
+        upper,
+        valid,
+        CANDIDATES,
+        anchors=[anchor],
+        max_attempts=CANDIDATE_ATTEMPTS,
+    )
+    p_before = system.fingers[release].chain.forward(q[system.theta_slice(release)])[:3, 3]
+    chain = system.fingers[release].chain
+    rates = _rates(system, release)[1]
+    quantum = ROOM_TIE * horizon
+
+    def travel_of(x: np.ndarray) -> float:
+        return float(
+            np.linalg.norm(chain.forward_compiled(x[: chain.n_joints])[0][:3, 3] - p_before)
+        )
+
+    def own_room(x: np.ndarray) -> float:
+        """The released finger's room to its box along the motion, at its current rates."""
+        rate = rates(x, twist)[0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            times = np.where(
+                rate > 0, (upper - x) / rate, np.where(rate < 0, (x - lower) / -rate, np.inf)
+            )
+        return float(min(np.min(times), horizon))
+
+    def score(q_new: np.ndarray) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+        """The true rank key (look-ahead rooms of every finger, then travel), or None when
+        the next segment would end where no finger can be released."""
+        ahead = lookahead(problem, q_new, twist, horizon)
+        if ahead is None:
+            return None
+        rooms = ahead.rooms
+        if min(rooms) < MIN_ROOM * horizon:
+            return None  # the next segment would hardly move
+        if min(rooms) < horizon * (1 - ROOM_TIE):
+            ends = int(np.argmin(rooms))
+            if (
+                _closure(evaluator, ahead.q_end) <= 0
+                or not holding_check(problem, ahead.q_end, ends).ok
+            ):
+                return None
+        return _rank_key(rooms, travel_of(q_new[s]), horizon), rooms
+
+    # cheap ranking of every sample: the released finger's own room, then its travel
+    ranked = sorted(
+        samples.states,
+        key=lambda x: (math.floor(own_room(x) / quantum), -travel_of(x)),
+        reverse=True,
+    )
+    chosen: list[tuple[tuple[float, ...], tuple[float, ...], np.ndarray, bool]] = []
+    verified = 0
+    for x in ranked:
+        if verified >= REFINED:
+            break
+        q_candidate = full(x)
+        scored = score(q_candidate)
+        if scored is None:
+            continue
+        verified += 1
+        chosen.append((*scored, q_candidate, False))
+        q_ref = _refine(problem, q_candidate, q, release, T_PO, twist, horizon, (lower, upper))
+        if q_ref is None:
+            continue
+        if not valid(q_ref[s]):
+            log.debug("refined candidate is not valid: %s", evaluator(q_ref, scene).tightest)
+            continue
+        scored_ref = score(q_ref)
+        if scored_ref is not None:
+            chosen.append((*scored_ref, q_ref, True))
+    if not chosen:
+        return None
+    _, rooms, q_best, refined = max(chosen, key=lambda item: item[0])
+    return Reengagement(
+        q_best, rooms, travel_of(q_best[s]), len(samples.states), samples.attempts, refined
+    )
+
+
+# ---------------------------------------------------------------- transit
+
+
+def _finger_bodies(problem: Problem, finger: int) -> list[str]:
+    return [b.name for b in problem.bodies if b.finger == finger]
+
+
+def _poses(problem: Problem, q: np.ndarray, T_PO: np.ndarray) -> dict[str, np.ndarray]:
+    """Body poses with the object held at T_PO (not read through a finger that is free)."""
+    system = problem.system
+    poses = {}
+    for body in problem.bodies:
+        if body.finger is None:
+            poses[body.name] = T_PO
+            continue
+        chain = system.fingers[body.finger].chain
+        theta = q[system.theta_slice(body.finger)]
+        if body.link is None:
+            poses[body.name] = chain.forward_compiled(theta)[0]
+        else:
+            poses[body.name] = np.asarray(
+                type(chain)(chain.joints[: body.link + 1], base=chain.base).forward(
+                    theta[: body.link + 1]
+                )
+            )
+    return poses
+
+
+def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> np.ndarray:
+    """Joint values with the fingertip moved by ``LIFT_DISTANCE`` along the object's outward
+    normal at the finger's contact (away from the object)."""
+    system = problem.system
+    chain = system.fingers[finger].chain
+    theta = q[system.theta_slice(finger)]
+    u_o = q[system.phi_slice(finger)][:2]
+    normal = T_PO[:3, :3] @ np.asarray(system.object_surface.gauss_frame(u_o))[:3, 2]
+    T = chain.forward_compiled(theta)[0].copy()
+    T[:3, 3] += LIFT_DISTANCE * normal
+    lifted, error = chain.inverse_kinematics(T, theta)
+    if error > 1e-9:
+        raise RuntimeError(f"{system.fingers[finger].name}: cannot lift along the normal")
+    return lifted
+
+
+def transit(
+    problem: Problem,
+    q_from: np.ndarray,
+    q_to: np.ndarray,
+    finger: int,
+    T_PO: np.ndarray,
+    scene: CollisionScene,
+) -> np.ndarray | None:
+    """Joint-space path (k, n_i) of the free finger from q_from to q_to, or None.
+
+    Lift along the old contact normal, OMPL RRTConnect clear of every other body (FCL,
+    ``scene``'s clearance), approach along the new normal. The object is held at T_PO.
+    """
+    system = problem.system
+    chain = system.fingers[finger].chain
+    n = chain.n_joints
+    theta_a, theta_b = q_from[system.theta_slice(finger)], q_to[system.theta_slice(finger)]
+    lift_a, lift_b = _lifted(problem, q_from, finger, T_PO), _lifted(problem, q_to, finger, T_PO)
+    mine = _finger_bodies(problem, finger)
+    others = [b for b in scene.bodies if b not in mine]
+    q_work = q_from.copy()
+
+    def clear(theta: np.ndarray) -> bool:
+        q_work[system.theta_slice(finger)] = theta
+        scene.set_poses(_poses(problem, q_work, T_PO))
+        return all(scene.distance(a, b).distance >= scene.clearance for a in mine for b in others)
+
+    for name, theta in (("lift", lift_a), ("approach", lift_b)):
+        if not clear(theta):
+            log.debug("transit of %s: the %s point is not clear", chain, name)
+            return None
+    lower = np.maximum(chain.lower, np.minimum(lift_a, lift_b) - 0.1)
+    upper = np.minimum(chain.upper, np.maximum(lift_a, lift_b) + 0.1)
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for j in range(n):
+        bounds.setLow(j, float(lower[j]))
+        bounds.setHigh(j, float(upper[j]))
+    space.setBounds(bounds)
+    setup = og.SimpleSetup(space)
+    setup.setStateValidityChecker(lambda s: bool(clear(np.array([s[j] for j in range(n)]))))
+    setup.getSpaceInformation().setStateValidityCheckingResolution(TRANSIT_RESOLUTION)
+    start, goal = space.allocState(), space.allocState()
+    for j in range(n):
+        start[j], goal[j] = float(lift_a[j]), float(lift_b[j])
+    setup.setStartAndGoalStates(start, goal)
+    setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
+    if not setup.solve(TRANSIT_TIME) or not setup.haveExactSolutionPath():
+        return None
+    setup.simplifySolution()
+    path = setup.getSolutionPath()
+    middle = np.array([[s[j] for j in range(n)] for s in path.getStates()])
+    line = np.linspace(0, 1, LIFT_POINTS)[:, None]
+    leave = theta_a + line * (lift_a - theta_a)
+    arrive = lift_b + line * (theta_b - lift_b)
+    return np.vstack([leave, middle[1:-1], arrive])
+
+
+def timed(path: np.ndarray, velocity_limits: np.ndarray) -> np.ndarray:
+    """Times (s) along a joint path at the joint velocity limits: each piece takes the time of
+    its slowest joint. Returns (k,) starting at 0."""
+    steps = np.abs(np.diff(path, axis=0)) / np.asarray(velocity_limits)[None, :]
+    return np.r_[0.0, np.cumsum(steps.max(axis=1))]
+
+
+def release_order(event: str | None, system: GraspedSystem) -> list[int]:
+    """Fingers to try releasing: the one whose limit ended the segment first, then the rest."""
+    order = list(range(system.m))
+    if event:
+        name = event.split(":")[-1]
+        for i, finger in enumerate(system.fingers):
+            if finger.name == name:
+                order.remove(i)
+                order.insert(0, i)
+    return order

@@ -1,0 +1,338 @@
+"""The mode sequence (paper §3.4-3.5): velocity segments and hyperspace jumps to the goal.
+
+``plan(problem)`` checks the start, then alternates:
+
+* a **velocity segment** (``planner.velocity.integrate``): all fingers in contact, the object
+  turned at the goal's rate, until the goal or the first generalized-joint-limit event
+  (contact patches, joint limits, form closure);
+* a **hyperspace jump** (``planner.jumps``): release a finger (the one whose limit ended the
+  segment first, when the others can hold the object), re-engage it where the next segments
+  have the most room, and plan its transit.
+
+When the goal is reached with a contact on the edge of its patch, one more jump leaves the
+hand ready to continue (the paper's f -> a', "in a position to continue repeating this
+procedure indefinitely"). When no finger can be released, or no re-engagement or transit is
+found, the plan ends infeasible with the reason and how far the object got.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from models.limits import LimitEvaluator
+from models.tolerances import CLOSURE_TOL
+from planner import jumps
+from planner.manifold import seed_ompl
+from planner.plan import Plan, PlanStatus, Segment, SegmentKind
+from planner.velocity import Limit, Status, integrate, patch_limits, rotation_twist
+from problems import Problem
+from problems.problem import RotateGoal
+
+log = logging.getLogger(__name__)
+
+#: The goal rotation counts as reached within this (rad).
+GOAL_TOL = 1e-9
+#: A contact whose patch margin is within this of zero at the goal is "on the edge" (its unit).
+EDGE_TOL = 1e-9
+#: Velocity-segment samples per radian of object rotation (count), at least ``MIN_SAMPLES``.
+SAMPLES_PER_RAD = 30
+MIN_SAMPLES = 8
+#: Most segments a plan may have (count): a guard against a search that makes no progress.
+MAX_SEGMENTS = 400
+
+
+class _Infeasible(Exception):
+    """Internal: the search cannot go on (the message is the reason)."""
+
+
+def plan(
+    problem: Problem,
+    *,
+    seed: int | None = None,
+    time_limit: float | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Plan:
+    """Plan velocity segments and hyperspace jumps that turn the object to the goal.
+
+    Parameters
+    ----------
+    problem
+        The task (``problems.load``); its goal must be a ``RotateGoal``.
+    seed
+        OMPL's seed (default the task's); OMPL seeds once per process.
+    time_limit
+        Planning time allowed (s), default the task's.
+    progress
+        Called with a one-line message after every segment.
+
+    Returns
+    -------
+    Plan
+        ``PlanStatus.PLANNED``, or ``INFEASIBLE`` with the reason (the segments found so far
+        are kept).
+    """
+    started = time.perf_counter()
+    seed = problem.seed if seed is None else int(seed)
+    limit = problem.time_limit if time_limit is None else float(time_limit)
+    seed_ompl(seed)
+    system = problem.system
+    names = tuple(f.name for f in system.fingers)
+    joints = tuple(tuple(j.name for j in f.chain.joints) for f in system.fingers)
+    segments: list[Segment] = []
+    angle = 0.0
+
+    def finish(status: PlanStatus, reason: str) -> Plan:
+        return Plan(
+            status,
+            reason,
+            names,
+            joints,
+            tuple(segments),
+            seed,
+            time.perf_counter() - started,
+            angle,
+        )
+
+    goal = problem.goal
+    if not isinstance(goal, RotateGoal):
+        return finish(PlanStatus.INFEASIBLE, "only rotation goals are planned so far")
+    search = _Search(problem, progress or (lambda message: None))
+    try:
+        search.check_start()
+        q, t = np.array(problem.q0), 0.0
+        total = abs(goal.angle)
+        while True:
+            if time.perf_counter() - started > limit:
+                raise _Infeasible(f"time limit of {limit:g} s reached")
+            if len(segments) >= MAX_SEGMENTS:
+                raise _Infeasible(f"more than {MAX_SEGMENTS} segments")
+            segment, turned = search.velocity_segment(q, t, total - angle)
+            segments.append(segment)
+            angle += turned
+            q, t = segment.q[-1], float(segment.t[-1])
+            search.report(
+                f"segment {len(segments)}: velocity, turned {math.degrees(angle):.2f} "
+                f"deg, ended by {segment.event}"
+            )
+            done = angle >= total - GOAL_TOL
+            if done and not search.on_edge(q):
+                break
+            jump = search.jump(q, t, segment.event, total - angle if not done else total)
+            segments.append(jump)
+            q, t = jump.q[-1], float(jump.t[-1])
+            search.report(f"segment {len(segments)}: jump of {jump.released}")
+            if done:
+                break
+    except _Infeasible as stop:
+        return finish(PlanStatus.INFEASIBLE, f"{stop} (object turned by {angle:.6g} rad)")
+    return finish(PlanStatus.PLANNED, "")
+
+
+class _Search:
+    """The state the search shares between segments (compiled evaluators, scene, twist)."""
+
+    def __init__(self, problem: Problem, report: Callable[[str], None]) -> None:
+        self.problem = problem
+        self.report = report
+        system = problem.system
+        goal = problem.goal
+        self.rate = goal.rate
+        self.twist = rotation_twist(
+            np.asarray(problem.T_PO0), goal.axis, goal.rate * np.sign(goal.angle)
+        )
+        self.limits = LimitEvaluator(
+            system,
+            problem.mu,
+            problem.torsional_mu,
+            problem.characteristic_length,
+            problem.fingertip_patches,
+            problem.object_patch,
+        )
+        self.scene = problem.collision_scene()
+        self.events = [
+            *patch_limits(system, problem.fingertip_patches, problem.object_patch),
+            *self._joint_limits(),
+            Limit("form_closure", self._closure_margin),
+        ]
+
+    # ---------------------------------------------------------------- checks
+    def _joint_limits(self) -> list[Limit]:
+        system = self.problem.system
+        limits = []
+        for i, finger in enumerate(system.fingers):
+            s = system.theta_slice(i)
+            for j, joint in enumerate(finger.chain.joints):
+                if math.isinf(joint.lower) and math.isinf(joint.upper):
+                    continue
+                k = s.start + j
+                limits.append(
+                    Limit(
+                        f"joint:{joint.name}",
+                        lambda q, k=k, lo=joint.lower, hi=joint.upper: min(q[k] - lo, hi - q[k]),
+                    )
+                )
+        return limits
+
+    def _closure_margin(self, q: np.ndarray) -> float:
+        return next(m for m in self.limits(q).margins if m.kind == "form_closure").value
+
+    def check_start(self) -> None:
+        system, q0 = self.problem.system, np.asarray(self.problem.q0)
+        residual = float(np.abs(system.closure_compiled(q0)[0]).max(initial=0.0))
+        if residual > CLOSURE_TOL:
+            raise _Infeasible(f"the start does not close the chain (residual {residual:.3g})")
+        self.problem.pose_scene(self.scene, q0)
+        report = self.limits(q0, self.scene)
+        if not report.ok:
+            m = report.tightest
+            raise _Infeasible(f"the start crosses the limit {m.kind}:{m.where} ({m.value:.3g})")
+        rank = system.kinematic_determination(q0)
+        if not rank.determined:
+            raise _Infeasible(
+                f"the contact velocities at the start are kinematically underdetermined "
+                f"(eq. 45 rank {rank.rank} of {rank.n_contact_velocities})"
+            )
+
+    def on_edge(self, q: np.ndarray) -> bool:
+        """True when a contact sits on the edge of its patch (no room to go on)."""
+        return any(limit.margin(q) <= EDGE_TOL for limit in self.events[:-1])
+
+    # ---------------------------------------------------------------- segments
+    def velocity_segment(self, q: np.ndarray, t0: float, remaining: float) -> tuple[Segment, float]:
+        system = self.problem.system
+        duration = remaining / self.rate
+        samples = max(MIN_SAMPLES, math.ceil(SAMPLES_PER_RAD * remaining))
+        traj = integrate(
+            system,
+            q,
+            self.twist,
+            duration * (1 + 1e-9),
+            limits=self.events,
+            goal_angle=remaining,
+            samples=samples,
+        )
+        if traj.status in (Status.NOT_ACHIEVABLE, Status.SOLVER_FAILED, Status.LIMIT_AT_START):
+            raise _Infeasible(f"velocity control stopped: {traj.status.value}: {traj.message}")
+        if traj.t_end <= 0:
+            raise _Infeasible(f"no room to move: {traj.event} is on its boundary")
+        event = "goal" if traj.status in (Status.GOAL_ANGLE, Status.TIME) else (traj.event or "")
+        rolling = np.array(
+            [
+                np.abs(system.physical_compiled(qk, qd)[0]).max(initial=0.0)
+                for qk, qd in zip(traj.q, traj.q_dot, strict=True)
+            ]
+        )
+        margins, where = self._margins(traj.q)
+        segment = Segment(
+            SegmentKind.VELOCITY,
+            t0 + traj.t,
+            traj.q,
+            traj.theta_dot,
+            traj.T_PO,
+            np.ones(system.m, dtype=bool),
+            traj.closure_after,
+            rolling,
+            margins,
+            where,
+            None,
+            event,
+        )
+        return segment, float(traj.rotation_angle[-1])
+
+    def _margins(
+        self, qs: np.ndarray, free: int | None = None
+    ) -> tuple[np.ndarray, tuple[str, ...]]:
+        values, where = [], []
+        for qk in qs:
+            margins = [
+                m
+                for m in self.limits(qk).margins
+                if free is None
+                or (
+                    m.kind != "form_closure"
+                    and not m.where.startswith(self.problem.system.fingers[free].name)
+                )
+            ]
+            tight = min(margins, key=lambda m: m.value)
+            values.append(tight.value)
+            where.append(f"{tight.kind}:{tight.where}")
+        return np.array(values), tuple(where)
+
+    def jump(self, q: np.ndarray, t0: float, event: str, remaining: float) -> Segment:
+        problem, system = self.problem, self.problem.system
+        horizon = min(remaining, math.pi) / self.rate
+        reasons = []
+        T_PO = np.asarray(system.object_pose(q))
+        for release in jumps.release_order(event, system):
+            name = system.fingers[release].name
+            holding = jumps.holding_check(problem, q, release)
+            if not holding.ok:
+                reasons.append(f"{name}: {holding.reason}")
+                continue
+            found = jumps.reengage(problem, q, release, self.twist, horizon, self.scene)
+            if found is None:
+                reasons.append(f"{name}: no valid re-engagement")
+                continue
+            path = jumps.transit(problem, q, found.q, release, T_PO, self.scene)
+            if path is None:
+                reasons.append(f"{name}: no collision-free transit")
+                continue
+            return self._jump_segment(q, found.q, path, release, t0, T_PO)
+        raise _Infeasible("no finger can jump: " + "; ".join(reasons))
+
+    def _jump_segment(
+        self,
+        q: np.ndarray,
+        q_new: np.ndarray,
+        path: np.ndarray,
+        release: int,
+        t0: float,
+        T_PO: np.ndarray,
+    ) -> Segment:
+        problem, system = self.problem, self.problem.system
+        s_theta = system.theta_slice(release)
+        times = jumps.timed(path, _finger_velocity_limits(problem, release))
+        k = len(times)
+        qs = np.repeat(q[None, :], k, axis=0)
+        qs[:, s_theta] = path
+        qs[-1] = q_new  # re-engaged: its new contact coordinates
+        theta_dot = np.zeros((k, sum(f.n_joints for f in system.fingers)))
+        rates = np.gradient(path, times, axis=0) if k > 1 else np.zeros_like(path)
+        start = sum(f.n_joints for f in system.fingers[:release])
+        theta_dot[:, start : start + path.shape[1]] = rates
+        theta_dot[0] = theta_dot[-1] = 0.0
+        keep = [i for i in range(system.m) if i != release]
+        held = system.subsystem(keep)
+        closure = np.array(
+            [np.abs(held.pose_residual(system.restrict(qk, keep), T_PO)).max() for qk in qs]
+        )
+        in_contact = np.ones(system.m, dtype=bool)
+        in_contact[release] = False
+        margins, where = self._margins(qs[:-1], free=release)
+        end_margins, end_where = self._margins(qs[-1:])
+        return Segment(
+            SegmentKind.JUMP,
+            t0 + times,
+            qs,
+            theta_dot,
+            np.repeat(T_PO[None], k, axis=0),
+            in_contact,
+            closure,
+            np.zeros(k),
+            np.r_[margins, end_margins],
+            (*where, *end_where),
+            system.fingers[release].name,
+            "",
+        )
+
+
+def _finger_velocity_limits(problem: Problem, release: int) -> np.ndarray:
+    system = problem.system
+    start = sum(f.n_joints for f in system.fingers[:release])
+    n = system.fingers[release].n_joints
+    return np.asarray(problem.joint_velocity_limits)[start : start + n]
