@@ -348,3 +348,19 @@ def test_eq45_physical_residual_is_zero_for_rolling_and_not_for_sliding(baton):
     residual = system.physical_residual(q, sliding)
     assert np.abs(residual).max() == pytest.approx(1e-3, rel=1e-12)
     np.testing.assert_allclose(system.physical_compiled(q, sliding)[0], residual, atol=1e-18)
+
+
+def test_closure_residual_has_no_root_at_a_half_turn():
+    """A baton turned by π about its own axis touches the fingertips again (the cylinder is
+    symmetric) but is not the same pose: the residual must not vanish there."""
+    r_o, r_f, h, _ = BATON_DEFAULT
+    system = baton_system(r_o, r_f, h)
+    q = baton_configuration_a(system, r_o, r_f)
+    T_PO = system.object_pose(q)
+    near = T_PO @ se3.transform(se3.rotation_about([0, 0, 1], PI - 1e-3), np.zeros(3))
+    assert np.abs(system.pose_residual(q, near)).max() == pytest.approx(2.0, abs=1e-5)
+    assert np.abs(system.pose_residual(q, T_PO)).max() < 1e-15
+    # exactly at the half turn the quaternion residual is 0/0 (floored to ~0): the log-map
+    # error, which validity checks use, sees the whole half turn
+    flipped = T_PO @ se3.transform(se3.rotation_about([0, 0, 1], PI), np.zeros(3))
+    assert np.abs(se3.log(se3.inverse(flipped) @ T_PO)[3:]).max() == pytest.approx(PI)
