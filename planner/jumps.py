@@ -52,7 +52,7 @@ log = logging.getLogger(__name__)
 #: stands off before it approaches (m).
 LIFT_DISTANCE = 2e-3
 #: Candidate re-engagements drawn from the manifold (count) and the draws allowed (count).
-CANDIDATES = 24
+CANDIDATES = 16
 CANDIDATE_ATTEMPTS = 2000
 #: A re-engagement must let the next segment run for at least this fraction of the horizon.
 MIN_ROOM = 1e-3
@@ -76,7 +76,7 @@ CROSSING_TOL = 1e-12
 #: Time OMPL may spend on one transit (s), and the joint-space resolution of its motion
 #: checks as a fraction of the space's extent (dimensionless).
 TRANSIT_TIME = 2.0
-TRANSIT_RESOLUTION = 0.005
+TRANSIT_RESOLUTION = 0.02
 #: Points on each straight lift or approach (count).
 LIFT_POINTS = 5
 
@@ -118,8 +118,9 @@ class Reengagement:
 
 
 @cache
-def _held(system: GraspedSystem, keep: tuple[int, ...], types: tuple) -> GraspedSystem:
-    """The holding subsystem (built once: its compiled kernels are reused)."""
+def held_subsystem(system: GraspedSystem, keep: tuple[int, ...], types: tuple) -> GraspedSystem:
+    """A subsystem of some fingers with given contact types, built once per system (its
+    compiled kernels are reused)."""
     return system.subsystem(keep, types)
 
 
@@ -130,7 +131,7 @@ def holding_check(problem: Problem, q: np.ndarray, release: int) -> Holding:
     if not keep:
         return Holding(False, "no finger would be left to hold the object", 0, -math.inf)
     types = tuple(problem.holding_contact_types[i] for i in keep)
-    held = _held(system, tuple(keep), types)
+    held = held_subsystem(system, tuple(keep), types)
     q_held = system.restrict(q, keep)
     rank = held.kinematic_determination(q_held)
     frames = np.array([system.object_surface.gauss_frame(q[system.phi_slice(i)][:2]) for i in keep])
@@ -376,10 +377,12 @@ def reengage(
     twist: np.ndarray,
     horizon: float,
     scene: CollisionScene,
+    evaluator: LimitEvaluator,
 ) -> Reengagement | None:
     """The best valid re-engagement of finger ``release`` with the object held at q.
 
-    Valid: every generalized joint limit of the new grasp holds (``scene`` for solidity);
+    Valid: every generalized joint limit of the new grasp holds (``evaluator``, the system's
+    ``LimitEvaluator``; ``scene`` for solidity);
     and if the next velocity segment is predicted to end before the horizon, the finger that
     ends it can be released there (the others hold), so that the search can go on.
 
@@ -387,18 +390,10 @@ def reengage(
     """
     system = problem.system
     T_PO = np.asarray(system.object_pose(q))  # q is closed: any finger gives the same pose
-    single = system.subsystem([release])
+    single = held_subsystem(system, (release,), (system.contact_types[release],))
     s = system.finger_slice(release)
     constraint = KernelConstraint(single.pose_compiled, single.n_q, 6, [T_PO.ravel(order="F")])
     lower, upper = _box(problem, q, release)
-    evaluator = LimitEvaluator(
-        system,
-        problem.mu,
-        problem.torsional_mu,
-        problem.characteristic_length,
-        problem.fingertip_patches,
-        problem.object_patch,
-    )
 
     def full(x: np.ndarray) -> np.ndarray:
         out = q.copy()
@@ -503,11 +498,14 @@ def _finger_bodies(problem: Problem, finger: int) -> list[str]:
     return [b.name for b in problem.bodies if b.finger == finger]
 
 
-def _poses(problem: Problem, q: np.ndarray, T_PO: np.ndarray) -> dict[str, np.ndarray]:
-    """Body poses with the object held at T_PO (not read through a finger that is free)."""
+def _poses(
+    problem: Problem, q: np.ndarray, T_PO: np.ndarray, bodies: Sequence | None = None
+) -> dict[str, np.ndarray]:
+    """Body poses with the object held at T_PO (not read through a finger that is free), for
+    ``bodies`` (default every body of the task)."""
     system = problem.system
     poses = {}
-    for body in problem.bodies:
+    for body in problem.bodies if bodies is None else bodies:
         if body.finger is None:
             poses[body.name] = T_PO
             continue
@@ -561,10 +559,12 @@ def transit(
     mine = _finger_bodies(problem, finger)
     others = [b for b in scene.bodies if b not in mine]
     q_work = q_from.copy()
+    scene.set_poses(_poses(problem, q_work, T_PO))  # the others stay put: only mine move
+    moving = [b for b in problem.bodies if b.name in mine]
 
     def clear(theta: np.ndarray) -> bool:
         q_work[system.theta_slice(finger)] = theta
-        scene.set_poses(_poses(problem, q_work, T_PO))
+        scene.set_poses(_poses(problem, q_work, T_PO, moving))
         return all(scene.distance(a, b).distance >= scene.clearance for a in mine for b in others)
 
     for name, theta in (("lift", lift_a), ("approach", lift_b)):

@@ -38,15 +38,17 @@ _seeded: list[int] = []
 def seed_ompl(seed: int) -> None:
     """Seed OMPL's global random generator; OMPL allows this once per process.
 
-    A second call with the same seed does nothing; with another seed it raises, because OMPL
-    would silently keep the first (plans are deterministic only per process and seed).
+    Plans are deterministic per process and seed: the first plan of a process with a given
+    seed is the same bit for bit every time (the CLI plans once per process). A later call
+    cannot reseed OMPL: its random stream goes on, and a warning says so.
     """
     if _seeded:
-        if _seeded[0] != seed:
-            raise RuntimeError(
-                f"OMPL was seeded with {_seeded[0]} in this process; it cannot be reseeded "
-                f"with {seed} (run each seed in its own process)"
-            )
+        log.warning(
+            "OMPL was seeded with %d in this process and cannot be reseeded (with %d): this "
+            "plan is not bit-identical to a fresh process's (run each plan in its own process)",
+            _seeded[0],
+            seed,
+        )
         return
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(seed))

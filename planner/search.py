@@ -87,16 +87,9 @@ def plan(
     angle = 0.0
 
     def finish(status: PlanStatus, reason: str) -> Plan:
-        return Plan(
-            status,
-            reason,
-            names,
-            joints,
-            tuple(segments),
-            seed,
-            time.perf_counter() - started,
-            angle,
-        )
+        signed = math.copysign(angle, goal.angle) if isinstance(goal, RotateGoal) else 0.0
+        elapsed = time.perf_counter() - started
+        return Plan(status, reason, names, joints, tuple(segments), seed, elapsed, signed)
 
     goal = problem.goal
     if not isinstance(goal, RotateGoal):
@@ -129,7 +122,7 @@ def plan(
             if done:
                 break
     except _Infeasible as stop:
-        return finish(PlanStatus.INFEASIBLE, f"{stop} (object turned by {angle:.6g} rad)")
+        return finish(PlanStatus.INFEASIBLE, f"{stop}; the object turned by {angle:.6g} rad")
     return finish(PlanStatus.PLANNED, "")
 
 
@@ -274,7 +267,9 @@ class _Search:
             if not holding.ok:
                 reasons.append(f"{name}: {holding.reason}")
                 continue
-            found = jumps.reengage(problem, q, release, self.twist, horizon, self.scene)
+            found = jumps.reengage(
+                problem, q, release, self.twist, horizon, self.scene, self.limits
+            )
             if found is None:
                 reasons.append(f"{name}: no valid re-engagement")
                 continue
@@ -307,9 +302,12 @@ class _Search:
         theta_dot[:, start : start + path.shape[1]] = rates
         theta_dot[0] = theta_dot[-1] = 0.0
         keep = [i for i in range(system.m) if i != release]
-        held = system.subsystem(keep)
+        held = jumps.held_subsystem(
+            system, tuple(keep), tuple(system.contact_types[i] for i in keep)
+        )
+        T_vec = T_PO.ravel(order="F")
         closure = np.array(
-            [np.abs(held.pose_residual(system.restrict(qk, keep), T_PO)).max() for qk in qs]
+            [np.abs(held.pose_compiled(system.restrict(qk, keep), T_vec)[0]).max() for qk in qs]
         )
         in_contact = np.ones(system.m, dtype=bool)
         in_contact[release] = False
