@@ -26,7 +26,7 @@ import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cmp_to_key
 
 import casadi as ca
 import numpy as np
@@ -39,7 +39,7 @@ from models.contact import contact_equations
 from models.contact_types import virtual_joint_basis
 from models.form_closure import force_closure
 from models.geometry import CollisionScene
-from models.limits import LimitEvaluator, Patch, joint_margins, patch_margins
+from models.limits import LimitEvaluator, joint_margins, patch_margins
 from models.system import GraspedSystem
 from models.tolerances import CLOSURE_TOL, START_MARGIN_TOL
 from planner.manifold import KernelConstraint, sample_manifold
@@ -54,6 +54,8 @@ LIFT_DISTANCE = 2e-3
 #: Candidate re-engagements drawn from the manifold (count) and the draws allowed (count).
 CANDIDATES = 16
 CANDIDATE_ATTEMPTS = 2000
+#: Rounds of sampling before a re-engagement is given up (count).
+ROUNDS = 3
 #: A re-engagement must let the next segment run for at least this fraction of the horizon.
 MIN_ROOM = 1e-3
 #: Candidates verified by a look-ahead (best first by their own room) and refined (count).
@@ -61,6 +63,8 @@ REFINED = 2
 #: A coordinate whose rate would move it by less than this fraction of its range over the
 #: horizon counts as not moving in the refinement (dimensionless).
 RATE_FLOOR = 1e-9
+#: How far (m or rad) from where they are the released finger's joints are sampled.
+REACH = 0.5
 #: A refined coordinate this close to a bound of its patch (m or rad) is put on the bound.
 SNAP = 1e-10
 #: Samples of the look-ahead integration that scores a candidate (count).
@@ -181,6 +185,7 @@ class Lookahead:
 
     rooms: tuple[float, ...]
     q_end: np.ndarray
+    limiting: tuple[str, ...] = ()
 
 
 def lookahead(
@@ -203,54 +208,95 @@ def lookahead(
     if traj.status in (Status.NOT_ACHIEVABLE, Status.SOLVER_FAILED, Status.LIMIT_AT_START):
         return None
     rooms = [traj.t_end] * system.m
+    limiting = ["end of look-ahead"] * system.m
     previous = None
     for k, (t, qk) in enumerate(zip(traj.t, traj.q, strict=True)):
         margins = _margins(problem, qk)
         if previous is not None:
-            for (finger, _, value), (_, _, before) in zip(margins, previous, strict=True):
+            for (finger, name, value), (_, _, before) in zip(margins, previous, strict=True):
                 if value < -CROSSING_TOL and before >= -CROSSING_TOL:
                     t0 = traj.t[k - 1]
                     crossing = t0 + (t - t0) * before / (before - value)
-                    rooms[finger] = min(rooms[finger], crossing)
+                    if crossing < rooms[finger]:
+                        rooms[finger], limiting[finger] = crossing, name
         previous = margins
     first = min(rooms)
     k_end = max(int(np.searchsorted(traj.t, first, side="right")) - 1, 0)
-    return Lookahead(tuple(rooms), traj.q[k_end])
+    return Lookahead(tuple(rooms), traj.q[k_end], tuple(limiting))
 
 
 def _closure(evaluator: LimitEvaluator, q: np.ndarray) -> float:
     return next(m for m in evaluator(q).margins if m.kind == "form_closure").value
 
 
-def _rank_key(rooms: Sequence[float], travel: float, horizon: float) -> tuple[float, ...]:
-    """Sort key, larger is better: the rooms smallest first (max-min), then short travel."""
-    quantum = ROOM_TIE * horizon
-    return (*(math.floor(r / quantum) for r in sorted(rooms)), -travel)
+def _rank_key(
+    rooms: Sequence[float], own: float, travel: float, horizon: float
+) -> tuple[float, ...]:
+    """Sort values, larger is better, compared by ``_compare``: the look-ahead rooms smallest
+    first (max-min), then the released finger's own room on its patches (which the look-ahead
+    may not reach: it ends when velocity control cannot go on), then short travel."""
+    return (*sorted(rooms), own, -travel)
 
 
-def _box(problem: Problem, q: np.ndarray, release: int) -> tuple[np.ndarray, np.ndarray]:
-    """The ambient box of the released finger's [θ; φ]: joint limits (or a reach box) and
-    the legal patches (the surfaces' own boxes where a patch is unbounded), ψ in [-π, π]."""
+def _compare(a: Sequence[float], b: Sequence[float], horizon: float) -> int:
+    """Lexicographic comparison of two ``_rank_key`` values; rooms (all but the last entry)
+    within ``ROOM_TIE`` of the horizon count as equal, so that the next entry decides."""
+    tie = ROOM_TIE * horizon
+    for k, (x, y) in enumerate(zip(a, b, strict=True)):
+        if k < len(a) - 1 and abs(x - y) <= tie:
+            continue
+        if x != y:
+            return 1 if x > y else -1
+    return 0
+
+
+def _limit_box(problem: Problem, release: int) -> tuple[np.ndarray, np.ndarray]:
+    """The limits of the released finger's [θ; φ]: its joint limits and legal patches, as
+    the task gives them (infinite where a coordinate is free or periodic; ψ has none)."""
+    finger = problem.system.fingers[release]
+    tip = problem.fingertip_patches.get(finger.name, (finger.tip.u_range, finger.tip.v_range))
+    ranges = [*problem.object_patch, *tip]
+    lower = np.r_[finger.chain.lower, [r[0] for r in ranges], -math.inf]
+    upper = np.r_[finger.chain.upper, [r[1] for r in ranges], math.inf]
+    return lower, upper
+
+
+def _sampling_box(
+    problem: Problem, q: np.ndarray, release: int, limits: tuple[np.ndarray, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
+    """A finite box for OMPL around the limits: joints within ``REACH`` of where they are,
+    the surfaces' own coordinate boxes where a patch is unbounded, ψ in [-π, π]."""
     system = problem.system
     finger = system.fingers[release]
     theta = q[system.theta_slice(release)]
-    reach = 0.5
-    lower = np.maximum(finger.chain.lower, theta - reach)
-    upper = np.minimum(finger.chain.upper, theta + reach)
-    tip = problem.fingertip_patches.get(finger.name, (finger.tip.u_range, finger.tip.v_range))
-    obj = problem.object_patch
-    own = (system.object_surface.u_range, system.object_surface.v_range)
-
-    def finite(patch: Patch, fallback: Patch) -> list[tuple[float, float]]:
-        return [
-            (lo if math.isfinite(lo) else fb[0], hi if math.isfinite(hi) else fb[1])
-            for (lo, hi), fb in zip(patch, fallback, strict=True)
-        ]
-
-    ranges = [*finite(obj, own), *finite(tip, (finger.tip.u_range, finger.tip.v_range))]
-    lower = np.r_[lower, [r[0] for r in ranges], -math.pi]
-    upper = np.r_[upper, [r[1] for r in ranges], math.pi]
+    own = [
+        *(system.object_surface.u_range, system.object_surface.v_range),
+        finger.tip.u_range,
+        finger.tip.v_range,
+    ]
+    fallback_lower = np.r_[theta - REACH, [r[0] for r in own], -math.pi]
+    fallback_upper = np.r_[theta + REACH, [r[1] for r in own], math.pi]
+    lower, upper = limits
+    lower = np.where(np.isfinite(lower), np.maximum(lower, fallback_lower), fallback_lower)
+    upper = np.where(np.isfinite(upper), np.minimum(upper, fallback_upper), fallback_upper)
     return lower, upper
+
+
+def _pattern(
+    rate: np.ndarray, limits: tuple[np.ndarray, np.ndarray], horizon: float, scale: np.ndarray
+) -> tuple[int, ...]:
+    """Per coordinate: +1 moving up towards a finite limit, -1 moving down towards one, 0
+    when it hardly moves over the horizon (``RATE_FLOOR``) or nothing limits it that way."""
+    lower, upper = limits
+    out = []
+    for r, lo, hi, sc in zip(rate, lower, upper, scale, strict=True):
+        if abs(r) * horizon <= RATE_FLOOR * sc:
+            out.append(0)
+        elif r > 0:
+            out.append(1 if math.isfinite(hi) else 0)
+        else:
+            out.append(-1 if math.isfinite(lo) else 0)
+    return tuple(out)
 
 
 @cache
@@ -285,12 +331,14 @@ def _refiners(
     * ``room``: maximise τ subject to every coordinate lasting at least τ;
     * ``travel``: minimise |p_F(θ) - p0|² subject to every coordinate lasting at least τ_min.
 
-    Parameters p: [vec(T_PO) (16); p0 (3); v (6); lower (n); upper (n); τ_min (1)].
+    Parameters p: [vec(T_PO) (16); p0 (3); v (6); lower (n); upper (n); L (1); τ_min (1)],
+    L (m) the length that scales the travel objective to order one (IPOPT's tolerances are
+    absolute: an objective of 1e-4 m² would stop ~1e-7 m short of the optimum).
     """
     single = system.subsystem([release])
     n = single.n_q
     x, tau = ca.SX.sym("x", n), ca.SX.sym("tau")
-    p = ca.SX.sym("p", 26 + 2 * n)
+    p = ca.SX.sym("p", 27 + 2 * n)
     v, lower, upper = p[19:25], p[25 : 25 + n], p[25 + n : 25 + 2 * n]
     rate = _rates(system, release)[0](x, v)
     finger = single.fingers[0]
@@ -317,7 +365,7 @@ def _refiners(
     travel = ca.nlpsol(
         "travel",
         "ipopt",
-        {"x": variables, "p": p, "f": ca.sumsqr(p_F - p[16:19]), "g": g},
+        {"x": variables, "p": p, "f": ca.sumsqr((p_F - p[16:19]) / p[-2]), "g": g},
         options,
     )
     return room, travel
@@ -332,22 +380,21 @@ def _refine(
     twist: np.ndarray,
     horizon: float,
     bounds: tuple[np.ndarray, np.ndarray],
+    limits: tuple[np.ndarray, np.ndarray],
 ) -> np.ndarray | None:
     """Give the released finger the most room along the motion, then the shortest travel
-    (``_refiners``), starting from a candidate; None when a solve does not converge."""
+    (``_refiners``), starting from a candidate; None when a solve does not converge.
+    ``bounds`` is the finite sampling box, ``limits`` the true limits (``_limit_box``)."""
     system = problem.system
     s = system.finger_slice(release)
     lower, upper = bounds
     n = lower.size
     rate = _rates(system, release)[1](q_candidate[s], twist)[0]
-    scale = np.maximum(np.abs(upper - lower), 1e-12)
-    pattern = tuple(
-        int(np.sign(r)) if abs(r) * horizon > RATE_FLOOR * sc else 0
-        for r, sc in zip(rate, scale, strict=True)
-    )
+    pattern = _pattern(rate, limits, horizon, np.maximum(upper - lower, 1e-12))
     room, travel = _refiners(system, release, pattern)
     p0 = system.fingers[release].chain.forward(q_release[system.theta_slice(release)])[:3, 3]
-    p = np.r_[T_PO.ravel(order="F"), p0, twist, lower, upper, 0.0]
+    length = problem.characteristic_length or float(np.linalg.norm(p0)) or 1.0
+    p = np.r_[T_PO.ravel(order="F"), p0, twist, lower, upper, length, 0.0]
     lbx, ubx = np.r_[np.full(n, -np.inf), 0.0], np.r_[np.full(n, np.inf), horizon]
     n_g = 6 + 2 * n + 1
     lbg, ubg = np.zeros(n_g), np.r_[np.zeros(6), np.full(n_g - 6, np.inf)]
@@ -393,7 +440,8 @@ def reengage(
     single = held_subsystem(system, (release,), (system.contact_types[release],))
     s = system.finger_slice(release)
     constraint = KernelConstraint(single.pose_compiled, single.n_q, 6, [T_PO.ravel(order="F")])
-    lower, upper = _box(problem, q, release)
+    limits = _limit_box(problem, release)
+    lower, upper = _sampling_box(problem, q, release, limits)
 
     def full(x: np.ndarray) -> np.ndarray:
         out = q.copy()
@@ -410,20 +458,9 @@ def reengage(
         scene.set_poses(_poses(problem, q_x, T_PO))
         return evaluator(q_x, scene).tightest.value >= -START_MARGIN_TOL
 
-    anchor = q[s]
-    samples = sample_manifold(
-        constraint,
-        lower,
-        upper,
-        valid,
-        CANDIDATES,
-        anchors=[anchor],
-        max_attempts=CANDIDATE_ATTEMPTS,
-    )
     p_before = system.fingers[release].chain.forward(q[system.theta_slice(release)])[:3, 3]
     chain = system.fingers[release].chain
     rates = _rates(system, release)[1]
-    quantum = ROOM_TIE * horizon
 
     def travel_of(x: np.ndarray) -> float:
         return float(
@@ -431,64 +468,97 @@ def reengage(
         )
 
     def own_room(x: np.ndarray) -> float:
-        """The released finger's room to its box along the motion, at its current rates."""
+        """The released finger's room to its limits along the motion, at its current rates."""
         rate = rates(x, twist)[0]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            times = np.where(
-                rate > 0, (upper - x) / rate, np.where(rate < 0, (x - lower) / -rate, np.inf)
-            )
-        return float(min(np.min(times), horizon))
+        pattern = _pattern(rate, limits, horizon, np.maximum(upper - lower, 1e-12))
+        times = [
+            (limits[1][c] - x[c]) / rate[c] if sign > 0 else (x[c] - limits[0][c]) / -rate[c]
+            for c, sign in enumerate(pattern)
+            if sign
+        ]
+        return float(min([horizon, *times]))
 
     def score(q_new: np.ndarray) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
         """The true rank key (look-ahead rooms of every finger, then travel), or None when
         the next segment would end where no finger can be released."""
         ahead = lookahead(problem, q_new, twist, horizon)
         if ahead is None:
+            log.debug("candidate rejected: velocity control cannot start from it")
             return None
         rooms = ahead.rooms
         if min(rooms) < MIN_ROOM * horizon:
-            return None  # the next segment would hardly move
+            log.debug(
+                "candidate rejected: the next segment would hardly move (%s, %s)",
+                rooms,
+                ahead.limiting,
+            )
+            return None
         if min(rooms) < horizon * (1 - ROOM_TIE):
             ends = int(np.argmin(rooms))
-            if (
-                _closure(evaluator, ahead.q_end) <= 0
-                or not holding_check(problem, ahead.q_end, ends).ok
-            ):
+            closure = _closure(evaluator, ahead.q_end)
+            holding = holding_check(problem, ahead.q_end, ends)
+            if closure <= 0 or not holding.ok:
+                log.debug(
+                    "candidate rejected: at the next segment's end (rooms %s) closure %.3g, %s",
+                    rooms,
+                    closure,
+                    holding.reason,
+                )
                 return None
-        return _rank_key(rooms, travel_of(q_new[s]), horizon), rooms
+        return _rank_key(rooms, own_room(q_new[s]), travel_of(q_new[s]), horizon), rooms
 
-    # cheap ranking of every sample: the released finger's own room, then its travel
-    ranked = sorted(
-        samples.states,
-        key=lambda x: (math.floor(own_room(x) / quantum), -travel_of(x)),
-        reverse=True,
-    )
     chosen: list[tuple[tuple[float, ...], tuple[float, ...], np.ndarray, bool]] = []
-    verified = 0
-    for x in ranked:
-        if verified >= REFINED:
+    drawn, attempts = 0, 0
+    for _ in range(ROUNDS):  # more samples only when none could be verified
+        samples = sample_manifold(
+            constraint,
+            lower,
+            upper,
+            valid,
+            CANDIDATES,
+            anchors=[q[s]],
+            max_attempts=CANDIDATE_ATTEMPTS,
+        )
+        drawn, attempts = drawn + len(samples.states), attempts + samples.attempts
+        # cheap ranking of every sample: the released finger's own room, then its travel
+        ranked = sorted(
+            samples.states,
+            key=cmp_to_key(
+                lambda x, y: _compare(
+                    (own_room(x), -travel_of(x)), (own_room(y), -travel_of(y)), horizon
+                )
+            ),
+            reverse=True,
+        )
+        verified = 0
+        for x in ranked:
+            if verified >= REFINED:
+                break
+            q_candidate = full(x)
+            scored = score(q_candidate)
+            if scored is None:
+                continue
+            verified += 1
+            chosen.append((*scored, q_candidate, False))
+            q_ref = _refine(
+                problem, q_candidate, q, release, T_PO, twist, horizon, (lower, upper), limits
+            )
+            if q_ref is None:
+                continue
+            if not valid(q_ref[s]):
+                log.debug("refined candidate is not valid: %s", evaluator(q_ref, scene).tightest)
+                continue
+            scored_ref = score(q_ref)
+            if scored_ref is not None:
+                chosen.append((*scored_ref, q_ref, True))
+        if chosen:
             break
-        q_candidate = full(x)
-        scored = score(q_candidate)
-        if scored is None:
-            continue
-        verified += 1
-        chosen.append((*scored, q_candidate, False))
-        q_ref = _refine(problem, q_candidate, q, release, T_PO, twist, horizon, (lower, upper))
-        if q_ref is None:
-            continue
-        if not valid(q_ref[s]):
-            log.debug("refined candidate is not valid: %s", evaluator(q_ref, scene).tightest)
-            continue
-        scored_ref = score(q_ref)
-        if scored_ref is not None:
-            chosen.append((*scored_ref, q_ref, True))
     if not chosen:
         return None
-    _, rooms, q_best, refined = max(chosen, key=lambda item: item[0])
-    return Reengagement(
-        q_best, rooms, travel_of(q_best[s]), len(samples.states), samples.attempts, refined
+    _, rooms, q_best, refined = max(
+        chosen, key=cmp_to_key(lambda x, y: _compare(x[0], y[0], horizon))
     )
+    return Reengagement(q_best, rooms, travel_of(q_best[s]), drawn, attempts, refined)
 
 
 # ---------------------------------------------------------------- transit

@@ -213,7 +213,9 @@ class _Search:
             raise _Infeasible(f"velocity control stopped: {traj.status.value}: {traj.message}")
         if traj.t_end <= 0:
             raise _Infeasible(f"no room to move: {traj.event} is on its boundary")
-        event = "goal" if traj.status in (Status.GOAL_ANGLE, Status.TIME) else (traj.event or "")
+        reached = float(traj.rotation_angle[-1]) >= remaining - GOAL_TOL
+        goal = reached or traj.status in (Status.GOAL_ANGLE, Status.TIME)
+        event = "goal" if goal else (traj.event or "")
         rolling = np.array(
             [
                 np.abs(system.physical_compiled(qk, qd)[0]).max(initial=0.0)
@@ -261,6 +263,8 @@ class _Search:
         horizon = min(remaining, math.pi) / self.rate
         reasons = []
         T_PO = np.asarray(system.object_pose(q))
+        if event == "goal":  # the goal and a limit met: the tightest limit says who jumps
+            event = min(self.events[:-1], key=lambda limit: limit.margin(q)).name
         for release in jumps.release_order(event, system):
             name = system.fingers[release].name
             holding = jumps.holding_check(problem, q, release)

@@ -1,0 +1,161 @@
+"""The planner (§3.4-3.5): the baton's half turn reproduces the paper, N half turns, failures.
+
+Tolerances: contact coordinates 1e-6 relative to r_f (the issue's bound; the plan is at
+~1e-10), jump translations 1e-6 relative to r_o + r_f, the object angle 1e-9 rad.
+"""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import problems
+from planner.plan import PlanStatus, SegmentKind
+from planner.search import plan
+from tests.conftest import BATON
+
+PI = math.pi
+RTOL = 1e-6
+SECOND = {"r_o": 0.013, "r_f": 0.0061, "h": 0.05, "omega": 2.3}
+
+
+def paper_contacts(r_o, r_f):
+    """(u_o, u_f) of every finger at a, b, c, d, e, f, a' (eqs. 53-86, ERRATA item 11)."""
+    a, b = PI * r_f, PI * r_o
+    return {
+        "a": [(-a / 6, b, 0, -a / 6), (a / 2, 0, 0, -a / 2), (-a / 6, 0, 0, a / 6)],
+        "b": [(a / 6, b, 0, a / 6), (a / 6, 0, 0, -a / 6), (-a / 2, 0, 0, a / 2)],
+        "c": [(a / 6, b, 0, a / 6), (a / 6, 0, 0, -a / 6), (-a / 2, b, 0, -a / 2)],
+        "d": [(a / 2, b, 0, a / 2), (-a / 6, 0, 0, a / 6), (-a / 6, b, 0, -a / 6)],
+        "e": [(a / 2, 0, 0, -a / 2), (-a / 6, 0, 0, a / 6), (-a / 6, b, 0, -a / 6)],
+        "f": [(a / 6, 0, 0, -a / 6), (-a / 2, 0, 0, a / 2), (a / 6, b, 0, a / 6)],
+        "a'": [(a / 6, 0, 0, -a / 6), (-a / 2, b, 0, -a / 2), (a / 6, b, 0, a / 6)],
+    }
+
+
+@pytest.fixture(scope="module", params=["paper", "second"])
+def half_turn(request, baton_plan):
+    if request.param == "paper":
+        return problems.load(BATON), baton_plan
+    problem = problems.load(BATON, overrides=SECOND)
+    return problem, plan(problem)
+
+
+def test_half_turn_is_a_b_jump3_c_d_jump1_e_f_jump2(half_turn):
+    _, result = half_turn
+    assert result.status is PlanStatus.PLANNED, result.reason
+    kinds = [s.kind for s in result.segments]
+    assert kinds == [SegmentKind.VELOCITY, SegmentKind.JUMP] * 3
+    assert [s.released for s in result.segments if s.released] == ["f3", "f1", "f2"]
+    assert [s.event for s in result.segments if s.kind is SegmentKind.VELOCITY] == [
+        "fingertip_patch:f3",
+        "fingertip_patch:f1",
+        "goal",
+    ]
+    assert result.object_angle == pytest.approx(-PI, abs=1e-9)
+
+
+def test_every_configuration_has_the_papers_contact_coordinates(half_turn):
+    problem, result = half_turn
+    system, r_o, r_f = problem.system, problem.parameters["r_o"], problem.parameters["r_f"]
+    configurations = [result.segments[0].q[0]] + [s.q[-1] for s in result.segments]
+    expected = paper_contacts(r_o, r_f)
+    period = 2 * PI * r_o  # the object's v is periodic
+    for label, q in zip(["a", "b", "c", "d", "e", "f", "a'"], configurations, strict=True):
+        for i, contact in enumerate(expected[label]):
+            phi = q[system.phi_slice(i)]
+            d = phi[:4] - np.array(contact)
+            d[1] = (d[1] + period / 2) % period - period / 2
+            assert np.abs(d).max() < RTOL * r_f, (label, i, phi)
+
+
+def test_jump_translations_and_joints_back_at_a(half_turn):
+    """ERRATA items 10-11: [-√3, 0, 1], [√3, 0, 1], [0, 0, -2] (r_o + r_f)."""
+    problem, result = half_turn
+    system = problem.system
+    scale = problem.parameters["r_o"] + problem.parameters["r_f"]
+    expected = {"f3": (-math.sqrt(3), 0, 1), "f1": (math.sqrt(3), 0, 1), "f2": (0, 0, -2)}
+    names = [f.name for f in system.fingers]
+    for segment in (s for s in result.segments if s.released):
+        i = names.index(segment.released)
+        move = segment.q[-1][system.theta_slice(i)] - segment.q[0][system.theta_slice(i)]
+        np.testing.assert_allclose(move / scale, expected[segment.released], atol=RTOL)
+    start, end = result.segments[0].q[0], result.segments[-1].q[-1]
+    for i in range(3):
+        np.testing.assert_allclose(
+            end[system.theta_slice(i)], start[system.theta_slice(i)], atol=RTOL * scale
+        )
+
+
+def test_limits_and_residuals_along_the_whole_plan(half_turn):
+    _, result = half_turn
+    low, where = result.min_margin()
+    assert low >= -1e-12, where  # patch edges are reached exactly (margin 0), never crossed
+    assert result.max_closure_residual < 1e-9
+    assert result.max_rolling_residual < 1e-9
+    for a, b in zip(result.segments, result.segments[1:], strict=False):
+        assert a.t[-1] == b.t[0]
+        np.testing.assert_array_equal(a.q[-1], b.q[0])
+
+
+def test_a_full_turn_brings_the_contacts_back_to_a():
+    """Two half turns: 6 segments and 6 jumps, the object turned by 2π, and the contact
+    coordinates back at configuration (a) (§3.5: "after a second half-turn")."""
+    problem = problems.load(BATON, overrides={"half_turns": 2})
+    result = plan(problem)
+    assert result.status is PlanStatus.PLANNED, result.reason
+    assert (result.n_velocity_segments, result.n_jumps) == (6, 6)
+    assert result.object_angle == pytest.approx(-2 * PI, abs=1e-9)
+    system, r_o = problem.system, problem.parameters["r_o"]
+    start, end = result.segments[0].q[0], result.segments[-1].q[-1]
+    period = 2 * PI * r_o
+    for i in range(3):
+        d = end[system.phi_slice(i)] - start[system.phi_slice(i)]
+        d[1] = (d[1] + period / 2) % period - period / 2
+        d[4] = (d[4] + PI) % (2 * PI) - PI
+        assert np.abs(d).max() < 1e-9, (i, d)
+
+
+def test_no_finger_can_be_released_is_infeasible_with_the_reason(tmp_path):
+    """With point contacts while holding, two fingers never immobilise the baton (rank 11 and
+    no form closure): the plan stops after the first segment and says why."""
+    text = BATON.read_text().replace(
+        "holding_contact_type: soft_finger", "holding_contact_type: point_with_friction"
+    )
+    path = tmp_path / "baton_point.yaml"
+    path.write_text(text)
+    result = plan(problems.load(path))
+    assert result.status is PlanStatus.INFEASIBLE
+    assert "no finger can jump" in result.reason
+    assert "f3:" in result.reason
+    assert result.n_velocity_segments == 1
+    assert "the object turned by 1.0472" in result.reason
+
+
+def test_same_seed_same_plan_bit_for_bit(tmp_path):
+    """OMPL seeds once per process: two processes with one seed write identical CSVs."""
+    outputs = []
+    for k in range(2):
+        out = tmp_path / f"plan{k}.csv"
+        result = subprocess.run(
+            [
+                sys.executable,
+                "cli.py",
+                "plan",
+                str(BATON),
+                "--out",
+                str(out),
+                "--seed",
+                "5",
+                "--quiet",
+            ],
+            capture_output=True,
+            text=True,
+            check=False,
+            timeout=300,
+        )
+        assert result.returncode == 0, result.stderr
+        outputs.append(out.read_bytes())
+    assert outputs[0] == outputs[1]
