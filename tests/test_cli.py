@@ -1,9 +1,26 @@
-"""The command line: exit codes through cli.main and once as a real subprocess."""
+"""The command line: exit codes through cli.main and once as a real subprocess.
 
+``plan``'s outputs and exit codes are tested with a stand-in for ``planner.search.plan`` that
+returns the planner's baton plan (computed once per session) or raises; one test runs the real
+search through the command line.
+"""
+
+import copy
+import dataclasses
+import importlib.util
+import json
 import subprocess
 import sys
+import types
+
+import numpy as np
+import pytest
+import yaml
 
 import cli
+from planner.plan import PlanStatus
+from planner.trajectory import read_csv, write_csv
+from tests.conftest import BATON, PLANAR
 
 
 def test_selfcheck_through_main(capsys):
@@ -28,3 +45,293 @@ def test_selfcheck_as_a_subprocess():
     )
     assert result.returncode == 0, result.stderr
     assert "closure residual (eq. 35)" in result.stdout
+
+
+# ---------------------------------------------------------------- check
+
+
+def _variant(tmp_path, change, name="task.yaml"):
+    data = copy.deepcopy(yaml.safe_load(BATON.read_text()))
+    change(data)
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+@pytest.mark.parametrize("task", [BATON, PLANAR], ids=["baton", "planar_sphere"])
+def test_check_bundled_tasks(task, capsys):
+    assert cli.main(["check", str(task)]) == 0
+    out = capsys.readouterr().out
+    assert "closure residual (eq. 35)" in out
+    assert "determined" in out
+    assert "form closure" in out
+    assert "joint f1_1" in out or "joint f1_x" in out  # every margin is listed
+    assert "solidity" in out
+    assert out.strip().endswith("ok")
+
+
+def test_check_with_an_override_changes_the_margins(capsys):
+    """f1_z = r_o + r_f at (a): its margin to the +0.1 m limit is 0.1 - (r_o + r_f)."""
+    assert cli.main(["check", str(BATON), "--set", "r_o=0.013"]) == 0
+    out = capsys.readouterr().out
+    assert f"joint f1_z {0.1 - 0.021:.4g} m".split() == _row(out, "joint f1_z")[:4]
+
+
+def _row(out, label):
+    line = next(line for line in out.splitlines() if line.strip().startswith(label))
+    return line.split()
+
+
+def test_check_a_broken_task_names_the_key_path(tmp_path, capsys):
+    path = _variant(tmp_path, lambda d: d["friction"].pop("mu"), "broken.yaml")
+    assert cli.main(["check", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert "broken.yaml: friction.mu: missing" in err
+    assert "Traceback" not in err
+
+
+def test_check_a_grasp_that_does_not_close_is_infeasible(tmp_path, capsys):
+    def change(d):
+        d["grasp"]["fingers"]["f1"]["contact"][3] = "-pi*r_f/6 + 0.1*r_f"
+
+    assert cli.main(["check", str(_variant(tmp_path, change, "open.yaml"))]) == 2
+    err = capsys.readouterr().err
+    assert "infeasible" in err
+    assert "finger f1 is off by" in err
+
+
+def test_check_a_crossed_limit_is_infeasible(tmp_path, capsys):
+    """Joint limits of ±0.01 m: f1_z = r_o + r_f = 0.018 m at (a) is outside."""
+
+    def change(d):
+        for finger in d["hand"]["fingers"]:
+            finger["joints"][2]["limits"] = [-0.01, 0.01]
+
+    assert cli.main(["check", str(_variant(tmp_path, change))]) == 2
+    captured = capsys.readouterr()
+    assert "joint:f1_z is crossed" in captured.err
+    assert "FAILED" in captured.out
+
+
+@pytest.mark.parametrize(
+    ("item", "message"),
+    [
+        ("r_o", "expected NAME=VALUE"),
+        ("=0.1", "expected NAME=VALUE"),
+        ("r_o=0.01+", "invalid syntax"),
+        ("r_o=__import__('os')", "only these functions may be called"),
+        ("r_x=1", "unknown parameter"),
+        ("r_o=2*nothing", "unknown name 'nothing'"),
+    ],
+)
+def test_bad_set_is_bad_input(item, message, capsys):
+    assert cli.main(["check", str(BATON), "--set", item]) == 1
+    err = capsys.readouterr().err
+    assert message in err
+    assert "Traceback" not in err
+
+
+def test_set_takes_expressions_over_the_other_parameters(capsys):
+    assert cli.main(["check", str(BATON), "--set", "r_f=0.8*r_o"]) == 0
+    assert _row(capsys.readouterr().out, "joint f1_z")[2] == f"{0.1 - 0.018:.4g}"
+
+
+def test_missing_task_file_is_bad_input(tmp_path, capsys):
+    assert cli.main(["check", str(tmp_path / "absent.yaml")]) == 1
+    assert "cannot read the task file" in capsys.readouterr().err
+
+
+def test_check_as_a_subprocess():
+    result = subprocess.run(
+        [sys.executable, "cli.py", "check", "problems/baton.yaml", "--set", "r_o=0.013"],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "fingertip_patch f2" in result.stdout
+
+
+# ---------------------------------------------------------------- plan (a stand-in search)
+
+
+@pytest.fixture
+def fake_search(monkeypatch, baton_plan):
+    """Replace planner.search with a module whose plan() returns ``calls['result']``."""
+    calls = {"result": baton_plan, "kwargs": None}
+
+    def plan(problem, *, seed=None, time_limit=None, progress=None):
+        calls["kwargs"] = {"seed": seed, "time_limit": time_limit, "problem": problem}
+        if progress is not None:
+            progress("segment 1: velocity (stand-in)")
+        result = calls["result"]
+        if isinstance(result, BaseException):
+            raise result
+        return result
+
+    module = types.ModuleType("planner.search")
+    module.plan = plan
+    monkeypatch.setitem(sys.modules, "planner.search", module)
+    return calls
+
+
+def test_plan_writes_every_output(fake_search, baton_plan, tmp_path, capsys):
+    out, fig, info = tmp_path / "p.csv", tmp_path / "p.png", tmp_path / "p.json"
+    argv = ["plan", str(BATON), "--out", str(out), "--plot", str(fig), "--json", str(info)]
+    argv += ["--seed", "7", "--time-limit", "3", "--set", "r_o=0.01"]
+    assert cli.main(argv) == 0
+    captured = capsys.readouterr()
+    assert fake_search["kwargs"]["seed"] == 7
+    assert fake_search["kwargs"]["time_limit"] == 3.0
+    assert "stand-in" in captured.err  # progress on stderr
+    for text in ("planned", "3 velocity, 3 jumps (f3, f1, f2)", "-180.00°", "closure residual"):
+        assert text in captured.out
+    assert "smallest margin" in captured.out
+    back = read_csv(out)
+    np.testing.assert_array_equal(back.segments[0].q, baton_plan.segments[0].q)
+    assert json.loads(info.read_text())["outcome"] == "planned"
+    assert fig.read_bytes().startswith(b"\x89PNG")
+
+
+def test_plan_quiet_prints_no_progress(fake_search, capsys):
+    assert cli.main(["plan", str(BATON), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def _good_file(tmp_path):
+    path = tmp_path / "plan.csv"
+    path.write_bytes(b"a good plan from an earlier run\n")
+    return path, path.read_bytes()
+
+
+def test_an_infeasible_plan_writes_nothing(fake_search, baton_plan, tmp_path, capsys):
+    fake_search["result"] = dataclasses.replace(
+        baton_plan, status=PlanStatus.INFEASIBLE, reason="no re-engagement of f2 found"
+    )
+    out, before = _good_file(tmp_path)
+    assert (
+        cli.main(["plan", str(BATON), "--out", str(out), "--json", str(tmp_path / "s.json")]) == 2
+    )
+    err = capsys.readouterr().err
+    assert "infeasible: no re-engagement of f2 found (no output written)" in err
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.csv"]
+
+
+@pytest.mark.parametrize(
+    "failure", [RuntimeError("solver blew up"), KeyboardInterrupt()], ids=["error", "ctrl-c"]
+)
+def test_a_failing_run_leaves_the_output_untouched(fake_search, tmp_path, capsys, failure):
+    fake_search["result"] = failure
+    out, before = _good_file(tmp_path)
+    code = cli.main(["plan", str(BATON), "--out", str(out), "--plot", str(tmp_path / "f.png")])
+    assert code == (3 if isinstance(failure, RuntimeError) else 130)
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.csv"]
+
+
+def test_a_plan_with_nan_is_an_internal_error_and_writes_nothing(
+    fake_search, baton_plan, tmp_path, capsys
+):
+    seg = baton_plan.segments[0]
+    theta_dot = seg.theta_dot.copy()
+    theta_dot[1, 0] = np.inf
+    bad = dataclasses.replace(seg, theta_dot=theta_dot)
+    fake_search["result"] = dataclasses.replace(baton_plan, segments=(bad,))
+    out, before = _good_file(tmp_path)
+    assert cli.main(["plan", str(BATON), "--out", str(out)]) == 3
+    assert "not finite" in capsys.readouterr().err
+    assert out.read_bytes() == before
+
+
+def test_a_failing_write_leaves_the_output_untouched(fake_search, tmp_path, monkeypatch, capsys):
+    from planner import trajectory
+
+    def broken_replace(src, dst):
+        raise OSError("disk full (simulated)")
+
+    monkeypatch.setattr(trajectory.os, "replace", broken_replace)
+    out, before = _good_file(tmp_path)
+    assert cli.main(["plan", str(BATON), "--out", str(out)]) == 3
+    assert "simulated" in capsys.readouterr().err
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.csv"]
+
+
+def test_plan_output_in_a_missing_directory_is_bad_input(fake_search, tmp_path, capsys):
+    assert cli.main(["plan", str(BATON), "--out", str(tmp_path / "no" / "p.csv")]) == 1
+    assert "does not exist" in capsys.readouterr().err
+    assert fake_search["kwargs"] is None  # refused before planning
+
+
+def test_plan_infeasible_task_at_load(fake_search, tmp_path, capsys):
+    def change(d):
+        d["grasp"]["fingers"]["f2"]["contact"][4] = "-pi/2"
+
+    assert cli.main(["plan", str(_variant(tmp_path, change))]) == 2
+    assert "finger f2 is off by" in capsys.readouterr().err
+
+
+def test_plan_without_the_search_module_is_an_internal_error(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "planner.search", None)  # import raises ImportError
+    assert cli.main(["plan", str(BATON)]) == 3
+    err = capsys.readouterr().err
+    assert "internal error" in err
+    assert "planner.search" in err
+
+
+def _search_importable() -> bool:
+    try:
+        return importlib.util.find_spec("planner.search") is not None
+    except ImportError:
+        return False
+
+
+@pytest.mark.skipif(
+    not _search_importable(), reason="planner.search does not exist yet (issue: the search)"
+)
+def test_plan_with_the_real_search(tmp_path):
+    """End to end with the real planner, in a subprocess (OMPL seeds once per process)."""
+    out = tmp_path / "baton.csv"
+    argv = ["plan", "problems/baton.yaml", "--out", str(out), "--time-limit", "0.5", "--quiet"]
+    result = subprocess.run(
+        [sys.executable, "cli.py", *argv],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
+    assert result.returncode in (0, 2), result.stderr
+    assert "closure residual" in result.stdout
+    if result.returncode == 0:
+        assert read_csv(out).status is PlanStatus.PLANNED
+    else:
+        assert not out.exists()
+
+
+# ---------------------------------------------------------------- plot
+
+
+def test_plot_a_written_plan(baton_plan, tmp_path, capsys):
+    csv = tmp_path / "baton.csv"
+    write_csv(baton_plan, csv)
+    assert cli.main(["plot", str(csv), "--task", str(BATON)]) == 0
+    assert (tmp_path / "baton.png").read_bytes().startswith(b"\x89PNG")
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_plot_bad_inputs(baton_plan, tmp_path, capsys):
+    assert cli.main(["plot", str(tmp_path / "absent.csv")]) == 1
+    not_a_plan = tmp_path / "x.csv"
+    not_a_plan.write_text("a,b\n1,2\n")
+    assert cli.main(["plot", str(not_a_plan)]) == 1
+    csv = tmp_path / "baton.csv"
+    write_csv(baton_plan, csv)
+    assert cli.main(["plot", str(csv), "--task", str(PLANAR)]) == 1
+    err = capsys.readouterr().err
+    assert "no such plan file" in err
+    assert "not a hyperjump plan CSV" in err
+    assert "do not match" in err

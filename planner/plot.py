@@ -1,0 +1,349 @@
+"""Figures of a ``Plan`` (matplotlib, Agg backend, imported only inside the functions).
+
+One PNG: a Figure 9-style strip of the object and the fingertips in the plane of the motion
+at the start of every segment (and at the end), drawn to scale; per finger its joint values
+and its contact coordinates against time; the smallest generalized-joint-limit margin
+against time. Jumps are shaded everywhere.
+
+The plane of the motion is perpendicular to the goal's rotation axis when the goal is a
+rotation (for the baton palm y = 0, seen with y out of the page as in Fig. 9), otherwise the
+plane in which the object and fingertip positions vary most. Sizes come from the task's
+surfaces: a cylinder is drawn as its silhouette (a rectangle h × 2r when its axis lies in the
+plane, a circle of radius r when across), a sphere as a circle; fingertips likewise, a flat
+pad as a segment; other surfaces as points. Without the task only the object frame is drawn.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import string
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planner.plan import Plan, SegmentKind
+from planner.trajectory import atomic_write
+
+#: Colours of the fingers (cycled).
+_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+#: Below this margin the margin plot is linear (symlog), in the margins' units.
+_MARGIN_LINTHRESH = 1e-9
+_JUMP_SHADE = {"color": "0.85", "alpha": 0.6, "lw": 0}
+
+
+def plot_plan(plan: Plan, problem: Any | None, path: str | Path) -> None:
+    """Draw ``plan`` (with the task ``problem`` for shapes and units, or None) into a PNG at
+    ``path``, atomically (an existing file stays as it was on any error)."""
+    data = render_png(plan, problem)
+    atomic_write(path, lambda stream: stream.write(data), binary=True)
+
+
+def render_png(plan: Plan, problem: Any | None = None, dpi: int = 110) -> bytes:
+    """The figure of ``plan`` as PNG bytes (see the module docstring)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    if not plan.segments:
+        raise ValueError("plan: no segments to plot")
+    m = len(plan.finger_names)
+    figure = Figure(figsize=(13, 2.9 + 2.1 * m + 2.2), layout="constrained")
+    grid = figure.add_gridspec(m + 2, 1, height_ratios=[1.5] + [1.0] * m + [1.0])
+    _strip(figure, grid[0], plan, problem)
+    t_all = np.concatenate([s.t for s in plan.segments])
+    span = (float(t_all[0]), float(t_all[-1]))
+    first = None
+    for i, name in enumerate(plan.finger_names):
+        cells = grid[1 + i].subgridspec(1, 2, wspace=0.08)
+        left = figure.add_subplot(cells[0], sharex=first)
+        first = first or left
+        right = figure.add_subplot(cells[1], sharex=first)
+        _finger_panels(left, right, plan, problem, i, name)
+        for ax in (left, right):
+            ax.set_xlim(*span)
+    margin_ax = figure.add_subplot(grid[m + 1], sharex=first)
+    _margins(margin_ax, plan)
+    margin_ax.set_xlim(*span)
+    margin_ax.set_xlabel("t (s)")
+    title = f"{plan.status.value}: {len(plan.segments)} segments, {plan.n_jumps} jumps"
+    if plan.object_angle:
+        title += f", object turned {math.degrees(plan.object_angle):.1f}°"
+    figure.suptitle(title, fontsize=11)
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=dpi)
+    return buffer.getvalue()
+
+
+# ---------------------------------------------------------------- time series
+
+
+def _shade_jumps(ax, plan: Plan) -> None:
+    for s in plan.segments:
+        if s.kind is SegmentKind.JUMP:
+            ax.axvspan(s.t[0], s.t[-1], **_JUMP_SHADE)
+
+
+def _series(plan: Plan, index: slice | int, field: str = "q") -> tuple[np.ndarray, np.ndarray]:
+    """Time and values of a column block, with a break (NaN) between segments."""
+    ts, vs = [], []
+    for s in plan.segments:
+        values = getattr(s, field)[:, index]
+        ts.append(np.r_[s.t, np.nan])
+        vs.append(
+            np.vstack([values.reshape(len(s.t), -1), np.full((1, values.size // len(s.t)), np.nan)])
+        )
+    return np.concatenate(ts), np.vstack(vs)
+
+
+def _layout(plan: Plan) -> tuple[list[slice], list[slice]]:
+    theta, phi, start = [], [], 0
+    for names in plan.joint_names:
+        theta.append(slice(start, start + len(names)))
+        phi.append(slice(start + len(names), start + len(names) + 5))
+        start += len(names) + 5
+    return theta, phi
+
+
+def _joint_unit(problem: Any | None, i: int) -> str:
+    if problem is None:
+        return "m or rad"
+    kinds = {j.kind.value for j in problem.system.fingers[i].chain.joints}
+    return {frozenset({"prismatic"}): "m", frozenset({"revolute"}): "rad"}.get(
+        frozenset(kinds), "m, rad"
+    )
+
+
+def _finger_panels(left, right, plan: Plan, problem: Any | None, i: int, name: str) -> None:
+    theta, phi = _layout(plan)
+    colour = _COLOURS[i % len(_COLOURS)]
+    t, values = _series(plan, theta[i])
+    styles = ("-", "--", ":", "-.")
+    for j, joint in enumerate(plan.joint_names[i]):
+        left.plot(t, values[:, j], styles[j % 4], color=colour, label=joint, lw=1.4)
+    left.set_ylabel(f"{name}: θ ({_joint_unit(problem, i)})")
+    left.legend(loc="upper left", fontsize=7, ncol=len(plan.joint_names[i]), frameon=False)
+    t, values = _series(plan, phi[i])
+    labels = ("u_o1", "u_o2", "u_f1", "u_f2")
+    shades = ("k", "0.5", colour, colour)
+    for k in range(4):
+        right.plot(t, values[:, k], ("-", "-", "-", "--")[k], color=shades[k], label=labels[k])
+    right.set_ylabel("u (surface units)")
+    twin = right.twinx()
+    twin.plot(t, values[:, 4], ":", color="tab:gray", label="ψ (rad)")
+    twin.set_ylabel("ψ (rad)", color="tab:gray")
+    twin.tick_params(axis="y", colors="tab:gray")
+    handles = right.get_legend_handles_labels()[0] + twin.get_legend_handles_labels()[0]
+    right.legend(handles=handles, loc="upper left", fontsize=7, ncol=5, frameon=False)
+    for ax in (left, right, twin):
+        ax.margins(y=0.35)  # room for the legends above the curves
+    for ax in (left, right):
+        _shade_jumps(ax, plan)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=8)
+    for s in plan.segments:  # mark where this finger is free
+        if not s.in_contact[i]:
+            for ax in (left, right):
+                ax.axvspan(s.t[0], s.t[-1], color=colour, alpha=0.12, lw=0)
+                ax.text(
+                    (s.t[0] + s.t[-1]) / 2,
+                    0.04,
+                    "free",
+                    transform=ax.get_xaxis_transform(),
+                    ha="center",
+                    fontsize=7,
+                    color=colour,
+                )
+
+
+def _margins(ax, plan: Plan) -> None:
+    kinds: dict[str, list[tuple[float, float]]] = {}
+    for s in plan.segments:
+        for tk, value, where in zip(s.t, s.min_margin, s.min_margin_where, strict=True):
+            kinds.setdefault(where.split(":", 1)[0], []).append((tk, value))
+    for s in plan.segments:
+        ax.plot(s.t, s.min_margin, color="0.3", lw=1.0)
+    markers = "os^vDP"
+    for k, (kind, points) in enumerate(sorted(kinds.items())):
+        pts = np.array(points)
+        ax.plot(pts[:, 0], pts[:, 1], markers[k % 6], ms=3.5, label=kind, linestyle="none")
+    ax.axhline(0.0, color="tab:red", lw=0.8)
+    ax.set_yscale("symlog", linthresh=_MARGIN_LINTHRESH)
+    low, where = plan.min_margin()
+    ax.set_ylabel("smallest margin\n(its limit's unit)")
+    ax.set_title(f"smallest limit margin: {low:.3g} at {where}", fontsize=9, loc="left")
+    ax.legend(loc="upper right", fontsize=7, ncol=len(kinds), frameon=False)
+    _shade_jumps(ax, plan)
+    ax.grid(alpha=0.3)
+    ax.tick_params(labelsize=8)
+
+
+# ---------------------------------------------------------------- the strip (Fig. 9)
+
+
+def _plane(plan: Plan, problem: Any | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Origin and in-plane unit axes (e1 right, e2 up) of the drawing plane."""
+    origin = plan.segments[0].T_PO[0][:3, 3]
+    goal = getattr(problem, "goal", None)
+    axis = getattr(goal, "axis", None)
+    if axis is None:
+        points = [s.T_PO[:, :3, 3] for s in plan.segments]
+        if problem is not None:
+            for s in plan.segments:
+                points += [_tip_positions(problem, s.q)]
+        P = np.vstack(points)
+        P = P - P.mean(axis=0)
+        axis = np.linalg.svd(P, full_matrices=True)[2][-1] if len(P) > 2 else np.eye(3)[2]
+        axis = axis * np.sign(axis[np.argmax(np.abs(axis))])
+    n = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    palm = np.eye(3)
+    e1 = palm[np.argmin(np.abs(palm @ n))]
+    e1 = e1 - (e1 @ n) * n
+    e1 /= np.linalg.norm(e1)
+    return origin, e1, np.cross(n, e1)
+
+
+def _tip_positions(problem: Any, Q: np.ndarray) -> np.ndarray:
+    system = problem.system
+    return np.array(
+        [
+            np.asarray(f.chain.forward(q[system.theta_slice(i)]))[:3, 3]
+            for q in Q
+            for i, f in enumerate(system.fingers)
+        ]
+    )
+
+
+def _project(p: np.ndarray, frame) -> np.ndarray:
+    origin, e1, e2 = frame
+    d = np.asarray(p) - origin
+    return np.array([d @ e1, d @ e2])
+
+
+def _draw_surface(ax, surface: Any, T: np.ndarray, frame, colour, fill: bool, z: int) -> None:
+    """A surface at pose T (palm frame) in the drawing plane, to scale."""
+    from matplotlib.patches import Circle, Polygon
+
+    from models.surface import Cylinder, Plane, Sphere
+
+    centre = _project(T[:3, 3], frame)
+    style = {"facecolor": colour if fill else "none", "edgecolor": colour, "lw": 1.4, "zorder": z}
+    if fill:
+        style["alpha"] = 0.55
+    _, e1, e2 = frame
+    if isinstance(surface, Cylinder):
+        axis = T[:3, 2]
+        a = np.array([axis @ e1, axis @ e2])
+        if np.linalg.norm(a) < 0.5:
+            ax.add_patch(Circle(centre, surface.radius, **style))
+            return
+        a /= np.linalg.norm(a)
+        w = np.array([-a[1], a[0]])
+        half = surface.height / 2 * np.linalg.norm([axis @ e1, axis @ e2])
+        corners = [
+            centre + sa * half * a + sw * surface.radius * w
+            for sa, sw in ((1, 1), (-1, 1), (-1, -1), (1, -1))
+        ]
+        ax.add_patch(Polygon(corners, closed=True, **style))
+    elif isinstance(surface, Sphere):
+        ax.add_patch(Circle(centre, surface.radius, **style))
+    elif isinstance(surface, Plane):
+        (u0, u1), (v0, v1) = surface.u_range, surface.v_range
+        x, y = T[:3, 0], T[:3, 1]
+        px, py = np.array([x @ e1, x @ e2]), np.array([y @ e1, y @ e2])
+        direction, (lo, hi) = (
+            (px, (u0, u1)) if np.linalg.norm(px) >= np.linalg.norm(py) else (py, (v0, v1))
+        )
+        ends = np.array([centre + lo * direction, centre + hi * direction])
+        ax.plot(ends[:, 0], ends[:, 1], color=colour, lw=3, solid_capstyle="butt", zorder=z)
+    else:
+        ax.plot(*centre, "o", color=colour, ms=5, zorder=z)
+
+
+def _strip(figure, cell, plan: Plan, problem: Any | None) -> None:
+    frames = [(s.t[0], s.q[0], s.T_PO[0], s, "start") for s in plan.segments]
+    last = plan.segments[-1]
+    frames.append((last.t[-1], last.q[-1], last.T_PO[-1], last, "end"))
+    cells = cell.subgridspec(1, len(frames), wspace=0.05)
+    frame = _plane(plan, problem)
+    extent = _extent(plan, problem, frame)
+    letters = string.ascii_lowercase
+    for k, (t, q, T_PO, seg, _) in enumerate(frames):
+        ax = figure.add_subplot(cells[k])
+        ax.set_aspect("equal")
+        ax.set_xlim(extent[0], extent[1])
+        ax.set_ylim(extent[2], extent[3])
+        ax.set_xticks([])
+        ax.set_yticks([])
+        label = letters[k] if k < len(letters) else str(k)
+        kind = "jump" if seg.kind is SegmentKind.JUMP and k < len(plan.segments) else "velocity"
+        if k == len(plan.segments):
+            kind = "end"
+        if kind == "jump":
+            ax.set_facecolor("0.93")
+        ax.set_title(
+            f"({label}) t = {t:.2f} s\n{kind}"
+            + (f", {seg.released} free" if kind == "jump" else ""),
+            fontsize=8,
+        )
+        if problem is None:
+            o = _project(T_PO[:3, 3], frame)
+            ax.plot(*o, "ks", ms=4)
+            for col, c in ((0, "r"), (2, "b")):
+                d = _project(T_PO[:3, 3] + T_PO[:3, col] * 0.1 * (extent[1] - extent[0]), frame)
+                ax.plot([o[0], d[0]], [o[1], d[1]], color=c, lw=1.5)
+            continue
+        system = problem.system
+        _draw_surface(ax, system.object_surface, T_PO, frame, "0.55", True, 1)
+        free = [not on for on in seg.in_contact] if kind == "jump" else [False] * system.m
+        for i, finger in enumerate(system.fingers):
+            colour = _COLOURS[i % len(_COLOURS)]
+            T_PF = np.asarray(finger.chain.forward(q[system.theta_slice(i)]))
+            _draw_surface(ax, finger.tip, T_PF, frame, colour, not free[i], 2)
+            tip = _project(T_PF[:3, 3], frame)
+            ax.annotate(
+                finger.name, tip, fontsize=7, color=colour, ha="center", va="center", zorder=3
+            )
+            if not free[i]:
+                contact = _project(np.asarray(system.contact_frame(q, i))[:3, 3], frame)
+                ax.plot(*contact, "k.", ms=3, zorder=3)
+        if k == 0:
+            scale = _nice(0.25 * (extent[1] - extent[0]))
+            x0, y0 = (
+                extent[0] + 0.05 * (extent[1] - extent[0]),
+                extent[2] + 0.06 * (extent[3] - extent[2]),
+            )
+            ax.plot([x0, x0 + scale], [y0, y0], "k-", lw=2)
+            ax.text(
+                x0 + scale / 2,
+                y0,
+                f"{scale * 1000:g} mm" if scale < 1 else f"{scale:g}",
+                ha="center",
+                va="bottom",
+                fontsize=7,
+            )
+
+
+def _nice(x: float) -> float:
+    exponent = math.floor(math.log10(x))
+    for f in (5, 2, 1):
+        if f * 10**exponent <= x:
+            return f * 10**exponent
+    return 10**exponent
+
+
+def _extent(plan: Plan, problem: Any | None, frame) -> tuple[float, float, float, float]:
+    """A common square window for the strip (m), with room for the shapes."""
+    points = [s.T_PO[:, :3, 3] for s in plan.segments]
+    pad = 0.0
+    if problem is not None:
+        points += [_tip_positions(problem, s.q) for s in plan.segments]
+        surfaces = [problem.system.object_surface] + [f.tip for f in problem.system.fingers]
+        sizes = [max(getattr(x, "radius", 0.0), getattr(x, "height", 0.0) / 2) for x in surfaces]
+        pad = max(sizes)
+    P = np.array([_project(p, frame) for p in np.vstack(points)])
+    lo, hi = P.min(axis=0) - pad, P.max(axis=0) + pad
+    centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2 * 1.08, 1e-9)
+    return centre[0] - half, centre[0] + half, centre[1] - half, centre[1] + half

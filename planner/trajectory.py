@@ -1,0 +1,683 @@
+"""A ``Plan`` on disk: CSV (one row per time sample) and a JSON summary; building segments.
+
+CSV layout (one header row, comma-separated, SI units, every value finite, floats written
+``repr``-exact so that reading gives back the same doubles). Columns, in this order:
+
+* ``t`` (s), ``segment`` (0, 1, …), ``kind`` (``velocity`` / ``jump``);
+* per finger F (system order), its joints j = 0, 1, … (task order): first every
+  ``theta_F_j`` (m or rad), then every ``thetadot_F_j`` (m/s or rad/s);
+* per finger F: ``contact_F`` (1 touching, 0 free), ``uo1_F``, ``uo2_F``, ``uf1_F``,
+  ``uf2_F`` (the surfaces' coordinate units: m for cylinders and planes, rad for spheres),
+  ``psi_F`` (rad): φ_F = [u_o; u_f; ψ], the last contact values held while the finger is free;
+* the object pose in the palm: ``obj_x``, ``obj_y``, ``obj_z`` (m), ``obj_qw``, ``obj_qx``,
+  ``obj_qy``, ``obj_qz`` (unit quaternion, w first, sign fixed by ``quaternion_from_rotation``);
+* ``closure_residual`` (m or rad, eq. 35), ``rolling_residual`` (m/s or rad/s, eq. 45),
+  ``min_margin`` (the unit of its limit), ``min_margin_where`` (text, ``kind:where``).
+
+Segments are the runs of equal ``segment``; a segment's first and last instants are rows, so
+the instant between two segments appears twice. ``read_csv`` gives back every array bit for
+bit except the rotation block of ``T_PO``, which passes through the quaternion (a few ulp;
+writing what was read gives the same file but for the last digit of a quaternion). What the
+CSV does not hold (status, reason, seed, planning time, object angle, events, joint names)
+comes from the JSON summary (``summary``) when it is passed to ``read_csv``, else it is
+defaulted there.
+
+Writing is atomic (``atomic_write``): a temporary file in the target's directory, renamed
+over the target only when complete; on any error the temporary file is removed and an
+existing target stays as it was.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from models import se3
+from models.contact_types import constraint_rows
+from models.limits import LimitReport
+from models.system import GraspedSystem
+from planner.plan import Plan, PlanStatus, Segment, SegmentKind
+
+#: A function q (n_q,) -> every generalized-joint-limit margin there.
+MarginFunction = Callable[[np.ndarray], LimitReport]
+
+_PHI_NAMES = ("uo1", "uo2", "uf1", "uf2", "psi")
+_OBJECT_NAMES = ("obj_x", "obj_y", "obj_z", "obj_qw", "obj_qx", "obj_qy", "obj_qz")
+_TAIL_NAMES = ("closure_residual", "rolling_residual", "min_margin", "min_margin_where")
+
+
+# ---------------------------------------------------------------- rotations
+
+
+def quaternion_from_rotation(R: np.ndarray) -> np.ndarray:
+    """The unit quaternion (w, x, y, z) of a rotation matrix (3, 3): the inverse of
+    ``models.se3.quaternion_rotation``.
+
+    Shepperd's method (the largest of w², x², y², z² is taken first, so no division by a
+    small number). The sign is fixed: w > 0, or for a half turn (w = 0) the first non-zero
+    of x, y, z positive. Shape (4,).
+    """
+    R = np.asarray(R, dtype=float)
+    if R.shape != (3, 3):
+        raise ValueError(f"R: expected shape (3, 3), got {R.shape}")
+    trace = R[0, 0] + R[1, 1] + R[2, 2]
+    k = int(np.argmax([trace, R[0, 0], R[1, 1], R[2, 2]]))
+    if k == 0:
+        s = 2.0 * math.sqrt(max(1.0 + trace, 0.0))
+        q = [s / 4, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    elif k == 1:
+        s = 2.0 * math.sqrt(max(1.0 + R[0, 0] - R[1, 1] - R[2, 2], 0.0))
+        q = [(R[2, 1] - R[1, 2]) / s, s / 4, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
+    elif k == 2:
+        s = 2.0 * math.sqrt(max(1.0 - R[0, 0] + R[1, 1] - R[2, 2], 0.0))
+        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, s / 4, (R[1, 2] + R[2, 1]) / s]
+    else:
+        s = 2.0 * math.sqrt(max(1.0 - R[0, 0] - R[1, 1] + R[2, 2], 0.0))
+        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4]
+    q = np.array(q)
+    q /= np.linalg.norm(q)
+    first = next((x for x in q if x != 0.0), 1.0)
+    return -q if first < 0 else q
+
+
+def _pose_from_row(position: Sequence[float], quaternion: Sequence[float]) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = se3.quaternion_rotation(np.asarray(quaternion, dtype=float))
+    T[:3, 3] = position
+    return T
+
+
+def rotation_angle(R: np.ndarray) -> float:
+    """The angle (rad, in [0, π]) of a rotation matrix (3, 3)."""
+    R = np.asarray(R, dtype=float)
+    cos = (np.trace(R) - 1.0) / 2.0
+    sin = np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2.0
+    return float(math.atan2(sin, cos))
+
+
+# ---------------------------------------------------------------- building segments
+
+
+def closure_residual(system: GraspedSystem, q: np.ndarray, in_contact: Sequence[bool]) -> float:
+    """Largest entry of the closure residual (eq. 35, m or rad) of the fingers in contact."""
+    fingers = [i for i, on in enumerate(in_contact) if on]
+    if len(fingers) < 2:
+        return 0.0
+    if len(fingers) == system.m:
+        r = system.closure_compiled(np.asarray(q, dtype=float))[0]
+    else:
+        sub = system.subsystem(fingers)
+        r = np.asarray(sub.closure_residual(system.restrict(q, fingers)))
+    return float(np.abs(r).max(initial=0.0))
+
+
+def rolling_residual(
+    system: GraspedSystem, q: np.ndarray, q_dot: np.ndarray, in_contact: Sequence[bool]
+) -> float:
+    """Largest |Q~_i J~_i(φ_i) φ̇_i| over the contacts in touch (m/s or rad/s): how far the
+    contact velocities are from the physical constraints of eq. 45 with the system's contact
+    types (``GraspedSystem.physical_residual``, rows without v_z)."""
+    (r,) = system.physical_compiled(np.asarray(q, dtype=float), np.asarray(q_dot, dtype=float))
+    sizes = [constraint_rows(c, maintain_contact=False).shape[0] for c in system.contact_types]
+    ends = np.cumsum(sizes)
+    values = [
+        float(np.abs(r[end - size : end]).max(initial=0.0))
+        for end, size, on in zip(ends, sizes, in_contact, strict=True)
+        if on
+    ]
+    return max(values, default=0.0)
+
+
+def _margins(margins: MarginFunction, Q: np.ndarray) -> tuple[np.ndarray, tuple[str, ...]]:
+    values, where = [], []
+    for q in Q:
+        tightest = margins(q).tightest
+        values.append(tightest.value)
+        where.append(f"{tightest.kind}:{tightest.where}")
+    return np.array(values, dtype=float), tuple(where)
+
+
+def velocity_segment(
+    system: GraspedSystem,
+    trajectory: Any,
+    in_contact: Sequence[bool],
+    t0: float,
+    margins: MarginFunction,
+    event: str | None = None,
+) -> Segment:
+    """A velocity ``Segment`` from a ``planner.velocity.Trajectory`` of the whole system.
+
+    Parameters
+    ----------
+    system
+        The grasped system whose layout ``trajectory.q`` has (with the velocity phase's
+        contact types: they decide the rows of eq. 45).
+    trajectory
+        ``t`` (N,), ``q`` (N, n_q), ``q_dot`` (N, n_q), ``theta_dot`` (N, Σ n_i),
+        ``T_PO`` (N, 4, 4), ``event`` (as ``integrate`` returns them).
+    in_contact : (m,)
+        Which fingers touch the object during the segment.
+    t0
+        Absolute time (s) of the trajectory's first sample (its ``t`` starts at 0).
+    margins
+        q -> ``LimitReport`` (e.g. ``problem_margins(problem)``): the smallest margin per sample.
+    event
+        What ended the segment; default ``trajectory.event`` (or "").
+
+    The residuals are computed again from the models, not copied from the trajectory:
+    closure (eq. 35) of the fingers in contact, and eq. 45's physical constraints.
+    """
+    in_contact = np.asarray(in_contact, dtype=bool)
+    if in_contact.shape != (system.m,):
+        raise ValueError(f"in_contact: expected shape ({system.m},), got {in_contact.shape}")
+    Q = np.asarray(trajectory.q, dtype=float)
+    Q_dot = np.asarray(trajectory.q_dot, dtype=float)
+    closure = np.array([closure_residual(system, q, in_contact) for q in Q])
+    rolling = np.array(
+        [rolling_residual(system, q, qd, in_contact) for q, qd in zip(Q, Q_dot, strict=True)]
+    )
+    low, where = _margins(margins, Q)
+    return Segment(
+        kind=SegmentKind.VELOCITY,
+        t=float(t0) + np.asarray(trajectory.t, dtype=float),
+        q=Q,
+        theta_dot=np.asarray(trajectory.theta_dot, dtype=float),
+        T_PO=np.asarray(trajectory.T_PO, dtype=float),
+        in_contact=in_contact,
+        closure_residual=closure,
+        rolling_residual=rolling,
+        min_margin=low,
+        min_margin_where=where,
+        released=None,
+        event=(trajectory.event or "") if event is None else event,
+    )
+
+
+def jump_segment(
+    system: GraspedSystem,
+    t: np.ndarray,
+    q: np.ndarray,
+    released: int,
+    margins: MarginFunction,
+    theta_dot: np.ndarray | None = None,
+) -> Segment:
+    """A hyperspace-jump ``Segment`` from a sampled transit of the released finger.
+
+    Parameters
+    ----------
+    t : (k,)
+        Absolute times (s), increasing.
+    q : (k, n_q)
+        Configurations of the whole system: the held fingers and the object still, the
+        released finger's θ along its transit and its φ the last contact values.
+    released
+        Index of the finger that lets go.
+    margins
+        q -> ``LimitReport`` of the holding mode.
+    theta_dot : (k, Σ n_i), optional
+        Joint rates; default ``numpy.gradient`` of θ over t (second order inside).
+
+    The object pose is read through a holding finger; the residuals are those of the
+    holding fingers (closure, and eq. 45 with their φ̇ = 0 from the samples' differences).
+    """
+    t = np.asarray(t, dtype=float)
+    Q = np.asarray(q, dtype=float)
+    if Q.shape != (t.size, system.n_q):
+        raise ValueError(f"q: expected shape ({t.size}, {system.n_q}), got {Q.shape}")
+    if t.size < 2:
+        raise ValueError("t: expected at least 2 samples")
+    in_contact = np.ones(system.m, dtype=bool)
+    in_contact[released] = False
+    theta_index = np.concatenate(
+        [np.arange(system.n_q)[system.theta_slice(i)] for i in range(system.m)]
+    )
+    if theta_dot is None:
+        theta_dot = np.gradient(Q[:, theta_index], t, axis=0)
+    Q_dot = np.gradient(Q, t, axis=0)
+    holder = int(np.flatnonzero(in_contact)[0])
+    T_PO = np.array([np.asarray(system.extended_transform(qk, holder)) for qk in Q])
+    low, where = _margins(margins, Q)
+    return Segment(
+        kind=SegmentKind.JUMP,
+        t=t,
+        q=Q,
+        theta_dot=np.asarray(theta_dot, dtype=float),
+        T_PO=T_PO,
+        in_contact=in_contact,
+        closure_residual=np.array([closure_residual(system, qk, in_contact) for qk in Q]),
+        rolling_residual=np.array(
+            [rolling_residual(system, a, b, in_contact) for a, b in zip(Q, Q_dot, strict=True)]
+        ),
+        min_margin=low,
+        min_margin_where=where,
+        released=system.fingers[released].name,
+        event="",
+    )
+
+
+def problem_margins(problem: Any, fingers: Sequence[int] | None = None) -> MarginFunction:
+    """q (n_q, whole system) -> every generalized joint limit of ``problem`` there.
+
+    With ``fingers`` (a jump's holding set) the contact limits and form closure are those of
+    the holding subsystem with the problem's holding contact types; the joint limits of every
+    finger count. The collision scene (solidity) is posed at q each call.
+    """
+    from models.limits import LimitEvaluator, Margin, joint_margins
+    from problems.problem import OBJECT_BODY
+
+    system = problem.system
+    chosen = list(range(system.m)) if fingers is None else list(fingers)
+    if len(chosen) == system.m:
+        sub, types = system, None
+    else:
+        types = [problem.holding_contact_types[i] for i in chosen]
+        sub = system.subsystem(chosen, types)
+    evaluator = LimitEvaluator(
+        sub,
+        problem.mu,
+        problem.torsional_mu,
+        problem.characteristic_length,
+        dict(problem.fingertip_patches),
+        problem.object_patch,
+    )
+    scene = problem.collision_scene()
+    free = [system.fingers[i].chain for i in range(system.m) if i not in chosen]
+    free_joints = {j.name for chain in free for j in chain.joints}
+
+    present = set(scene.bodies)
+
+    def margins(q: np.ndarray) -> LimitReport:
+        q = np.asarray(q, dtype=float)
+        poses = problem.body_poses(q)
+        if OBJECT_BODY in poses and chosen[0] != 0:
+            # body_poses reads the object through finger 1, which may be the one in transit
+            poses[OBJECT_BODY] = np.asarray(system.extended_transform(q, chosen[0]))
+        scene.set_poses({k: T for k, T in poses.items() if k in present})
+        report = evaluator(q if sub is system else system.restrict(q, chosen), scene)
+        extra: list[Margin] = [m for m in joint_margins(system, q) if m.where in free_joints]
+        return LimitReport(report.margins + tuple(extra))
+
+    return margins
+
+
+# ---------------------------------------------------------------- atomic writing
+
+
+def atomic_write(path: str | Path, write: Callable[[IO[Any]], None], binary: bool = False) -> None:
+    """Write a file through ``write(stream)`` atomically.
+
+    The data go to a temporary file in the target's directory, which is flushed, synced and
+    renamed over ``path`` (``os.replace``) only when ``write`` returned. On any error
+    (including KeyboardInterrupt) the temporary file is removed and an existing ``path``
+    stays byte for byte as it was; the error propagates.
+    """
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else _TEXT)) as stream:
+            write(stream)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.chmod(tmp, path.stat().st_mode & 0o777 if path.exists() else _default_mode())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+_TEXT = {"encoding": "utf-8", "newline": ""}
+
+
+def _default_mode() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+# ---------------------------------------------------------------- CSV
+
+
+def csv_header(finger_names: Sequence[str], joint_counts: Sequence[int]) -> list[str]:
+    """The CSV's column names for fingers with the given numbers of joints (see the module)."""
+    names = ["t", "segment", "kind"]
+    for finger, n in zip(finger_names, joint_counts, strict=True):
+        names += [f"theta_{finger}_{j}" for j in range(n)]
+        names += [f"thetadot_{finger}_{j}" for j in range(n)]
+    for finger in finger_names:
+        names += [f"contact_{finger}"] + [f"{p}_{finger}" for p in _PHI_NAMES]
+    return names + list(_OBJECT_NAMES) + list(_TAIL_NAMES)
+
+
+def _layout(plan: Plan) -> tuple[list[slice], list[slice], int]:
+    """θ and φ slices per finger in q, and n_q, from the plan's joint names."""
+    theta, phi, start = [], [], 0
+    for names in plan.joint_names:
+        theta.append(slice(start, start + len(names)))
+        phi.append(slice(start + len(names), start + len(names) + 5))
+        start += len(names) + 5
+    return theta, phi, start
+
+
+def _check_plan(plan: Plan) -> None:
+    """Shapes and finiteness of every segment; ValueError naming what is wrong."""
+    m = len(plan.finger_names)
+    if len(plan.joint_names) != m:
+        raise ValueError(f"plan: {m} finger names but {len(plan.joint_names)} joint-name groups")
+    _, _, n_q = _layout(plan)
+    n_theta = sum(len(n) for n in plan.joint_names)
+    for s, seg in enumerate(plan.segments):
+        k = np.asarray(seg.t).shape[0] if np.ndim(seg.t) == 1 else -1
+        expected = {
+            "t": (k,),
+            "q": (k, n_q),
+            "theta_dot": (k, n_theta),
+            "T_PO": (k, 4, 4),
+            "in_contact": (m,),
+            "closure_residual": (k,),
+            "rolling_residual": (k,),
+            "min_margin": (k,),
+        }
+        for name, shape in expected.items():
+            value = np.asarray(getattr(seg, name))
+            if value.shape != shape or k < 1:
+                raise ValueError(f"segment {s}: {name}: expected shape {shape}, got {value.shape}")
+            if name != "in_contact" and not np.all(np.isfinite(value)):
+                bad = tuple(int(x) for x in np.argwhere(~np.isfinite(value))[0])
+                raise ValueError(
+                    f"segment {s}: {name}{list(bad)} = {value[bad]}: refusing to write "
+                    "a value that is not finite"
+                )
+        if len(seg.min_margin_where) != k:
+            raise ValueError(
+                f"segment {s}: min_margin_where: expected {k} entries, "
+                f"got {len(seg.min_margin_where)}"
+            )
+
+
+def _rows(plan: Plan) -> Iterator[list[str]]:
+    theta, phi, _ = _layout(plan)
+    joints = np.cumsum([0] + [len(n) for n in plan.joint_names])
+    for s, seg in enumerate(plan.segments):
+        contact = ["1" if on else "0" for on in np.asarray(seg.in_contact, dtype=bool)]
+        for k in range(seg.t.shape[0]):
+            q, qd, T = seg.q[k], seg.theta_dot[k], seg.T_PO[k]
+            row = [repr(float(seg.t[k])), str(s), seg.kind.value]
+            for i in range(len(plan.finger_names)):
+                row += [repr(float(x)) for x in q[theta[i]]]
+                row += [repr(float(x)) for x in qd[joints[i] : joints[i + 1]]]
+            for i in range(len(plan.finger_names)):
+                row.append(contact[i])
+                row += [repr(float(x)) for x in q[phi[i]]]
+            row += [repr(float(x)) for x in T[:3, 3]]
+            row += [repr(float(x)) for x in quaternion_from_rotation(T[:3, :3])]
+            row += [
+                repr(float(seg.closure_residual[k])),
+                repr(float(seg.rolling_residual[k])),
+                repr(float(seg.min_margin[k])),
+                str(seg.min_margin_where[k]),
+            ]
+            yield row
+
+
+def write_csv(plan: Plan, path: str | Path) -> None:
+    """Write ``plan`` as CSV (columns in the module docstring), atomically.
+
+    Raises
+    ------
+    ValueError
+        A segment with a wrong shape or a value that is not finite (NaN, inf): nothing is
+        written and an existing file stays as it was.
+    """
+    text = csv_text(plan)
+    atomic_write(path, lambda stream: stream.write(text))
+
+
+def csv_text(plan: Plan) -> str:
+    """The CSV of ``plan`` as text (what ``write_csv`` writes); ValueError as there."""
+    _check_plan(plan)
+    out = io.StringIO(newline="")
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(csv_header(plan.finger_names, [len(n) for n in plan.joint_names]))
+    writer.writerows(_rows(plan))
+    return out.getvalue()
+
+
+def _parse_header(header: Sequence[str], path: str) -> tuple[list[str], list[int]]:
+    fingers = [name[len("contact_") :] for name in header if name.startswith("contact_")]
+    counts = [
+        sum(1 for name in header if name.startswith(f"theta_{f}_") and name[len(f) + 7 :].isdigit())
+        for f in fingers
+    ]
+    expected = csv_header(fingers, counts)
+    if list(header) != expected:
+        raise ValueError(
+            f"{path}: not a hyperjump plan CSV: expected the columns {', '.join(expected)}; "
+            f"got {', '.join(header)}"
+        )
+    return fingers, counts
+
+
+def read_csv(
+    path: str | Path,
+    summary: Mapping[str, Any] | None = None,
+    joint_names: Sequence[Sequence[str]] | None = None,
+) -> Plan:
+    """Read a plan written by ``write_csv``.
+
+    Parameters
+    ----------
+    path
+        The CSV file.
+    summary
+        The JSON summary of the same plan (``summary``), for what the CSV does not hold:
+        ``outcome``, ``reason``, ``seed``, ``planning_time_s``, ``object_angle_rad``,
+        ``events`` (per segment), ``joint_names``. Without it: status planned, reason "",
+        seed 0, planning time 0, object angle 0, events "".
+    joint_names
+        Per finger its joints' names; default the summary's, else ``<finger>_<j>``.
+
+    Each segment's ``in_contact`` comes from its ``contact_F`` columns (which must not change
+    within a segment) and a jump's ``released`` is its finger with contact 0.
+
+    Raises
+    ------
+    ValueError
+        The file is not a plan CSV (columns, numbers, segment numbering), naming the line.
+    """
+    file = str(path)
+    with open(path, encoding="utf-8", newline="") as stream:
+        reader = csv.reader(stream)
+        try:
+            header = next(reader)
+        except StopIteration:
+            raise ValueError(f"{file}: empty file, expected a header row") from None
+        fingers, counts = _parse_header(header, file)
+        rows = list(reader)
+    summary = dict(summary or {})
+    if joint_names is None:
+        joint_names = summary.get("joint_names") or [
+            [f"{f}_{j}" for j in range(n)] for f, n in zip(fingers, counts, strict=True)
+        ]
+    joint_names = tuple(tuple(names) for names in joint_names)
+    if [len(n) for n in joint_names] != counts:
+        raise ValueError(f"{file}: joint names {joint_names} do not match the columns")
+    m = len(fingers)
+    n_theta = sum(counts)
+    n_q = n_theta + 5 * m
+    width = len(header)
+    groups: list[list[list[str]]] = []
+    for line, row in enumerate(rows, start=2):
+        if len(row) != width:
+            raise ValueError(f"{file}:{line}: expected {width} values, got {len(row)}")
+        try:
+            number = int(row[1])
+        except ValueError:
+            raise ValueError(f"{file}:{line}: segment = {row[1]!r}: expected an integer") from None
+        if number == len(groups):
+            groups.append([])
+        elif number != len(groups) - 1:
+            raise ValueError(
+                f"{file}:{line}: segment = {number}: expected {len(groups) - 1} or {len(groups)}"
+            )
+        groups[-1].append(row)
+    events = list(summary.get("events") or [""] * len(groups))
+    if len(events) != len(groups):
+        raise ValueError(f"{file}: {len(groups)} segments but {len(events)} events in the summary")
+    segments = [
+        _segment(group, fingers, counts, n_q, events[s], file) for s, group in enumerate(groups)
+    ]
+    outcome = summary.get("outcome", PlanStatus.PLANNED.value)
+    return Plan(
+        status=PlanStatus(outcome),
+        reason=str(summary.get("reason", "")),
+        finger_names=tuple(fingers),
+        joint_names=joint_names,
+        segments=tuple(segments),
+        seed=int(summary.get("seed", 0)),
+        planning_time_s=float(summary.get("planning_time_s", 0.0)),
+        object_angle=float(summary.get("object_angle_rad", 0.0)),
+    )
+
+
+def _segment(
+    rows: list[list[str]], fingers: list[str], counts: list[int], n_q: int, event: str, file: str
+) -> Segment:
+    m = len(fingers)
+    kind_text = rows[0][2]
+    try:
+        kind = SegmentKind(kind_text)
+    except ValueError:
+        raise ValueError(f"{file}: kind = {kind_text!r}: expected velocity or jump") from None
+    n_theta = sum(counts)
+    k = len(rows)
+    numbers = np.empty((k, len(rows[0]) - 3))
+    for r, row in enumerate(rows):
+        if row[2] != kind_text:
+            raise ValueError(f"{file}: segment {row[1]} mixes kinds {kind_text!r}, {row[2]!r}")
+        try:
+            numbers[r, 0] = float(row[0])
+            numbers[r, 1:] = [float(x) for x in row[3:-1]]
+        except ValueError as error:
+            raise ValueError(f"{file}: segment {row[1]}, row {r}: {error}") from None
+    if not np.all(np.isfinite(numbers)):
+        raise ValueError(f"{file}: segment {rows[0][1]}: a value that is not finite")
+    t = numbers[:, 0]
+    col = 1
+    q = np.empty((k, n_q))
+    theta_dot = np.empty((k, n_theta))
+    start, joint = 0, 0
+    for n in counts:
+        q[:, start : start + n] = numbers[:, col : col + n]
+        theta_dot[:, joint : joint + n] = numbers[:, col + n : col + 2 * n]
+        col += 2 * n
+        start += n + 5
+        joint += n
+    contact = np.empty((k, m))
+    start = 0
+    for i, n in enumerate(counts):
+        start += n
+        contact[:, i] = numbers[:, col]
+        q[:, start : start + 5] = numbers[:, col + 1 : col + 6]
+        col += 6
+        start += 5
+    if not np.all((contact == 0) | (contact == 1)) or np.any(contact != contact[0]):
+        raise ValueError(
+            f"{file}: segment {rows[0][1]}: contact_F must be 0 or 1 and constant in a segment"
+        )
+    in_contact = contact[0].astype(bool)
+    T_PO = np.array([_pose_from_row(x[col : col + 3], x[col + 3 : col + 7]) for x in numbers])
+    col += 7
+    free = [fingers[i] for i in range(m) if not in_contact[i]]
+    return Segment(
+        kind=kind,
+        t=t,
+        q=q,
+        theta_dot=theta_dot,
+        T_PO=T_PO,
+        in_contact=in_contact,
+        closure_residual=numbers[:, col].copy(),
+        rolling_residual=numbers[:, col + 1].copy(),
+        min_margin=numbers[:, col + 2].copy(),
+        min_margin_where=tuple(row[-1] for row in rows),
+        released=free[0] if kind is SegmentKind.JUMP and free else None,
+        event=str(event),
+    )
+
+
+# ---------------------------------------------------------------- JSON summary
+
+
+def _finite_or_none(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def summary(plan: Plan) -> dict[str, Any]:
+    """What a run achieved, for the JSON file and the CLI's report.
+
+    Keys: ``outcome`` (planned / infeasible), ``reason``, ``segments``, ``velocity_segments``,
+    ``jumps``, ``samples``, ``duration_s``, ``planning_time_s``, ``max_closure_residual``
+    (m or rad), ``max_rolling_residual`` (m/s or rad/s), ``min_margin`` and
+    ``min_margin_where`` (None for an empty plan), ``seed``, ``object_angle_rad`` (about the
+    goal axis), ``object_rotation_rad`` and ``object_translation_m`` (start to end),
+    ``finger_names``, ``joint_names``, ``events`` and ``released`` (per segment).
+    """
+    low, where = plan.min_margin()
+    rotation = translation = 0.0
+    if plan.segments:
+        T0, T1 = plan.segments[0].T_PO[0], plan.segments[-1].T_PO[-1]
+        rotation = rotation_angle(T1[:3, :3] @ T0[:3, :3].T)
+        translation = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]))
+    return {
+        "outcome": plan.status.value,
+        "reason": plan.reason,
+        "segments": len(plan.segments),
+        "velocity_segments": plan.n_velocity_segments,
+        "jumps": plan.n_jumps,
+        "samples": int(sum(s.t.shape[0] for s in plan.segments)),
+        "duration_s": float(plan.segments[-1].t[-1] - plan.segments[0].t[0])
+        if plan.segments
+        else 0.0,
+        "planning_time_s": float(plan.planning_time_s),
+        "max_closure_residual": float(plan.max_closure_residual),
+        "max_rolling_residual": float(plan.max_rolling_residual),
+        "min_margin": _finite_or_none(low),
+        "min_margin_where": where or None,
+        "seed": int(plan.seed),
+        "object_angle_rad": float(plan.object_angle),
+        "object_rotation_rad": rotation,
+        "object_translation_m": translation,
+        "finger_names": list(plan.finger_names),
+        "joint_names": [list(n) for n in plan.joint_names],
+        "events": [s.event for s in plan.segments],
+        "released": [s.released for s in plan.segments],
+    }
+
+
+def write_json(data: Mapping[str, Any], path: str | Path) -> None:
+    """Write a summary (``summary``) as JSON, atomically; NaN and infinities are refused
+    (ValueError, nothing written)."""
+    text = json_text(data)
+    atomic_write(path, lambda stream: stream.write(text))
+
+
+def json_text(data: Mapping[str, Any]) -> str:
+    """The JSON of a summary (what ``write_json`` writes); ValueError for NaN or infinities."""
+    return json.dumps(data, indent=2, allow_nan=False) + "\n"
+
+
+def read_json(path: str | Path) -> dict[str, Any]:
+    """Read a JSON summary."""
+    with open(path, encoding="utf-8") as stream:
+        return json.load(stream)

@@ -1,0 +1,275 @@
+"""planner/trajectory.py: the CSV and JSON of a Plan (round trip, atomic writes, no NaN), the
+quaternion of a rotation, segments built from the models; planner/plot.py renders it."""
+
+import dataclasses
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from models import se3
+from planner import trajectory
+from planner.plan import Plan, PlanStatus, SegmentKind
+from planner.trajectory import (
+    csv_header,
+    quaternion_from_rotation,
+    read_csv,
+    read_json,
+    rolling_residual,
+    summary,
+    write_csv,
+    write_json,
+)
+
+#: The rotation block of T_PO passes through the quaternion: a few ulp (dimensionless).
+ROTATION_ROUND_TRIP_TOL = 4e-16
+
+
+# ---------------------------------------------------------------- quaternions
+
+
+def test_quaternion_round_trip_with_se3():
+    rng = np.random.default_rng(20260)
+    for _ in range(200):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        q = q if q[0] > 0 else -q
+        R = se3.quaternion_rotation(q)
+        back = quaternion_from_rotation(R)
+        np.testing.assert_allclose(back, q, atol=1e-15)
+        np.testing.assert_allclose(se3.quaternion_rotation(back), R, atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("axis", "expected"),
+    [([1, 0, 0], [0, 1, 0, 0]), ([0, -1, 0], [0, 0, 1, 0]), ([0, 0, -1], [0, 0, 0, 1])],
+)
+def test_quaternion_sign_of_a_half_turn(axis, expected):
+    """w = 0: the first non-zero of x, y, z is made positive (R = 2 n n^T - I exactly)."""
+    n = np.array(axis, dtype=float)
+    q = quaternion_from_rotation(2 * np.outer(n, n) - np.eye(3))
+    np.testing.assert_allclose(q, expected, atol=1e-16)
+
+
+def test_quaternion_of_the_identity_and_bad_shape():
+    np.testing.assert_array_equal(quaternion_from_rotation(np.eye(3)), [1, 0, 0, 0])
+    with pytest.raises(ValueError, match=r"expected shape \(3, 3\)"):
+        quaternion_from_rotation(np.eye(4))
+
+
+# ---------------------------------------------------------------- the plan's segments
+
+
+def test_plan_segments_continue_and_report_their_residuals(baton_plan):
+    kinds = [s.kind for s in baton_plan.segments]
+    assert kinds == [SegmentKind.VELOCITY, SegmentKind.JUMP] * 3
+    assert [s.released for s in baton_plan.segments if s.released] == ["f3", "f1", "f2"]
+    assert baton_plan.object_angle == pytest.approx(-math.pi, rel=1e-12)
+    for a, b in zip(baton_plan.segments, baton_plan.segments[1:], strict=False):
+        assert a.t[-1] == b.t[0]  # times continue
+    assert baton_plan.max_closure_residual < 1e-12
+    assert baton_plan.max_rolling_residual < 1e-12
+    low, _ = baton_plan.min_margin()
+    assert low > -1e-12
+
+
+def test_rolling_residual_sees_slip(baton_problem):
+    """q̇ of object-velocity control rolls (residual ~0); the same with one contact's φ̇
+    changed slips, and the residual is the slip speed."""
+    from planner.velocity import object_velocity_control, rotation_twist
+
+    system, q = baton_problem.system, baton_problem.q0
+    twist = rotation_twist(baton_problem.T_PO0, [0, 1, 0], -1.0)
+    q_dot = object_velocity_control(system, q, twist).q_dot
+    assert rolling_residual(system, q, q_dot, [True] * 3) < 1e-15
+    slipping = q_dot.copy()
+    slipping[system.phi_slice(1).start] += 0.003  # u_o1 of f2 moves 3 mm/s more
+    assert rolling_residual(system, q, slipping, [True] * 3) == pytest.approx(0.003, rel=1e-9)
+    assert rolling_residual(system, q, slipping, [True, False, True]) < 1e-15
+
+
+# ---------------------------------------------------------------- CSV
+
+
+def test_csv_header_order():
+    assert csv_header(["a", "b_c"], [2, 1]) == [
+        "t", "segment", "kind",
+        "theta_a_0", "theta_a_1", "thetadot_a_0", "thetadot_a_1",
+        "theta_b_c_0", "thetadot_b_c_0",
+        "contact_a", "uo1_a", "uo2_a", "uf1_a", "uf2_a", "psi_a",
+        "contact_b_c", "uo1_b_c", "uo2_b_c", "uf1_b_c", "uf2_b_c", "psi_b_c",
+        "obj_x", "obj_y", "obj_z", "obj_qw", "obj_qx", "obj_qy", "obj_qz",
+        "closure_residual", "rolling_residual", "min_margin", "min_margin_where",
+    ]  # fmt: skip
+
+
+def test_csv_round_trip_is_exact(baton_plan, tmp_path):
+    path, meta = tmp_path / "plan.csv", tmp_path / "plan.json"
+    write_csv(baton_plan, path)
+    write_json(summary(baton_plan), meta)
+    back = read_csv(path, summary=read_json(meta))
+    for field in ("status", "reason", "finger_names", "joint_names", "seed", "planning_time_s"):
+        assert getattr(back, field) == getattr(baton_plan, field), field
+    assert back.object_angle == baton_plan.object_angle
+    assert len(back.segments) == len(baton_plan.segments)
+    for a, b in zip(baton_plan.segments, back.segments, strict=True):
+        for f in dataclasses.fields(a):
+            x, y = getattr(a, f.name), getattr(b, f.name)
+            if f.name == "T_PO":
+                np.testing.assert_array_equal(x[:, :, 3], y[:, :, 3])
+                np.testing.assert_allclose(x[:, :3, :3], y[:, :3, :3], atol=ROTATION_ROUND_TRIP_TOL)
+            elif isinstance(x, np.ndarray):
+                assert x.dtype == y.dtype or f.name == "in_contact", f.name
+                np.testing.assert_array_equal(x, y, err_msg=f.name)
+            else:
+                assert x == y, f.name
+    again = tmp_path / "again.csv"
+    write_csv(back, again)
+    first, second = (p.read_text().splitlines() for p in (path, again))
+    header = first[0].split(",")
+    quaternion = [header.index(c) for c in ("obj_qw", "obj_qx", "obj_qy", "obj_qz")]
+    assert first[0] == second[0]
+    for a, b in zip(first[1:], second[1:], strict=True):
+        a, b = a.split(","), b.split(",")
+        assert [x for k, x in enumerate(a) if k not in quaternion] == [
+            x for k, x in enumerate(b) if k not in quaternion
+        ]
+        np.testing.assert_allclose(
+            [float(a[k]) for k in quaternion], [float(b[k]) for k in quaternion], atol=3e-16
+        )
+
+
+def test_csv_has_finite_si_values_and_contact_flags(baton_plan, tmp_path):
+    path = tmp_path / "plan.csv"
+    write_csv(baton_plan, path)
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    assert len(lines) == 1 + sum(s.t.size for s in baton_plan.segments)
+    rows = [line.split(",") for line in lines[1:]]
+    for row in rows:
+        for name, value in zip(header, row, strict=True):
+            if name not in ("kind", "min_margin_where"):
+                assert math.isfinite(float(value)), (name, value)
+    first_jump = [r for r in rows if r[1] == "1"]  # segment 1: the jump of f3
+    assert {r[2] for r in first_jump} == {"jump"}
+    assert {r[header.index("contact_f3")] for r in first_jump} == {"0"}
+    assert {r[header.index("contact_f1")] for r in first_jump} == {"1"}
+    assert float(rows[0][header.index("obj_qw")]) >= 0
+
+
+def test_read_without_summary_defaults_the_metadata(baton_plan, tmp_path):
+    path = tmp_path / "plan.csv"
+    write_csv(baton_plan, path)
+    back = read_csv(path)
+    assert back.status is PlanStatus.PLANNED
+    assert back.seed == 0
+    assert back.joint_names[0] == ("f1_0", "f1_1", "f1_2")
+    assert [s.released for s in back.segments] == [s.released for s in baton_plan.segments]
+    assert all(s.event == "" for s in back.segments)
+
+
+def test_read_rejects_a_file_that_is_not_a_plan(tmp_path):
+    path = tmp_path / "other.csv"
+    path.write_text("a,b\n1,2\n")
+    with pytest.raises(ValueError, match="not a hyperjump plan CSV"):
+        read_csv(path)
+
+
+def _with_nan(plan: Plan) -> Plan:
+    seg = plan.segments[2]
+    q = seg.q.copy()
+    q[3, 4] = np.nan
+    return dataclasses.replace(plan, segments=(*plan.segments[:2], dataclasses.replace(seg, q=q)))
+
+
+def test_nan_is_refused_and_nothing_is_written(baton_plan, tmp_path):
+    path = tmp_path / "plan.csv"
+    with pytest.raises(ValueError, match=r"segment 2: q\[3, 4\] = nan: refusing"):
+        write_csv(_with_nan(baton_plan), path)
+    assert os.listdir(tmp_path) == []
+    path.write_text("good\n")
+    with pytest.raises(ValueError, match="not finite"):
+        write_csv(_with_nan(baton_plan), path)
+    assert path.read_text() == "good\n"
+    assert os.listdir(tmp_path) == ["plan.csv"]
+
+
+def test_a_failing_write_leaves_the_existing_file_untouched(baton_plan, tmp_path, monkeypatch):
+    path = tmp_path / "plan.csv"
+    write_csv(baton_plan, path)
+    before = path.read_bytes()
+
+    def broken_replace(src, dst):
+        raise OSError("disk full (simulated)")
+
+    monkeypatch.setattr(trajectory.os, "replace", broken_replace)
+    shorter = dataclasses.replace(baton_plan, segments=baton_plan.segments[:1])
+    with pytest.raises(OSError, match="simulated"):
+        write_csv(shorter, path)
+    with pytest.raises(OSError, match="simulated"):
+        write_json(summary(shorter), path)
+    assert path.read_bytes() == before
+    assert os.listdir(tmp_path) == ["plan.csv"]  # no temporary file left
+
+
+def test_an_interrupted_write_leaves_no_temporary_file(tmp_path):
+    path = tmp_path / "out.txt"
+    path.write_text("old")
+
+    def interrupted(stream):
+        stream.write("partial")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        trajectory.atomic_write(path, interrupted)
+    assert path.read_text() == "old"
+    assert os.listdir(tmp_path) == ["out.txt"]
+
+
+# ---------------------------------------------------------------- JSON
+
+
+def test_summary_has_the_reported_values(baton_plan, tmp_path):
+    info = summary(baton_plan)
+    assert info["outcome"] == "planned"
+    assert (info["segments"], info["jumps"], info["velocity_segments"]) == (6, 3, 3)
+    assert info["object_angle_rad"] == pytest.approx(-math.pi)
+    assert info["object_rotation_rad"] == pytest.approx(math.pi)
+    assert (info["min_margin"], info["min_margin_where"]) == baton_plan.min_margin()
+    assert info["max_closure_residual"] == baton_plan.max_closure_residual
+    path = tmp_path / "s.json"
+    write_json(info, path)
+    assert json.loads(path.read_text()) == info
+
+
+def test_summary_of_an_empty_infeasible_plan_is_valid_json(tmp_path):
+    plan = Plan(PlanStatus.INFEASIBLE, "no jump found", ("f1",), (("f1_0",),))
+    info = summary(plan)
+    assert info["min_margin"] is None
+    write_json(info, tmp_path / "s.json")
+    with pytest.raises(ValueError, match="JSON compliant"):
+        write_json({"x": math.nan}, tmp_path / "nan.json")
+    assert not (tmp_path / "nan.json").exists()
+
+
+# ---------------------------------------------------------------- plot
+
+
+def test_plot_writes_a_png_atomically(baton_plan, baton_problem, tmp_path, monkeypatch):
+    from planner import plot
+
+    path = tmp_path / "fig.png"
+    plot.plot_plan(baton_plan, baton_problem, path)
+    data = path.read_bytes()
+    assert data.startswith(b"\x89PNG\r\n\x1a\n")
+    plot.plot_plan(baton_plan, None, tmp_path / "bare.png")  # without the task: frames only
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("renderer failed (simulated)")
+
+    monkeypatch.setattr(plot, "_strip", broken)
+    with pytest.raises(RuntimeError, match="simulated"):
+        plot.plot_plan(baton_plan, baton_problem, path)
+    assert path.read_bytes() == data
