@@ -1,0 +1,916 @@
+"""CasADi smoothing of one velocity-control segment subject to eq. 45 (paper §3.3).
+
+One segment has a fixed contact set with fixed contact types. The smoother finds the
+configuration path q(t) = [θ_1; φ_1; …; θ_m; φ_m] that closes the chain (eq. 35), obeys the
+physical constraints of every contact (eqs. 43-45), stays inside the joint limits, the joint
+velocity limits and the contact patches, starts at the given configuration, ends where asked,
+and minimises the integrated squared joint acceleration.
+
+Transcription: Hermite-Simpson direct collocation on a uniform grid of N nodes
+-------------------------------------------------------------------------------
+Decision variables: q_k and q̇_k at every node (all joint values *and* contact coordinates
+with their rates), and the duration T when it is free. The path between two nodes is the
+cubic Hermite interpolant of (q_k, q̇_k, q_{k+1}, q̇_{k+1}), so the result is C¹ and its own
+interpolant is what the fine-grid re-check evaluates.
+
+Constraints:
+
+* closure (eq. 35), ``system.closure_residual(q_k) = 0`` at every node the bounds do not fix,
+  and its derivative ``(∂r/∂q)(q_k) q̇_k = 0`` (the node velocity is tangent to the closure
+  manifold, eq. 36) at every node whose q̇ the bounds do not fix;
+* the physical constraints of eq. 45, ``Q~_i J~_i(φ_i) φ̇_i = 0`` for every contact, with the
+  rows of its type (``constraint_rows(type, maintain_contact=False)``): v_x = v_y = 0 (rolling)
+  for point contact with friction, also ω_z = 0 for a soft finger, ω_x = ω_y = ω_z = 0 for
+  rigid conforming and adhesive contact. They hold at the nodes and at each interval's
+  midpoint, where φ and φ̇ are the Hermite interpolant's (Hermite-Simpson). The v_z row of
+  J~ (eq. 28) is identically zero (Theorem 2: a motion described by contact coordinates keeps
+  contact), so a v_z row in Q~_i (the adhesive type has one) would be a zero constraint row
+  and is dropped; contact is maintained by closure at the nodes;
+* limits as bounds on the node values: joint limits on θ_k, joint velocity limits on θ̇_k,
+  contact patches (boxes in (u, v), ``models.limits.Patch``) on u_o and u_f;
+* the start q_0 fixed (bounds); the end fixed where asked: a configuration (bounds) or an
+  object pose ``system.object_pose(q_{N-1}) = T_PO_end`` (6 rows); optionally a prescribed
+  object motion (pose at every node and body twist at every node, the constant-rate
+  references of the paper).
+
+Constraints are not written on nodes that the bounds already fix: they would be empty rows.
+
+Objective: ∫ ‖θ̈(t)‖² dt over the segment for the cubic Hermite interpolant of the *joint*
+values θ (exact, interval by interval: (4/h)(|v0|² + v0·v1 + |v1|²) - (12/h²) Δ·(v0 + v1) +
+(12/h³)|Δ|²), plus ``time_weight · T`` when the duration is free; IPOPT sees it divided by its
+value at the initial guess so that its dual tolerances mean something.
+
+Order: Hermite-Simpson is fourth order for ODEs; here the position constraint (closure) is
+imposed at the nodes only, with its derivative at the nodes (index reduction), and the
+nonholonomic rows at nodes and midpoints. Between nodes the cubic interpolant leaves a
+closure residual of O(h⁴): on the baton 9.7e-10, 1.8e-10, 2.3e-11 for 20, 30, 50 nodes
+(ratios 5.4 and 7.8 against (29/19)⁴ = 5.4 and (49/29)⁴ = 8.2). For the baton of §3.5, J~
+is constant while ψ is (cylinders: M = I, Q = 0), so Q~ J~ φ̇ of the interpolant is a
+quadratic in t that vanishes at the three collocation points of each interval: zero up to
+rounding (1e-14). For curved surfaces with varying J~ the interpolant's eq. 45 residual is
+not zero between the collocation points; its order is not measured here (no such test
+system yet), every result reports it.
+
+Degeneracy: on the baton the rolling constraints have first integrals (with ψ constant the
+rows of J~ are constant, so Q~ J~ (φ(T) - φ(0)) = 0 along any rolling path). With both ends
+fixed as configurations, five combinations of the collocated rows then have no free
+variable left (the Jacobian loses rank 5 of 1770 at 50 nodes); IPOPT copes (its constraint
+regularisation), but an end given as an object pose (``EndMode.OBJECT_POSE``) is the
+better-posed problem and reaches the same optimum there.
+
+Performance: the NLP is built symbolically once per (system, N, structure) by
+``SegmentSmoother`` (or the cache of ``smoother_for``) and reused: start, end, duration,
+limits and the initial guess enter as bounds, parameters ``p`` and ``x0``. IPOPT (MUMPS) runs
+silenced with the exact Hessian by default (``hessian="limited-memory"`` for L-BFGS is far
+slower here: 300 iterations without converging against 6, see ``benchmarks/bench_smooth.py``).
+The solver's variables are scaled to order one, q / L and q̇ T / L with a per-coordinate
+scale L from the guess (``SegmentSmoother.scale``): unscaled, IPOPT's dual infeasibility
+stalled at 5e-8 and most solves ended "Solved_To_Acceptable_Level" or worse.
+
+Failures are outcomes: every result carries IPOPT's ``return_status``, its iterations and
+the residuals of what it returned; a failed solve is never replaced by the initial guess, and
+an end that crosses a limit is reported ``INFEASIBLE``.
+
+Conventions: SI units, radians; twists [v; ω]; the object body velocity
+``v = γ1(T_PO^{-1} dT_PO/dt)`` (as ``GraspedSystem.extended_jacobian``).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+import weakref
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+import scipy.interpolate
+
+from models import se3
+from models.contact import contact_jacobian
+from models.contact_types import VZ, constraint_rows
+from models.limits import Margin, Patch, joint_margins, patch_margins
+from models.system import GraspedSystem
+from models.tolerances import CLOSURE_TOL
+
+#: IPOPT's convergence tolerance (its scaled NLP error, in practice the dual infeasibility:
+#: the objective is normalised to 1 at the initial guess and the variables to order one).
+IPOPT_TOL = 1e-8
+
+#: IPOPT's absolute tolerance on the constraint violation (m, rad, m/s, rad/s).
+IPOPT_CONSTR_VIOL_TOL = 1e-11
+
+#: Sub-samples per interval for the fine-grid re-check of the interpolant.
+CHECK_SAMPLES = 10
+
+#: A solved segment counts as a success when the closure and eq. 45 residuals on the nodes
+#: and midpoints are at most this (m, rad, m/s, rad/s) and no limit is crossed on the nodes.
+NODE_RESIDUAL_TOL = CLOSURE_TOL
+
+#: A limit margin above this (negative, in the limit's own unit) counts as not crossed:
+#: IPOPT's interior point may touch a bound to within its own bound relaxation.
+MARGIN_TOL = -1e-9
+
+_SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+_INFEASIBLE = {"Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility"}
+
+
+class SmoothStatus(enum.Enum):
+    """Outcome of one smoothing solve."""
+
+    SOLVED = "solved"  # IPOPT converged and the re-check passed on the nodes
+    INFEASIBLE = "infeasible"  # the end cannot be reached inside the limits (or IPOPT says so)
+    FAILED = "failed"  # IPOPT stopped otherwise (iterations, time, numerical trouble)
+
+
+class EndMode(enum.Enum):
+    """What the end of the segment must satisfy."""
+
+    FREE = "free"  # nothing: the objective and the limits decide
+    CONFIGURATION = "configuration"  # q_{N-1} = q_end (bounds)
+    OBJECT_POSE = "object_pose"  # system.object_pose(q_{N-1}) = T_PO_end
+
+
+@dataclass(frozen=True)
+class SegmentLimits:
+    """The limits the smoother imposes as bounds (and re-checks on the fine grid).
+
+    Attributes
+    ----------
+    joint_limits
+        Bound θ by each joint's ``lower``/``upper`` (rad or m).
+    joint_velocity
+        |θ̇| bound (rad/s or m/s): one number for every joint or one per joint (Σ n_i,), in
+        the order of θ in q; None for none.
+    fingertip_patches
+        Legal patch per finger name (``models.limits.Patch``, in the fingertip surface's
+        coordinates); a finger without one is not bounded.
+    object_patch
+        Legal patch on the object for every contact; None for none (the baton's object
+        contacts sit on the edge v = ±π r_o of the default box, a periodic coordinate).
+    """
+
+    joint_limits: bool = True
+    joint_velocity: float | Sequence[float] | None = None
+    fingertip_patches: Mapping[str, Patch] | None = None
+    object_patch: Patch | None = None
+
+
+@dataclass(frozen=True)
+class SmoothResult:
+    """One smoothed segment (or the reason there is none), with its residuals.
+
+    Attributes
+    ----------
+    status, success
+        The outcome; ``success`` is ``status is SmoothStatus.SOLVED``.
+    ipopt_status
+        IPOPT's ``return_status`` (None when IPOPT did not run, e.g. an end beyond a limit).
+    message
+        What happened, in words (the crossed limit when infeasible).
+    iterations
+        IPOPT iterations.
+    solve_time
+        Wall time of the ``nlpsol`` call (s), without the NLP construction.
+    times : shape (N,)
+        Node times (s), from the start time of the given path.
+    q : shape (N, n_q)
+        The node configurations [θ_1; φ_1; …] (IPOPT's last iterate when it failed).
+    qdot : shape (N, n_q)
+        Their rates.
+    theta_dot : shape (N, Σ n_i)
+        The joint velocities θ̇ at the nodes (m/s or rad/s).
+    cost
+        ∫ ‖θ̈‖² dt of the interpolant (m²/s³ or rad²/s³), without the time term.
+    max_closure_residual, max_eq45_residual
+        Largest entry of the closure residual (m or rad) and of Q~ J~ φ̇ (m/s or rad/s) on the
+        fine grid (``CHECK_SAMPLES`` per interval of the Hermite interpolant).
+    node_closure_residual, node_eq45_residual
+        The same on the nodes (closure) and the nodes and midpoints (eq. 45).
+    min_margin
+        The smallest limit margin on the fine grid (in the unit of ``tightest``); +inf when no
+        limit is imposed.
+    tightest
+        The limit of ``min_margin``, or None.
+    lam_x, lam_g
+        IPOPT's multipliers, for warm starts.
+    """
+
+    status: SmoothStatus
+    ipopt_status: str | None
+    message: str
+    iterations: int
+    solve_time: float
+    times: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    theta_dot: np.ndarray
+    cost: float
+    max_closure_residual: float
+    max_eq45_residual: float
+    node_closure_residual: float
+    node_eq45_residual: float
+    min_margin: float
+    tightest: Margin | None
+    lam_x: np.ndarray | None = field(default=None, repr=False)
+    lam_g: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def success(self) -> bool:
+        """True when the segment was solved and re-checked."""
+        return self.status is SmoothStatus.SOLVED
+
+    @property
+    def duration(self) -> float:
+        """T = times[-1] - times[0] (s)."""
+        return float(self.times[-1] - self.times[0])
+
+
+# ---------------------------------------------------------------------------- helpers
+def physical_rows(system: GraspedSystem, i: int) -> np.ndarray:
+    """Q~_i of eq. 43 for contact i without any v_z row, shape (k_i, 6).
+
+    ``constraint_rows(type, maintain_contact=False)``; the adhesive type's v_z row is dropped
+    because the v_z row of J~ is identically zero (Theorem 2).
+    """
+    rows = constraint_rows(system.contact_types[i], maintain_contact=False)
+    return rows[rows[:, VZ] == 0]
+
+
+def hermite(
+    q0: np.ndarray, d0: np.ndarray, q1: np.ndarray, d1: np.ndarray, h: float, s: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The cubic Hermite interpolant and its derivative at local fractions s ∈ [0, 1].
+
+    q0, d0, q1, d1 have shape (n,) (values and rates at both ends); returns (len(s), n) twice.
+    """
+    s = np.asarray(s, dtype=float)[:, None]
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    value = h00 * q0 + h10 * h * d0 + h01 * q1 + h11 * h * d1
+    g00, g10 = (6 * s**2 - 6 * s) / h, 3 * s**2 - 4 * s + 1
+    g01, g11 = (-6 * s**2 + 6 * s) / h, 3 * s**2 - 2 * s
+    rate = g00 * q0 + g10 * d0 + g01 * q1 + g11 * d1
+    return value, rate
+
+
+def _hermite_cost(delta, v0, v1, h):
+    """∫_0^h ‖p''‖² dt of the cubic Hermite p (columns are intervals); works on CasADi/numpy."""
+    if isinstance(delta, np.ndarray):
+        dot = lambda a, b: float(np.sum(a * b))  # noqa: E731
+    else:
+        dot = lambda a, b: ca.sum1(ca.sum2(a * b))  # noqa: E731
+    return (
+        4 / h * (dot(v0, v0) + dot(v0, v1) + dot(v1, v1))
+        - 12 / h**2 * (dot(delta, v0) + dot(delta, v1))
+        + 12 / h**3 * dot(delta, delta)
+    )
+
+
+def acceleration_cost(times: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray) -> float:
+    """∫ ‖θ̈‖² dt of the cubic Hermite interpolant of nodes (times (N,), θ and θ̇ (N, n)).
+
+    The smoother's objective, for comparing any path sampled with its velocities.
+    """
+    h = np.diff(np.asarray(times, dtype=float))
+    theta, theta_dot = np.asarray(theta, dtype=float), np.asarray(theta_dot, dtype=float)
+    return float(
+        sum(
+            _hermite_cost(theta[k + 1] - theta[k], theta_dot[k], theta_dot[k + 1], h[k])
+            for k in range(len(h))
+        )
+    )
+
+
+def _pose_vector(T: np.ndarray) -> np.ndarray:
+    T = np.asarray(T, dtype=float)
+    if T.shape != (4, 4):
+        raise ValueError(f"T_PO: expected shape (4, 4), got {T.shape}")
+    return np.r_[T[:3, :3].ravel(order="F"), T[:3, 3]]
+
+
+# ---------------------------------------------------------------------------- the NLP
+class SegmentSmoother:
+    """The collocation NLP of one segment, built once for (system, N, structure), reusable.
+
+    Parameters
+    ----------
+    system
+        The grasped system with the segment's contact set and contact types.
+    n_nodes
+        N ≥ 3, the number of nodes (N - 1 intervals of equal length).
+    end
+        What the end must satisfy (``EndMode``).
+    object_path
+        Also constrain the object's pose (every node) and body twist (every node) to a given
+        motion (``solve(object_path=...)``): with it the segment has no freedom left.
+    free_duration
+        Make T a decision variable (``solve(duration_bounds=...)`` then required).
+    start_at_rest, end_at_rest
+        Fix q̇ = 0 at the first / last node.
+    hessian
+        ``"exact"`` or ``"limited-memory"`` (IPOPT's L-BFGS).
+    max_iter
+        IPOPT's iteration limit.
+    ipopt_options
+        Extra IPOPT options (``{"tol": ...}``; "ipopt." is added).
+    expand
+        Expand the NLP to CasADi SX before IPOPT runs: construction ~1-2 s for 50 nodes,
+        each solve ~3x faster than the MX graph (construction ~0.2 s).
+    """
+
+    def __init__(
+        self,
+        system: GraspedSystem,
+        n_nodes: int,
+        end: EndMode | str = EndMode.CONFIGURATION,
+        object_path: bool = False,
+        free_duration: bool = False,
+        start_at_rest: bool = False,
+        end_at_rest: bool = False,
+        hessian: str = "exact",
+        max_iter: int = 300,
+        ipopt_options: Mapping[str, object] | None = None,
+        expand: bool = True,
+    ) -> None:
+        if not isinstance(system, GraspedSystem):
+            raise ValueError(f"system: expected a GraspedSystem, got {type(system).__name__}")
+        if int(n_nodes) != n_nodes or n_nodes < 3:
+            raise ValueError(f"n_nodes: expected an integer >= 3, got {n_nodes!r}")
+        if hessian not in ("exact", "limited-memory"):
+            raise ValueError(f"hessian: expected 'exact' or 'limited-memory', got {hessian!r}")
+        self.system = system
+        self.n_nodes = int(n_nodes)
+        self.end = EndMode(end)
+        self.object_path = bool(object_path)
+        self.free_duration = bool(free_duration)
+        self.start_at_rest, self.end_at_rest = bool(start_at_rest), bool(end_at_rest)
+        self.hessian = hessian
+        self._expand = bool(expand)
+        n_q = system.n_q
+        self.theta_index = np.concatenate(
+            [np.arange(n_q)[system.theta_slice(i)] for i in range(system.m)]
+        )
+        self.n_theta = len(self.theta_index)
+        t0 = time.perf_counter()
+        self._build_functions()
+        self._build_nlp(max_iter, dict(ipopt_options or {}))
+        self.build_time = time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ per-node functions
+    def _build_functions(self) -> None:
+        system = self.system
+        n_q = system.n_q
+        q = ca.SX.sym("q", n_q)
+        qd = ca.SX.sym("qd", n_q)
+        r = system.closure_residual(q)
+        phys = []
+        for i, finger in enumerate(system.fingers):
+            rows = physical_rows(system, i)
+            if rows.shape[0] == 0:
+                continue
+            phi = system.phi_slice(i)
+            J_tilde = contact_jacobian(system.object_surface, finger.tip, q[phi])
+            phys.append(ca.mtimes(ca.DM(rows), ca.mtimes(J_tilde, qd[phi])))
+        phys_expr = ca.vertcat(*phys) if phys else ca.SX.zeros(0, 1)
+        self.n_closure = int(r.numel())
+        self.n_phys = int(phys_expr.numel())
+        self.f_closure = ca.Function("closure", [q], [r])
+        self.f_closure_rate = ca.Function("closure_rate", [q, qd], [ca.jtimes(r, q, qd)])
+        self.f_phys = ca.Function("eq45", [q, qd], [phys_expr])
+        self.f_check = ca.Function("check", [q, qd], [r, phys_expr])
+        pose = ca.SX.sym("T_ref", 12)
+        T_ref = se3.transform(ca.reshape(pose[:9], 3, 3), pose[9:])
+        E = ca.mtimes(se3.inverse(T_ref), system.object_pose(q))
+        self.f_pose = ca.Function(
+            "pose_error", [q, pose], [ca.vertcat(E[:3, 3], se3.vee(E[:3, :3]))]
+        )
+        f1 = system.finger_slice(0)
+        twist = ca.mtimes(system.extended_jacobian(q, 0), qd[f1])
+        self.f_twist = ca.Function("object_twist", [q, qd], [twist])
+
+    def _build_nlp(self, max_iter: int, extra: dict) -> None:
+        N, n_q = self.n_nodes, self.system.n_q
+        nx = 2 * n_q * N + (1 if self.free_duration else 0)
+        x = ca.MX.sym("x", nx)
+        # p = [T (or the time weight), cost_ref, T_ref, L (n_q), T_PO_end (12),
+        #      object poses (12 N), object twists (6 N)]
+        self._p_L = 3
+        self._p_end = 3 + n_q
+        self._p_path = self._p_end + 12
+        n_p = self._p_path + (18 * N if self.object_path else 0)
+        p = ca.MX.sym("p", n_p)
+        T = x[-1] if self.free_duration else p[0]
+        cost_ref, T_ref, L = p[1], p[2], p[self._p_L : self._p_end]
+        # the solver sees q / L and q̇ T_ref / L (numbers of order one)
+        Q = L * ca.reshape(x[: n_q * N], n_q, N)
+        D = L / T_ref * ca.reshape(x[n_q * N : 2 * n_q * N], n_q, N)
+        h = T / (N - 1)
+        q_fixed = [True] + [False] * (N - 2) + [self.end is EndMode.CONFIGURATION]
+        d_fixed = [self.start_at_rest] + [False] * (N - 2) + [self.end_at_rest]
+        q_free = [k for k in range(N) if not q_fixed[k]]
+        d_free = [k for k in range(N) if not (q_fixed[k] and d_fixed[k])]
+
+        g, self._g_names = [], []
+
+        def add(name: str, value: ca.SX | ca.MX) -> None:
+            if value.numel():
+                g.append(ca.vec(value))
+                self._g_names.append((name, int(value.numel())))
+
+        add("closure", self.f_closure.map(len(q_free))(Q[:, q_free]))
+        add("closure_rate", self.f_closure_rate.map(len(d_free))(Q[:, d_free], D[:, d_free]))
+        add("eq45_node", self.f_phys.map(len(d_free))(Q[:, d_free], D[:, d_free]))
+        Qa, Qb, Da, Db = Q[:, :-1], Q[:, 1:], D[:, :-1], D[:, 1:]
+        Qm = 0.5 * (Qa + Qb) + h / 8 * (Da - Db)
+        Dm = 1.5 / h * (Qb - Qa) - 0.25 * (Da + Db)
+        add("eq45_mid", self.f_phys.map(N - 1)(Qm, Dm))
+        if self.end is EndMode.OBJECT_POSE:
+            add("end_pose", self.f_pose(Q[:, N - 1], p[self._p_end : self._p_path]))
+        if self.object_path:
+            poses = ca.reshape(p[self._p_path : self._p_path + 12 * N], 12, N)
+            twists = ca.reshape(p[self._p_path + 12 * N :], 6, N)
+            add("object_pose", self.f_pose.map(len(q_free))(Q[:, q_free], poses[:, q_free]))
+            add(
+                "object_twist",
+                self.f_twist.map(len(d_free))(Q[:, d_free], D[:, d_free]) - twists[:, d_free],
+            )
+        Th = Q[self.theta_index.tolist(), :]
+        Vh = D[self.theta_index.tolist(), :]
+        cost = _hermite_cost(Th[:, 1:] - Th[:, :-1], Vh[:, :-1], Vh[:, 1:], h)
+        objective = cost
+        if self.free_duration:
+            # the time term's weight rides in p[0] (unused as T when the duration is free)
+            objective = cost + p[0] * T
+        self.f_cost = ca.Function("cost", [x, p], [cost])
+        self.n_g = int(sum(n for _, n in self._g_names))
+        nlp = {"x": x, "p": p, "f": objective / cost_ref, "g": ca.vertcat(*g)}
+        options = {
+            "expand": self._expand,
+            "print_time": False,
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "ipopt.linear_solver": "mumps",
+            "ipopt.tol": IPOPT_TOL,
+            "ipopt.mu_strategy": "adaptive",
+            "ipopt.constr_viol_tol": IPOPT_CONSTR_VIOL_TOL,
+            "ipopt.max_iter": int(max_iter),
+            "ipopt.hessian_approximation": self.hessian,
+        }
+        options.update({f"ipopt.{k}": v for k, v in extra.items()})
+        self.solver = ca.nlpsol("smooth", "ipopt", nlp, options)
+        self._nlp, self._options = nlp, options
+        self._warm_solver: ca.Function | None = None
+        #: The arguments (x0, p, lbx, ubx, lbg, ubg) of the last solver call, in the solver's
+        #: scaled variables: for baselines (``benchmarks/bench_smooth.py``) and debugging.
+        self.last_arguments: dict[str, object] = {}
+        self._q_fixed, self._d_fixed = q_fixed, d_fixed
+        self.n_x, self.n_p = nx, n_p
+
+    # ------------------------------------------------------------------ solve
+    def solve(
+        self,
+        times: Sequence[float] | np.ndarray,
+        q: Sequence[Sequence[float]] | np.ndarray,
+        *,
+        qdot: np.ndarray | None = None,
+        q_end: np.ndarray | None = None,
+        T_PO_end: np.ndarray | None = None,
+        duration: float | None = None,
+        duration_bounds: tuple[float, float] | None = None,
+        time_weight: float = 0.0,
+        limits: SegmentLimits | None = None,
+        object_path: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None,
+        warm_start: SmoothResult | None = None,
+    ) -> SmoothResult:
+        """Smooth the segment whose initial guess is the path (times, q).
+
+        Parameters
+        ----------
+        times : shape (M,)
+            Increasing sample times of the guess (s), M ≥ 2; the segment starts at times[0].
+        q : shape (M, n_q)
+            The guess; q[0] is the start (it must close the chain), resampled to the nodes.
+        qdot : shape (M, n_q), optional
+            Rates of the guess; by default the derivative of a cubic spline through q.
+        q_end : shape (n_q,), optional
+            The end configuration (``EndMode.CONFIGURATION``); default q[-1].
+        T_PO_end : shape (4, 4), optional
+            The end object pose (``EndMode.OBJECT_POSE``); default the object pose at q[-1].
+        duration
+            T (s) for a fixed duration; default times[-1] - times[0]. With a free duration,
+            the guess's duration (clipped into the bounds).
+        duration_bounds
+            (T_min, T_max) in s, required with a free duration.
+        time_weight
+            Cost per second of duration added to ∫‖θ̈‖² (free duration only); with 0 the
+            optimum lies at T_max.
+        limits
+            What to bound (``SegmentLimits``); default the joint limits only.
+        object_path
+            With ``object_path=True`` at construction: t ↦ (T_PO (4, 4), object body twist
+            (6,)) at local time t ∈ [0, T].
+        warm_start
+            A previous result of this smoother: its nodes and multipliers start IPOPT.
+
+        Returns
+        -------
+        SmoothResult
+        """
+        system, N, n_q = self.system, self.n_nodes, self.system.n_q
+        limits = limits or SegmentLimits()
+        times = np.asarray(times, dtype=float).ravel()
+        q = np.asarray(q, dtype=float)
+        if times.size < 2 or q.shape != (times.size, n_q):
+            raise ValueError(
+                f"times, q: expected shapes (M,) and (M, {n_q}) with M >= 2, "
+                f"got {times.shape} and {q.shape}"
+            )
+        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(q))):
+            raise ValueError("times, q: expected finite values")
+        if np.any(np.diff(times) <= 0):
+            raise ValueError("times: expected strictly increasing values")
+        T_guess = float(times[-1] - times[0])
+        if self.free_duration:
+            if duration_bounds is None:
+                raise ValueError("duration_bounds: required with a free duration")
+            T_lo, T_hi = (float(v) for v in duration_bounds)
+            if not 0 < T_lo <= T_hi < math.inf:
+                raise ValueError(f"duration_bounds: expected 0 < lo <= hi, got {duration_bounds}")
+            T = min(max(duration if duration is not None else T_guess, T_lo), T_hi)
+        else:
+            T = float(duration) if duration is not None else T_guess
+            if not T > 0:
+                raise ValueError(f"duration: expected > 0, got {T}")
+        if self.object_path and object_path is None:
+            raise ValueError("object_path: required by a smoother built with object_path=True")
+
+        # ---- the guess on the nodes
+        s_guess = (times - times[0]) / T_guess
+        s_nodes = np.linspace(0.0, 1.0, N)
+        spline = scipy.interpolate.make_interp_spline(s_guess, q, k=min(3, times.size - 1))
+        Q0 = spline(s_nodes)
+        if qdot is None:
+            D0 = spline.derivative()(s_nodes) / T
+        else:
+            qdot = np.asarray(qdot, dtype=float)
+            if qdot.shape != q.shape:
+                raise ValueError(f"qdot: expected shape {q.shape}, got {qdot.shape}")
+            D0 = scipy.interpolate.make_interp_spline(s_guess, qdot, k=min(3, times.size - 1))(
+                s_nodes
+            ) * (T_guess / T)
+        Q0[0] = q[0]
+        start_residual = float(np.abs(system.closure_residual(q[0])).max(initial=0.0))
+        if start_residual > CLOSURE_TOL:
+            raise ValueError(
+                f"q[0]: the start does not close the chain (residual {start_residual:.3g} m or "
+                f"rad > {CLOSURE_TOL:g})"
+            )
+
+        # ---- bounds
+        lbq, ubq = self._q_bounds(limits)
+        lbd, ubd = self._qdot_bounds(limits)
+        LBQ, UBQ = np.tile(lbq, (N, 1)), np.tile(ubq, (N, 1))
+        LBD, UBD = np.tile(lbd, (N, 1)), np.tile(ubd, (N, 1))
+        LBQ[0] = UBQ[0] = q[0]
+        p = np.zeros(self.n_p)
+        p[0] = time_weight if self.free_duration else T
+        if self.end is EndMode.CONFIGURATION:
+            q_end = q[-1] if q_end is None else np.asarray(q_end, dtype=float).ravel()
+            if q_end.shape != (n_q,):
+                raise ValueError(f"q_end: expected shape ({n_q},), got {q_end.shape}")
+            end_residual = float(np.abs(system.closure_residual(q_end)).max(initial=0.0))
+            if end_residual > CLOSURE_TOL:
+                raise ValueError(
+                    f"q_end: does not close the chain (residual {end_residual:.3g} m or rad)"
+                )
+            crossed = self._crossed(q_end, lbq, ubq)
+            if crossed:
+                return self._not_run(
+                    N, T, times[0], Q0, D0, f"the end configuration crosses {crossed}"
+                )
+            LBQ[-1] = UBQ[-1] = Q0[-1] = q_end
+        elif self.end is EndMode.OBJECT_POSE:
+            T_end = system.object_pose(q[-1]) if T_PO_end is None else T_PO_end
+            p[self._p_end : self._p_path] = _pose_vector(T_end)
+        if self.start_at_rest:
+            LBD[0] = UBD[0] = D0[0] = 0.0
+        if self.end_at_rest:
+            LBD[-1] = UBD[-1] = D0[-1] = 0.0
+        if self.object_path:
+            local = s_nodes * T
+            motion = [object_path(float(t)) for t in local]
+            p[self._p_path : self._p_path + 12 * N] = np.concatenate(
+                [_pose_vector(Tk) for Tk, _ in motion]
+            )
+            p[self._p_path + 12 * N :] = np.concatenate(
+                [np.asarray(v, dtype=float).reshape(6) for _, v in motion]
+            )
+        if warm_start is not None:
+            Q0, D0 = warm_start.q.copy(), warm_start.qdot.copy()
+            Q0[0] = LBQ[0]
+            if self.end is EndMode.CONFIGURATION:
+                Q0[-1] = LBQ[-1]
+            T = min(max(warm_start.duration, T_lo), T_hi) if self.free_duration else T
+        # scaling: the solver's variables are q / L and q̇ T_ref / L
+        L = self.scale(Q0)
+        T_ref = T
+        p[2], p[self._p_L : self._p_end] = T_ref, L
+        qs, ds = 1.0 / L, T_ref / L
+        lbx = np.r_[(LBQ * qs).ravel(), (LBD * ds).ravel()]
+        ubx = np.r_[(UBQ * qs).ravel(), (UBD * ds).ravel()]
+        x0 = np.r_[(Q0 * qs).ravel(), (D0 * ds).ravel()]
+        if self.free_duration:
+            lbx, ubx, x0 = np.r_[lbx, T_lo], np.r_[ubx, T_hi], np.r_[x0, T]
+        x0 = np.clip(x0, lbx, ubx)
+        p[1] = 1.0
+        cost_guess = float(self.f_cost(x0, p))
+        p[1] = cost_guess + (time_weight * T if self.free_duration else 0.0)
+        if not p[1] > 1e-300:
+            p[1] = 1.0
+        args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": 0.0, "ubg": 0.0}
+        if warm_start is not None and warm_start.lam_x is not None:
+            args["lam_x0"], args["lam_g0"] = warm_start.lam_x, warm_start.lam_g
+
+        self.last_arguments = args
+        solver = self.solver
+        if warm_start is not None and warm_start.lam_x is not None:
+            solver = self.warm_solver
+        t0 = time.perf_counter()
+        sol = solver(**args)
+        solve_time = time.perf_counter() - t0
+        stats = solver.stats()
+        ipopt_status = str(stats.get("return_status", "unknown"))
+        iterations = int(stats.get("iter_count", -1))
+        xs = np.asarray(sol["x"], dtype=float).ravel()
+        Qs = xs[: n_q * N].reshape(N, n_q) * L
+        Ds = xs[n_q * N : 2 * n_q * N].reshape(N, n_q) * (L / T_ref)
+        Qs[0] = q[0]  # exactly (the scaling's rounding aside)
+        if self.end is EndMode.CONFIGURATION:
+            Qs[-1] = LBQ[-1]
+        Ts = float(xs[-1]) if self.free_duration else T
+        cost = float(self.f_cost(xs, p))
+        check = self.check(Qs, Ds, Ts, limits)
+        if ipopt_status in _SUCCESS and check["ok"]:
+            status, message = SmoothStatus.SOLVED, "solved"
+        elif ipopt_status in _INFEASIBLE:
+            status = SmoothStatus.INFEASIBLE
+            message = f"IPOPT: {ipopt_status} (no segment inside the limits reaches the end)"
+        elif ipopt_status in _SUCCESS:
+            status, message = SmoothStatus.FAILED, f"IPOPT converged but {check['why']}"
+        else:
+            status, message = SmoothStatus.FAILED, f"IPOPT: {ipopt_status}"
+        return SmoothResult(
+            status=status,
+            ipopt_status=ipopt_status,
+            message=message,
+            iterations=iterations,
+            solve_time=solve_time,
+            times=times[0] + s_nodes * Ts,
+            q=Qs,
+            qdot=Ds,
+            theta_dot=Ds[:, self.theta_index],
+            cost=cost,
+            max_closure_residual=check["closure"],
+            max_eq45_residual=check["eq45"],
+            node_closure_residual=check["node_closure"],
+            node_eq45_residual=check["node_eq45"],
+            min_margin=check["margin"],
+            tightest=check["tightest"],
+            lam_x=np.asarray(sol["lam_x"], dtype=float).ravel(),
+            lam_g=np.asarray(sol["lam_g"], dtype=float).ravel(),
+        )
+
+    @property
+    def warm_solver(self) -> ca.Function:
+        """The same NLP with IPOPT's warm-start options (built on first use)."""
+        if self._warm_solver is None:
+            options = dict(self._options)
+            options.update(
+                {
+                    "ipopt.warm_start_init_point": "yes",
+                    "ipopt.warm_start_bound_push": 1e-9,
+                    "ipopt.warm_start_bound_frac": 1e-9,
+                    "ipopt.warm_start_slack_bound_push": 1e-9,
+                    "ipopt.warm_start_slack_bound_frac": 1e-9,
+                    "ipopt.warm_start_mult_bound_push": 1e-9,
+                    "ipopt.mu_init": 1e-9,
+                }
+            )
+            self._warm_solver = ca.nlpsol("smooth_warm", "ipopt", self._nlp, options)
+        return self._warm_solver
+
+    # ------------------------------------------------------------------ bounds
+    @staticmethod
+    def scale(Q: np.ndarray) -> np.ndarray:
+        """Per-coordinate scale L (n_q,) of a path Q (N, n_q): the largest of its magnitude
+        and its spread, floored at 1e-3 of the largest such scale (so that coordinates that
+        do not move still get a scale of the system's size)."""
+        Q = np.asarray(Q, dtype=float)
+        L = np.maximum(np.abs(Q).max(axis=0), np.ptp(Q, axis=0))
+        floor = 1e-3 * max(float(L.max()), 1e-12)
+        return np.maximum(L, floor)
+
+    def _q_bounds(self, limits: SegmentLimits) -> tuple[np.ndarray, np.ndarray]:
+        system = self.system
+        lb, ub = np.full(system.n_q, -np.inf), np.full(system.n_q, np.inf)
+        patches = dict(limits.fingertip_patches or {})
+        unknown = set(patches) - {f.name for f in system.fingers}
+        if unknown:
+            raise ValueError(f"fingertip_patches: unknown fingers {sorted(unknown)}")
+        for i, finger in enumerate(system.fingers):
+            th = np.arange(system.n_q)[system.theta_slice(i)]
+            if limits.joint_limits:
+                lb[th] = [j.lower for j in finger.chain.joints]
+                ub[th] = [j.upper for j in finger.chain.joints]
+            ph = np.arange(system.n_q)[system.phi_slice(i)]
+            if limits.object_patch is not None:
+                (u0, u1), (v0, v1) = limits.object_patch
+                lb[ph[:2]], ub[ph[:2]] = (u0, v0), (u1, v1)
+            if finger.name in patches:
+                (u0, u1), (v0, v1) = patches[finger.name]
+                lb[ph[2:4]], ub[ph[2:4]] = (u0, v0), (u1, v1)
+        return lb, ub
+
+    def _qdot_bounds(self, limits: SegmentLimits) -> tuple[np.ndarray, np.ndarray]:
+        lb, ub = np.full(self.system.n_q, -np.inf), np.full(self.system.n_q, np.inf)
+        if limits.joint_velocity is not None:
+            v = np.broadcast_to(np.asarray(limits.joint_velocity, dtype=float), (self.n_theta,))
+            if np.any(v <= 0):
+                raise ValueError("joint_velocity: expected positive limits")
+            lb[self.theta_index], ub[self.theta_index] = -v, v
+        return lb, ub
+
+    def _crossed(self, q: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> str:
+        bad = np.flatnonzero((q < lb + MARGIN_TOL) | (q > ub - MARGIN_TOL))
+        if bad.size == 0:
+            return ""
+        k = int(bad[0])
+        return f"the bound [{lb[k]:.6g}, {ub[k]:.6g}] of q[{k}] = {q[k]:.6g}"
+
+    def _not_run(self, N, T, t0, Q0, D0, why: str) -> SmoothResult:
+        return SmoothResult(
+            status=SmoothStatus.INFEASIBLE,
+            ipopt_status=None,
+            message=why,
+            iterations=0,
+            solve_time=0.0,
+            times=t0 + np.linspace(0, T, N),
+            q=np.full_like(Q0, np.nan),
+            qdot=np.full_like(D0, np.nan),
+            theta_dot=np.full((N, self.n_theta), np.nan),
+            cost=math.nan,
+            max_closure_residual=math.nan,
+            max_eq45_residual=math.nan,
+            node_closure_residual=math.nan,
+            node_eq45_residual=math.nan,
+            min_margin=math.nan,
+            tightest=None,
+        )
+
+    # ------------------------------------------------------------------ re-check
+    def check(
+        self, Q: np.ndarray, D: np.ndarray, T: float, limits: SegmentLimits
+    ) -> dict[str, object]:
+        """Residuals and margins of the nodes (Q, D (N, n_q), duration T) outside the optimiser.
+
+        The cubic Hermite interpolant is sampled ``CHECK_SAMPLES`` times per interval; on each
+        sample the closure residual (eq. 35), Q~ J~ φ̇ (eq. 45, φ̇ of the interpolant) and the
+        imposed limit margins (``models.limits.joint_margins``/``patch_margins``, and the
+        joint velocity limits) are evaluated.
+        """
+        N = self.n_nodes
+        h = T / (N - 1)
+        s = np.linspace(0, 1, CHECK_SAMPLES + 1)[:-1]
+        parts_q, parts_d = [], []
+        for k in range(N - 1):
+            value, rate = hermite(Q[k], D[k], Q[k + 1], D[k + 1], h, s)
+            parts_q.append(value)
+            parts_d.append(rate)
+        Qf = np.vstack([*parts_q, Q[-1:]])
+        Df = np.vstack([*parts_d, D[-1:]])
+        mids = [hermite(Q[k], D[k], Q[k + 1], D[k + 1], h, [0.5]) for k in range(N - 1)]
+        mid_q = np.vstack([m[0] for m in mids])
+        mid_d = np.vstack([m[1] for m in mids])
+        f_check = self.f_check.map(Qf.shape[0])
+        r_fine, e_fine = (np.asarray(v) for v in f_check(Qf.T, Df.T))
+        r_node, e_node = (np.asarray(v) for v in self.f_check.map(N)(Q.T, D.T))
+        e_mid = np.asarray(self.f_phys.map(N - 1)(mid_q.T, mid_d.T))
+        amax = lambda a: float(np.abs(a).max(initial=0.0))  # noqa: E731
+        margins = self._margins(Qf, Df, limits)
+        tightest = min(margins, key=lambda m: m.value) if margins else None
+        margin = tightest.value if tightest is not None else math.inf
+        node_closure, node_eq45 = amax(r_node), max(amax(e_node), amax(e_mid))
+        node_margins = self._margins(Q, D, limits)
+        node_margin = min((m.value for m in node_margins), default=math.inf)
+        why = []
+        if node_closure > NODE_RESIDUAL_TOL:
+            why.append(f"the node closure residual is {node_closure:.3g}")
+        if node_eq45 > NODE_RESIDUAL_TOL:
+            why.append(f"the node eq. 45 residual is {node_eq45:.3g}")
+        if node_margin < MARGIN_TOL:
+            why.append(f"a limit is crossed on the nodes ({node_margin:.3g})")
+        return {
+            "closure": amax(r_fine),
+            "eq45": amax(e_fine),
+            "node_closure": node_closure,
+            "node_eq45": node_eq45,
+            "margin": margin,
+            "tightest": tightest,
+            "ok": not why,
+            "why": "; ".join(why),
+        }
+
+    def _margins(self, Qf: np.ndarray, Df: np.ndarray, limits: SegmentLimits) -> list[Margin]:
+        """The imposed limits' tightest margin over the samples, one ``Margin`` per limit."""
+        system = self.system
+        worst: dict[tuple[str, str], Margin] = {}
+
+        def keep(margin: Margin) -> None:
+            key = (margin.kind, margin.where)
+            if key not in worst or margin.value < worst[key].value:
+                worst[key] = margin
+
+        patches = dict(limits.fingertip_patches or {})
+        for qk in Qf:
+            if limits.joint_limits:
+                for margin in joint_margins(system, qk):
+                    keep(margin)
+            if patches or limits.object_patch is not None:
+                for margin in patch_margins(system, qk, patches, limits.object_patch):
+                    tip = margin.kind == "fingertip_patch" and margin.where in patches
+                    obj = margin.kind == "object_patch" and limits.object_patch is not None
+                    if tip or obj:
+                        keep(margin)
+        if limits.joint_velocity is not None:
+            v = np.broadcast_to(np.asarray(limits.joint_velocity, dtype=float), (self.n_theta,))
+            slack = v - np.abs(Df[:, self.theta_index])
+            names = [j.name for f in system.fingers for j in f.chain.joints]
+            for j in range(self.n_theta):
+                value = float(slack[:, j].min())
+                unit = "rad/s" if system_joint_kind(system, j) == "revolute" else "m/s"
+                keep(Margin("joint_velocity", names[j], value, unit))
+        return list(worst.values())
+
+
+def system_joint_kind(system: GraspedSystem, j: int) -> str:
+    """The kind ("revolute" or "prismatic") of the j-th joint in θ order."""
+    joints = [joint for f in system.fingers for joint in f.chain.joints]
+    return joints[j].kind.value
+
+
+# ---------------------------------------------------------------------------- cache
+_CACHE: weakref.WeakKeyDictionary[GraspedSystem, dict[tuple, SegmentSmoother]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def smoother_for(
+    system: GraspedSystem,
+    n_nodes: int,
+    end: EndMode | str = EndMode.CONFIGURATION,
+    object_path: bool = False,
+    free_duration: bool = False,
+    start_at_rest: bool = False,
+    end_at_rest: bool = False,
+    hessian: str = "exact",
+    max_iter: int = 300,
+) -> SegmentSmoother:
+    """The cached ``SegmentSmoother`` of (system, n_nodes, structure): built once, reused.
+
+    The cache holds the system weakly; the keywords are those of ``SegmentSmoother``.
+    """
+    key = (
+        int(n_nodes),
+        EndMode(end),
+        bool(object_path),
+        bool(free_duration),
+        bool(start_at_rest),
+        bool(end_at_rest),
+        str(hessian),
+        int(max_iter),
+    )
+    per_system = _CACHE.setdefault(system, {})
+    if key not in per_system:
+        per_system[key] = SegmentSmoother(system, *key)
+    return per_system[key]
+
+
+def smooth_segment(
+    system: GraspedSystem,
+    times: Sequence[float] | np.ndarray,
+    q: np.ndarray,
+    n_nodes: int = 50,
+    *,
+    end: EndMode | str = EndMode.CONFIGURATION,
+    free_duration: bool = False,
+    hessian: str = "exact",
+    **solve_options: object,
+) -> SmoothResult:
+    """Smooth one segment with a cached NLP: ``smoother_for(...).solve(times, q, ...)``."""
+    smoother = smoother_for(
+        system, n_nodes, end=EndMode(end), free_duration=free_duration, hessian=hessian
+    )
+    return smoother.solve(times, q, **solve_options)  # type: ignore[arg-type]
