@@ -35,14 +35,15 @@ from ompl import geometric as og
 
 from models import se3
 from models.compiled import compile_function
-from models.contact import contact_equations
+from models.contact import contact_equations, contact_guess
 from models.contact_types import virtual_joint_basis
 from models.form_closure import force_closure
 from models.geometry import CollisionScene
 from models.limits import LimitEvaluator, joint_margins, patch_margins
+from models.pose_solve import solve_pose
 from models.system import GraspedSystem
 from models.tolerances import CLOSURE_TOL, START_MARGIN_TOL
-from planner.manifold import KernelConstraint, sample_manifold
+from planner.manifold import KernelConstraint, ManifoldSamples, sample_manifold
 from planner.velocity import Status, integrate
 from problems import Problem
 
@@ -223,6 +224,41 @@ def lookahead(
     first = min(rooms)
     k_end = max(int(np.searchsorted(traj.t, first, side="right")) - 1, 0)
     return Lookahead(tuple(rooms), traj.q[k_end], tuple(limiting))
+
+
+def _mirror_seeds(
+    problem: Problem, q: np.ndarray, release: int, T_PO: np.ndarray
+) -> list[np.ndarray]:
+    """Deterministic candidates besides the random ones: the fingertip moved to the point
+    opposite its present one through the object's origin (same orientation), with the
+    contact coordinates that touch there (a grid guess, ``contact_guess``, then Gauss-Newton
+    on the released finger's pose, eq. 32). An opposite contact is what a grasp that goes on
+    turning usually needs, and random samples of it can be rare."""
+    system = problem.system
+    finger = system.fingers[release]
+    single = held_subsystem(system, (release,), (system.contact_types[release],))
+    theta = q[system.theta_slice(release)]
+    T_PF = finger.chain.forward_compiled(theta)[0].copy()
+    T_PF[:3, 3] = 2 * T_PO[:3, 3] - T_PF[:3, 3]
+    theta_seed, error = finger.chain.inverse_kinematics(T_PF, theta)
+    if error > 1e-6:
+        return []
+    T_PF = finger.chain.forward_compiled(theta_seed)[0]
+    tip_patch = problem.fingertip_patches.get(finger.name, (finger.tip.u_range, finger.tip.v_range))
+    phi = contact_guess(
+        system.object_surface,
+        problem.object_patch,
+        finger.tip,
+        tip_patch,
+        se3.inverse(T_PF) @ T_PO,
+    )
+    x, error = solve_pose(
+        lambda x: np.asarray(single.extended_transform(x, 0)),
+        lambda x: np.asarray(single.extended_jacobian(x, 0)),
+        T_PO,
+        np.r_[theta_seed, phi],
+    )
+    return [x] if error < CLOSURE_TOL else []
 
 
 def _closure(evaluator: LimitEvaluator, q: np.ndarray) -> float:
@@ -509,6 +545,7 @@ def reengage(
 
     chosen: list[tuple[tuple[float, ...], tuple[float, ...], np.ndarray, bool]] = []
     drawn, attempts = 0, 0
+    seeds = [x for x in _mirror_seeds(problem, q, release, T_PO) if valid(x)]
     for _ in range(ROUNDS):  # more samples only when none could be verified
         samples = sample_manifold(
             constraint,
@@ -519,6 +556,10 @@ def reengage(
             anchors=[q[s]],
             max_attempts=CANDIDATE_ATTEMPTS,
         )
+        if seeds:  # the deterministic candidates join the first round
+            states = np.vstack([np.array(seeds), samples.states])
+            samples = ManifoldSamples(states, samples.attempts, samples.max_residual)
+            seeds = []
         drawn, attempts = drawn + len(samples.states), attempts + samples.attempts
         # cheap ranking of every sample: the released finger's own room, then its travel
         ranked = sorted(

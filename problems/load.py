@@ -15,7 +15,6 @@ file's ``T_PO`` and the closure residual (eq. 35) must be zero, both within ``CL
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -29,7 +28,7 @@ from pydantic import BaseModel, ValidationError
 
 from models import geometry, se3
 from models.chain import Chain, Joint, JointType
-from models.contact import contact_body_jacobian, contact_transform
+from models.contact import contact_body_jacobian, contact_guess, contact_transform
 from models.expression import ExpressionError, evaluate
 from models.limits import Patch
 from models.pose_solve import solve_pose
@@ -47,12 +46,6 @@ from problems import schema
 from problems.errors import InfeasibleTaskError, TaskFileError
 from problems.problem import OBJECT_BODY, CollisionBody, PoseGoal, Problem, RotateGoal
 
-#: Points per coordinate of the grid that seeds the contact coordinates of a finger given
-#: by its joints (interior points of the legal patch, clipped to the surface's box).
-_GUESS_GRID = 24
-#: Weight of the normal mismatch against the point distance in that seed, as a fraction of
-#: the size of the sampled surfaces (dimensionless).
-_GUESS_NORMAL_WEIGHT = 0.1
 #: Longest rendering of a value in an error message (characters).
 _MAX_SHOWN = 80
 
@@ -443,55 +436,6 @@ def _pose(spec: schema.Pose | schema.FullPose) -> np.ndarray:
     return T
 
 
-def _box(surface: ParametricSurface, patch: Patch) -> Patch:
-    """The legal patch clipped to the surface's coordinate box (for sampling)."""
-    (u0, u1), (v0, v1) = patch
-    (su0, su1), (sv0, sv1) = surface.u_range, surface.v_range
-    u = (max(u0, su0), min(u1, su1))
-    v = (max(v0, sv0), min(v1, sv1))
-    return (
-        u if u[0] < u[1] else surface.u_range,
-        v if v[0] < v[1] else surface.v_range,
-    )
-
-
-def _samples(surface: ParametricSurface, patch: Patch, T: np.ndarray):
-    """Grid coordinates (N, 2), points (N, 3) and normals (N, 3) in the frame T leads from."""
-    (u0, u1), (v0, v1) = _box(surface, patch)
-    us = np.linspace(u0, u1, _GUESS_GRID + 2)[1:-1]
-    vs = np.linspace(v0, v1, _GUESS_GRID + 2)[1:-1]
-    coords = np.array([(u, v) for u in us for v in vs])
-    frames = np.array([T @ np.asarray(surface.gauss_frame(c)) for c in coords])
-    return coords, frames[:, :3, 3], frames[:, :3, 2]
-
-
-def _contact_guess(
-    object_surface: ParametricSurface,
-    object_patch: Patch,
-    tip: ParametricSurface,
-    tip_patch: Patch,
-    T_FO: np.ndarray,
-) -> np.ndarray:
-    """A starting φ for ``solve_contact_coordinates``: the pair of grid points (object, tip)
-    closest in position with opposite normals, and the ψ that best aligns their frames."""
-    uo, p_o, n_o = _samples(object_surface, object_patch, T_FO)
-    uf, p_f, n_f = _samples(tip, tip_patch, np.eye(4))
-    size = max(np.ptp(np.vstack([p_o, p_f]), axis=0).max(), np.finfo(float).tiny)
-    weight = (_GUESS_NORMAL_WEIGHT * size) ** 2
-    cost = ((p_o[:, None] - p_f[None]) ** 2).sum(-1) + weight * (
-        (n_o[:, None] + n_f[None]) ** 2
-    ).sum(-1)
-    a, b = np.unravel_index(np.argmin(cost), cost.shape)
-    T_psi = (
-        se3.inverse(np.asarray(tip.gauss_frame(uf[b])))
-        @ T_FO
-        @ np.asarray(object_surface.gauss_frame(uo[a]))
-    )
-    R = T_psi[:3, :3]  # [[c, -s, 0], [-s, -c, 0], [0, 0, -1]] (eq. 17)
-    psi = math.atan2(-(R[0, 1] + R[1, 0]), R[0, 0] - R[1, 1])
-    return np.r_[uo[a], uf[b], psi]
-
-
 class _Builder:
     """Builds the models objects of a validated task; collects errors with their key paths."""
 
@@ -622,9 +566,7 @@ class _Builder:
             else:
                 theta = np.array(given.joints)
                 T_FO = np.asarray(se3.inverse(chain.forward(theta))) @ T_PO
-                guess = _contact_guess(
-                    surface, object_patch, finger.tip, patches[finger.name], T_FO
-                )
+                guess = contact_guess(surface, object_patch, finger.tip, patches[finger.name], T_FO)
                 # the best φ even when the surfaces do not touch: check_closure says how far
                 phi, _ = solve_pose(
                     lambda p, tip=finger.tip: contact_transform(surface, tip, p),
