@@ -4,6 +4,7 @@ Tolerances: contact coordinates 1e-6 relative to r_f (the issue's bound; the pla
 ~1e-10), jump translations 1e-6 relative to r_o + r_f, the object angle 1e-9 rad.
 """
 
+import json
 import math
 import subprocess
 import sys
@@ -159,3 +160,34 @@ def test_same_seed_same_plan_bit_for_bit(tmp_path):
         assert result.returncode == 0, result.stderr
         outputs.append(out.read_bytes())
     assert outputs[0] == outputs[1]
+
+
+def test_five_half_turns_in_a_fresh_process(tmp_path):
+    """N = 5 (the CLI in its own process, as users run it): 3N segments and 3N jumps, the
+    object turned by exactly 5π, every limit respected."""
+    out = tmp_path / "summary.json"
+    result = subprocess.run(
+        [
+            sys.executable,
+            "cli.py",
+            "plan",
+            str(BATON),
+            "--set",
+            "half_turns=5",
+            "--json",
+            str(out),
+            "--time-limit",
+            "120",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stderr
+    info = json.loads(out.read_text())
+    assert (info["segments"], info["jumps"]) == (30, 15)
+    assert info["object_angle_rad"] == pytest.approx(-5 * PI, abs=1e-9)
+    assert info["min_margin"] >= -1e-12
+    assert info["max_closure_residual"] < 1e-9
