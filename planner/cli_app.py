@@ -87,6 +87,11 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--plot", metavar="FIG.png", help="write the figures as PNG")
     plan.add_argument("--json", metavar="SUMMARY.json", help="write the summary as JSON")
     plan.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    plan.add_argument(
+        "--smooth",
+        action="store_true",
+        help="smooth every velocity segment with CasADi (same ends and durations)",
+    )
 
     plot = commands.add_parser(
         "plot", parents=[common, overrides], help="draw the figures of a written plan"
@@ -284,6 +289,10 @@ def _plan(args: argparse.Namespace) -> int:
 
     start = time.perf_counter()
     result = search_plan(problem, seed=args.seed, time_limit=args.time_limit, progress=progress)
+    if args.smooth and result.segments:
+        from planner.search import smooth_plan
+
+        result = smooth_plan(problem, result, progress)
     elapsed = time.perf_counter() - start
     info = trajectory.summary(result)
     _print_summary(problem, info, elapsed)

@@ -338,3 +338,78 @@ def _finger_velocity_limits(problem: Problem, release: int) -> np.ndarray:
     start = sum(f.n_joints for f in system.fingers[:release])
     n = system.fingers[release].n_joints
     return np.asarray(problem.joint_velocity_limits)[start : start + n]
+
+
+#: Collocation nodes per smoothed velocity segment (count).
+SMOOTH_NODES = 20
+
+
+def smooth_plan(
+    problem: Problem, plan_: Plan, progress: Callable[[str], None] | None = None
+) -> Plan:
+    """Hand every velocity segment of a plan to the CasADi smoother (``planner.smooth``).
+
+    Each segment keeps its start and end configurations and its duration; the object's rate
+    is free in between, the joint, joint-velocity and fingertip-patch limits are bounds, and
+    the objective is the integrated squared joint acceleration. A segment the smoother cannot
+    solve is kept as planned and reported through ``progress`` with IPOPT's status, never
+    replaced by the initial guess silently. Jumps are kept as they are.
+    """
+    from planner.smooth import SegmentLimits, smooth_segment
+
+    report = progress or (lambda message: None)
+    system = problem.system
+    search = _Search(problem, report)
+    limits = SegmentLimits(
+        joint_velocity=np.asarray(problem.joint_velocity_limits),
+        fingertip_patches=dict(problem.fingertip_patches),
+    )
+    started = time.perf_counter()
+    segments = []
+    for k, segment in enumerate(plan_.segments):
+        if segment.kind is not SegmentKind.VELOCITY:
+            segments.append(segment)
+            continue
+        result = smooth_segment(system, segment.t, segment.q, n_nodes=SMOOTH_NODES, limits=limits)
+        if not result.success:
+            report(f"segment {k + 1}: smoothing failed ({result.ipopt_status}): kept as planned")
+            segments.append(segment)
+            continue
+        q = result.q
+        T_PO = np.array([system.extended_compiled(qk)[0][:, :4] for qk in q])
+        closure = np.array([np.abs(system.closure_compiled(qk)[0]).max(initial=0.0) for qk in q])
+        rolling = np.array(
+            [
+                np.abs(system.physical_compiled(qk, qd)[0]).max(initial=0.0)
+                for qk, qd in zip(q, result.qdot, strict=True)
+            ]
+        )
+        margins, where = search._margins(q)
+        segments.append(
+            Segment(
+                SegmentKind.VELOCITY,
+                result.times,
+                q,
+                result.theta_dot,
+                T_PO,
+                segment.in_contact,
+                closure,
+                rolling,
+                margins,
+                where,
+                None,
+                segment.event,
+            )
+        )
+        report(f"segment {k + 1}: smoothed, ∫|θ̈|² = {result.cost:.3g}")
+    elapsed = time.perf_counter() - started
+    return Plan(
+        plan_.status,
+        plan_.reason,
+        plan_.finger_names,
+        plan_.joint_names,
+        tuple(segments),
+        plan_.seed,
+        plan_.planning_time_s + elapsed,
+        plan_.object_angle,
+    )
