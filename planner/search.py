@@ -50,6 +50,11 @@ class _Infeasible(Exception):
     """Internal: the search cannot go on (the message is the reason)."""
 
 
+class _NoRoom(Exception):
+    """Internal: a velocity segment cannot start: the limit named by the message is on its
+    boundary and the motion would cross it at once."""
+
+
 def plan(
     problem: Problem,
     *,
@@ -104,7 +109,17 @@ def plan(
                 raise _Infeasible(f"time limit of {limit:g} s reached")
             if len(segments) >= MAX_SEGMENTS:
                 raise _Infeasible(f"more than {MAX_SEGMENTS} segments")
-            segment, turned = search.velocity_segment(q, t, total - angle)
+            try:
+                segment, turned = search.velocity_segment(q, t, total - angle)
+            except _NoRoom as blocked:
+                # a contact on its edge at the start of a segment: jump first (once)
+                if segments and segments[-1].kind is SegmentKind.JUMP:
+                    raise _Infeasible(f"no room to move: {blocked} is on its boundary") from None
+                jump = search.jump(q, t, str(blocked), total - angle)
+                segments.append(jump)
+                q, t = jump.q[-1], float(jump.t[-1])
+                search.report(f"segment {len(segments)}: jump of {jump.released} (no room)")
+                continue
             segments.append(segment)
             angle += turned
             q, t = segment.q[-1], float(segment.t[-1])
@@ -212,7 +227,7 @@ class _Search:
         if traj.status in (Status.NOT_ACHIEVABLE, Status.SOLVER_FAILED, Status.LIMIT_AT_START):
             raise _Infeasible(f"velocity control stopped: {traj.status.value}: {traj.message}")
         if traj.t_end <= 0:
-            raise _Infeasible(f"no room to move: {traj.event} is on its boundary")
+            raise _NoRoom(traj.event or "")
         reached = float(traj.rotation_angle[-1]) >= remaining - GOAL_TOL
         goal = reached or traj.status in (Status.GOAL_ANGLE, Status.TIME)
         event = "goal" if goal else (traj.event or "")

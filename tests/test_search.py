@@ -216,3 +216,17 @@ def test_smoothing_every_velocity_segment_keeps_ends_and_residuals(baton_problem
     assert smoothed.max_closure_residual < 1e-9
     assert smoothed.max_rolling_residual < 1e-9
     assert smoothed.min_margin()[0] >= -1e-9
+
+
+def test_a_turn_the_fingertips_cannot_roll_is_infeasible_with_the_reason(tmp_path):
+    """About palm z the cylindrical fingertips cannot roll: f2 starts on the edge of its patch
+    and moving would cross it; after one jump it is still blocked. The plan ends infeasible,
+    names the limit and says how far the object got."""
+    text = BATON.read_text().replace("rotate: {axis: [0, 1, 0]", "rotate: {axis: [0, 0, 1]")
+    path = tmp_path / "baton_z.yaml"
+    path.write_text(text)
+    result = plan(problems.load(path), time_limit=30)
+    assert result.status is PlanStatus.INFEASIBLE
+    assert "no room to move: fingertip_patch:" in result.reason
+    assert "the object turned by 0 rad" in result.reason
+    assert result.n_velocity_segments == 0
