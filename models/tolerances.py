@@ -85,3 +85,27 @@ POSE_SOLVE_ITERATIONS = 100
 
 #: Smallest step fraction of the pose solver's backtracking line search (dimensionless).
 POSE_SOLVE_MIN_STEP = 1e-4
+
+#: A coordinate whose rate would move it by less than this fraction of its range over the
+#: horizon counts as not moving in the refinement (dimensionless).
+RATE_FLOOR_RTOL = 1e-9
+
+#: A refined coordinate this close to a bound of its patch (m or rad) is put on the bound.
+REFINE_SNAP_TOL = 1e-10
+
+#: Two candidates' look-ahead times are equal when they differ by less than this fraction
+#: of the horizon (dimensionless): then the next criterion decides.
+ROOM_TIE_RTOL = 1e-6
+
+#: A margin counts as crossed in the look-ahead when it falls below minus this (its unit).
+CROSSING_TOL = 1e-12
+
+#: The goal rotation counts as reached within this (rad).
+GOAL_TOL = 1e-9
+
+#: A contact whose patch margin is within this of zero at the goal is "on the edge" (its unit).
+EDGE_TOL = 1e-9
+
+#: A limit margin above this (negative, in the limit's own unit) counts as not crossed:
+#: IPOPT's interior point may touch a bound to within its own bound relaxation.
+SMOOTH_MARGIN_TOL = -1e-9

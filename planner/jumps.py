@@ -42,7 +42,14 @@ from models.geometry import CollisionScene
 from models.limits import LimitEvaluator, joint_margins, patch_margins
 from models.pose_solve import solve_pose
 from models.system import GraspedSystem
-from models.tolerances import CLOSURE_TOL, START_MARGIN_TOL
+from models.tolerances import (
+    CLOSURE_TOL,
+    CROSSING_TOL,
+    RATE_FLOOR_RTOL,
+    REFINE_SNAP_TOL,
+    ROOM_TIE_RTOL,
+    START_MARGIN_TOL,
+)
 from planner.manifold import KernelConstraint, ManifoldSamples, sample_manifold
 from planner.velocity import Status, integrate
 from problems import Problem
@@ -61,23 +68,13 @@ ROUNDS = 3
 MIN_ROOM = 1e-3
 #: Candidates verified by a look-ahead (best first by their own room) and refined (count).
 REFINED = 2
-#: A coordinate whose rate would move it by less than this fraction of its range over the
-#: horizon counts as not moving in the refinement (dimensionless).
-RATE_FLOOR = 1e-9
 #: How far (m or rad) from where they are the released finger's joints are sampled.
 REACH = 0.5
-#: A refined coordinate this close to a bound of its patch (m or rad) is put on the bound.
-SNAP = 1e-10
 #: Samples of the look-ahead integration that scores a candidate (count).
 LOOKAHEAD_SAMPLES = 16
 #: ODE tolerances of the look-ahead (relative; m or rad): it ranks, it is not a plan.
 LOOKAHEAD_RTOL = 1e-8
 LOOKAHEAD_ATOL = 1e-11
-#: Two candidates' look-ahead times are equal when they differ by less than this fraction
-#: of the horizon (dimensionless): then the next criterion decides.
-ROOM_TIE = 1e-6
-#: A margin counts as crossed in the look-ahead when it falls below minus this (its unit).
-CROSSING_TOL = 1e-12
 #: Time OMPL may spend on one transit (s), and the joint-space resolution of its motion
 #: checks as a fraction of the space's extent (dimensionless).
 TRANSIT_TIME = 2.0
@@ -276,8 +273,8 @@ def _rank_key(
 
 def _compare(a: Sequence[float], b: Sequence[float], horizon: float) -> int:
     """Lexicographic comparison of two ``_rank_key`` values; rooms (all but the last entry)
-    within ``ROOM_TIE`` of the horizon count as equal, so that the next entry decides."""
-    tie = ROOM_TIE * horizon
+    within ``ROOM_TIE_RTOL`` of the horizon count as equal, so that the next entry decides."""
+    tie = ROOM_TIE_RTOL * horizon
     for k, (x, y) in enumerate(zip(a, b, strict=True)):
         if k < len(a) - 1 and abs(x - y) <= tie:
             continue
@@ -322,11 +319,11 @@ def _pattern(
     rate: np.ndarray, limits: tuple[np.ndarray, np.ndarray], horizon: float, scale: np.ndarray
 ) -> tuple[int, ...]:
     """Per coordinate: +1 moving up towards a finite limit, -1 moving down towards one, 0
-    when it hardly moves over the horizon (``RATE_FLOOR``) or nothing limits it that way."""
+    when it hardly moves over the horizon (``RATE_FLOOR_RTOL``) or nothing limits it that way."""
     lower, upper = limits
     out = []
     for r, lo, hi, sc in zip(rate, lower, upper, scale, strict=True):
-        if abs(r) * horizon <= RATE_FLOOR * sc:
+        if abs(r) * horizon <= RATE_FLOOR_RTOL * sc:
             out.append(0)
         elif r > 0:
             out.append(1 if math.isfinite(hi) else 0)
@@ -439,14 +436,18 @@ def _refine(
         log.debug("room refinement: %s", room.stats()["return_status"])
         return None
     tau = float(first["x"][-1])
-    p[-1] = tau * (1 - ROOM_TIE)
+    p[-1] = tau * (1 - ROOM_TIE_RTOL)
     second = travel(x0=first["x"], p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     if not travel.stats()["success"]:
         log.debug("travel refinement: %s", travel.stats()["return_status"])
         return None
     x = np.asarray(second["x"]).ravel()[:n]
     # a coordinate the optimiser left on a bound (to its tolerance) sits exactly on it
-    x = np.where(np.abs(x - lower) < SNAP, lower, np.where(np.abs(x - upper) < SNAP, upper, x))
+    x = np.where(
+        np.abs(x - lower) < REFINE_SNAP_TOL,
+        lower,
+        np.where(np.abs(x - upper) < REFINE_SNAP_TOL, upper, x),
+    )
     log.debug("refinement: the released finger lasts %.9g s", tau)
     q = q_candidate.copy()
     q[s] = x
@@ -529,7 +530,7 @@ def reengage(
                 ahead.limiting,
             )
             return None
-        if min(rooms) < horizon * (1 - ROOM_TIE):
+        if min(rooms) < horizon * (1 - ROOM_TIE_RTOL):
             ends = int(np.argmin(rooms))
             closure = _closure(evaluator, ahead.q_end)
             holding = holding_check(problem, ahead.q_end, ends)

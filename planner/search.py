@@ -25,7 +25,7 @@ from collections.abc import Callable
 import numpy as np
 
 from models.limits import LimitEvaluator
-from models.tolerances import CLOSURE_TOL
+from models.tolerances import CLOSURE_TOL, EDGE_TOL, GOAL_TOL
 from planner import jumps
 from planner.manifold import seed_ompl
 from planner.plan import Plan, PlanStatus, Segment, SegmentKind
@@ -35,10 +35,6 @@ from problems.problem import RotateGoal
 
 log = logging.getLogger(__name__)
 
-#: The goal rotation counts as reached within this (rad).
-GOAL_TOL = 1e-9
-#: A contact whose patch margin is within this of zero at the goal is "on the edge" (its unit).
-EDGE_TOL = 1e-9
 #: Velocity-segment samples per radian of object rotation (count), at least ``MIN_SAMPLES``.
 SAMPLES_PER_RAD = 30
 MIN_SAMPLES = 8

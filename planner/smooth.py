@@ -93,7 +93,7 @@ from models.contact import contact_jacobian
 from models.contact_types import VZ, constraint_rows
 from models.limits import Margin, Patch, joint_margins, patch_margins
 from models.system import GraspedSystem
-from models.tolerances import CLOSURE_TOL
+from models.tolerances import CLOSURE_TOL, SMOOTH_MARGIN_TOL
 
 #: IPOPT's convergence tolerance (its scaled NLP error, in practice the dual infeasibility:
 #: the objective is normalised to 1 at the initial guess and the variables to order one).
@@ -109,9 +109,6 @@ CHECK_SAMPLES = 10
 #: and midpoints are at most this (m, rad, m/s, rad/s) and no limit is crossed on the nodes.
 NODE_RESIDUAL_TOL = CLOSURE_TOL
 
-#: A limit margin above this (negative, in the limit's own unit) counts as not crossed:
-#: IPOPT's interior point may touch a bound to within its own bound relaxation.
-MARGIN_TOL = -1e-9
 
 _SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 _INFEASIBLE = {"Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility"}
@@ -744,7 +741,7 @@ class SegmentSmoother:
         return lb, ub
 
     def _crossed(self, q: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> str:
-        bad = np.flatnonzero((q < lb + MARGIN_TOL) | (q > ub - MARGIN_TOL))
+        bad = np.flatnonzero((q < lb + SMOOTH_MARGIN_TOL) | (q > ub - SMOOTH_MARGIN_TOL))
         if bad.size == 0:
             return ""
         k = int(bad[0])
@@ -810,7 +807,7 @@ class SegmentSmoother:
             why.append(f"the node closure residual is {node_closure:.3g}")
         if node_eq45 > NODE_RESIDUAL_TOL:
             why.append(f"the node eq. 45 residual is {node_eq45:.3g}")
-        if node_margin < MARGIN_TOL:
+        if node_margin < SMOOTH_MARGIN_TOL:
             why.append(f"a limit is crossed on the nodes ({node_margin:.3g})")
         return {
             "closure": amax(r_fine),
