@@ -19,6 +19,7 @@ import os
 import re
 import sys
 import time
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -154,13 +155,13 @@ def run(argv: list[str]) -> int:
     try:
         return commands[args.command](args)
     except (BadInput, TaskFileError) as error:
-        if debug:
-            raise
+        if debug:  # the traceback too, and still the exit code of the outcome
+            traceback.print_exc()
         print(f"hyperjump: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except (Infeasible, InfeasibleTaskError) as error:
         if debug:
-            raise
+            traceback.print_exc()
         print(f"hyperjump: infeasible: {error}", file=sys.stderr)
         return EXIT_INFEASIBLE
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
@@ -171,7 +172,7 @@ def run(argv: list[str]) -> int:
         return EXIT_INTERRUPTED
     except Exception as error:  # the last line of defence: no traceback unless --debug
         if debug:
-            raise
+            traceback.print_exc()
         print(f"hyperjump: internal error: {type(error).__name__}: {error}", file=sys.stderr)
         return EXIT_INTERNAL
 

@@ -45,6 +45,7 @@ from models.system import GraspedSystem
 from models.tolerances import (
     CLOSURE_TOL,
     CROSSING_TOL,
+    POSE_SOLVE_ITERATIONS,
     RATE_FLOOR_RTOL,
     REFINE_SNAP_TOL,
     ROOM_TIE_RTOL,
@@ -79,8 +80,10 @@ LOOKAHEAD_ATOL = 1e-11
 #: checks as a fraction of the space's extent (dimensionless).
 TRANSIT_TIME = 2.0
 TRANSIT_RESOLUTION = 0.02
-#: Points on each straight lift or approach (count).
+#: Points on each straight lift or approach (count), and how close (m or rad) the lifted
+#: pose must come to its target.
 LIFT_POINTS = 5
+LIFT_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -190,7 +193,9 @@ def lookahead(
     problem: Problem, q: np.ndarray, twist: np.ndarray, horizon: float
 ) -> Lookahead | None:
     """Run velocity control from q for ``horizon`` (s) without stopping at limits, and find
-    when each finger's limits are crossed. None when the twist cannot be followed from q.
+    when each finger's limits are crossed. None when the twist cannot be followed from q, or
+    velocity control turns singular before the first limit (a singularity after it only
+    ends the look-ahead: a revolute finger's elbow straightens long after its limits).
 
     A ranking estimate: looser ODE tolerances (``LOOKAHEAD_RTOL``) than a planned segment."""
     system = problem.system
@@ -203,7 +208,7 @@ def lookahead(
         rtol=LOOKAHEAD_RTOL,
         atol=LOOKAHEAD_ATOL,
     )
-    if traj.status in (Status.NOT_ACHIEVABLE, Status.SOLVER_FAILED, Status.LIMIT_AT_START):
+    if traj.status in (Status.SOLVER_FAILED, Status.LIMIT_AT_START) or traj.t_end <= 0:
         return None
     rooms = [traj.t_end] * system.m
     limiting = ["end of look-ahead"] * system.m
@@ -219,6 +224,8 @@ def lookahead(
                         rooms[finger], limiting[finger] = crossing, name
         previous = margins
     first = min(rooms)
+    if traj.status is Status.NOT_ACHIEVABLE and first >= traj.t_end:
+        return None  # velocity control turns singular before any limit ends the next segment
     k_end = max(int(np.searchsorted(traj.t, first, side="right")) - 1, 0)
     return Lookahead(tuple(rooms), traj.q[k_end], tuple(limiting))
 
@@ -634,9 +641,11 @@ def _poses(
     return poses
 
 
-def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> np.ndarray:
+def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> np.ndarray | None:
     """Joint values with the fingertip moved by ``LIFT_DISTANCE`` along the object's outward
-    normal at the finger's contact (away from the object)."""
+    normal at the finger's contact (away from the object): the whole pose when the finger
+    can (six joints, or a Cartesian finger), else the fingertip's position alone (a finger
+    with fewer joints cannot keep its orientation); None when neither is reachable."""
     system = problem.system
     chain = system.fingers[finger].chain
     theta = q[system.theta_slice(finger)]
@@ -645,9 +654,17 @@ def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> n
     T = chain.forward_compiled(theta)[0].copy()
     T[:3, 3] += LIFT_DISTANCE * normal
     lifted, error = chain.inverse_kinematics(T, theta)
-    if error > 1e-9:
-        raise RuntimeError(f"{system.fingers[finger].name}: cannot lift along the normal")
-    return lifted
+    if error <= LIFT_TOL:
+        return lifted
+    target, lifted = T[:3, 3], np.array(theta, dtype=float)
+    for _ in range(POSE_SOLVE_ITERATIONS):  # Gauss-Newton on the position only
+        T_k, J_k = chain.forward_compiled(lifted)
+        e = target - T_k[:3, 3]
+        if np.abs(e).max() < LIFT_TOL:
+            return lifted
+        J_v = T_k[:3, :3] @ np.asarray(J_k).reshape(6, -1)[:3]  # palm-frame point velocity
+        lifted = lifted + np.linalg.lstsq(J_v, e, rcond=None)[0]
+    return None
 
 
 def transit(
@@ -668,6 +685,9 @@ def transit(
     n = chain.n_joints
     theta_a, theta_b = q_from[system.theta_slice(finger)], q_to[system.theta_slice(finger)]
     lift_a, lift_b = _lifted(problem, q_from, finger, T_PO), _lifted(problem, q_to, finger, T_PO)
+    if lift_a is None or lift_b is None:
+        log.debug("transit of %s: cannot lift along the normal", system.fingers[finger].name)
+        return None
     mine = _finger_bodies(problem, finger)
     others = [b for b in scene.bodies if b not in mine]
     q_work = q_from.copy()

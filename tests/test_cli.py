@@ -335,3 +335,12 @@ def test_plot_bad_inputs(baton_plan, tmp_path, capsys):
     assert "no such plan file" in err
     assert "not a hyperjump plan CSV" in err
     assert "do not match" in err
+
+
+def test_debug_shows_the_traceback_and_keeps_the_exit_code(tmp_path, capsys):
+    broken = tmp_path / "broken.yaml"
+    broken.write_text(
+        BATON.read_text().replace("r_o: 0.01", "r_o: 0.01\n  bogus_key_here: 1\nxx: 1")
+    )
+    assert cli.main(["check", str(broken), "--debug"]) == 1
+    assert "Traceback" in capsys.readouterr().err

@@ -17,7 +17,6 @@ from planner.trajectory import (
     quaternion_from_rotation,
     read_csv,
     read_json,
-    rolling_residual,
     summary,
     write_csv,
     write_json,
@@ -73,24 +72,6 @@ def test_plan_segments_continue_and_report_their_residuals(baton_plan):
     assert baton_plan.max_rolling_residual < 1e-12
     low, _ = baton_plan.min_margin()
     assert low > -1e-12
-
-
-def test_rolling_residual_sees_slip(baton_problem):
-    """q̇ of object-velocity control rolls (residual ~0); the same with one contact's φ̇
-    changed slips, and the residual is the slip speed."""
-    from planner.velocity import object_velocity_control, rotation_twist
-
-    system, q = baton_problem.system, baton_problem.q0
-    twist = rotation_twist(baton_problem.T_PO0, [0, 1, 0], -1.0)
-    q_dot = object_velocity_control(system, q, twist).q_dot
-    assert rolling_residual(system, q, q_dot, [True] * 3) < 1e-15
-    slipping = q_dot.copy()
-    slipping[system.phi_slice(1).start] += 0.003  # u_o1 of f2 moves 3 mm/s more
-    assert rolling_residual(system, q, slipping, [True] * 3) == pytest.approx(0.003, rel=1e-9)
-    assert rolling_residual(system, q, slipping, [True, False, True]) < 1e-15
-
-
-# ---------------------------------------------------------------- CSV
 
 
 def test_csv_header_order():

@@ -1,0 +1,54 @@
+"""A Stanford/JPL-style hand (three fingers of three revolute joints, hemispherical tips)
+turns a ball about the vertical: the planner on a task unlike the baton.
+
+The full turn (``problems/three_finger_ball.yaml`` as written, 2π) plans in ~7 minutes (41
+segments, 40 jumps; ``benchmarks/bench_plan.py`` style numbers are in the issue note); the
+test plans 54° of it (``turns=0.15``): the first segment ends at a joint limit, then jumps of
+f3 and f2 let the turn go on.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import cli
+import problems
+from models import se3
+from planner.plan import PlanStatus, SegmentKind
+from planner.search import plan
+from tests.conftest import TASKS
+
+BALL = TASKS / "three_finger_ball.yaml"
+
+
+@pytest.fixture(scope="module")
+def short_turn():
+    problem = problems.load(BALL, overrides={"turns": 0.15})
+    return problem, plan(problem)
+
+
+def test_the_task_checks(capsys):
+    assert cli.main(["check", str(BALL)]) == 0
+    assert "18 of 18" in capsys.readouterr().out
+
+
+def test_the_ball_turns_by_the_goal_with_jumps(short_turn):
+    problem, result = short_turn
+    assert result.status is PlanStatus.PLANNED, result.reason
+    assert result.n_jumps >= 1
+    assert all(s.kind is SegmentKind.VELOCITY for s in result.segments[::2])
+    goal = problem.goal.target_pose(np.asarray(problem.T_PO0))
+    final = result.segments[-1].T_PO[-1]
+    error = se3.log(se3.inverse(goal) @ final)
+    assert np.abs(error[3:]).max() < 1e-6  # rad
+    assert np.abs(error[:3]).max() < 1e-9  # m
+    assert result.object_angle == pytest.approx(0.15 * 2 * math.pi, abs=1e-9)
+
+
+def test_every_limit_and_residual_along_the_plan(short_turn):
+    _, result = short_turn
+    low, where = result.min_margin()
+    assert low >= -1e-12, where
+    assert result.max_closure_residual < 1e-9
+    assert result.max_rolling_residual < 1e-9
