@@ -727,7 +727,9 @@ def transit(
     line = np.linspace(0, 1, LIFT_POINTS)[:, None]
     leave = theta_a + line * (lift_a - theta_a)
     arrive = lift_b + line * (theta_b - lift_b)
-    return np.vstack([leave, middle[1:-1], arrive])
+    path = np.vstack([leave, middle[1:-1], arrive])
+    keep = np.r_[True, np.abs(np.diff(path, axis=0)).max(axis=1) > 0]  # no zero-length steps
+    return path[keep]
 
 
 def timed(path: np.ndarray, velocity_limits: np.ndarray) -> np.ndarray:
