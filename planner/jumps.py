@@ -625,6 +625,9 @@ def _poses(
     system = problem.system
     poses = {}
     for body in problem.bodies if bodies is None else bodies:
+        if body.static:
+            poses[body.name] = np.eye(4)
+            continue
         if body.finger is None:
             poses[body.name] = T_PO
             continue

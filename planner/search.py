@@ -80,6 +80,10 @@ def plan(
     started = time.perf_counter()
     seed = problem.seed if seed is None else int(seed)
     limit = problem.time_limit if time_limit is None else float(time_limit)
+    from planner import within_mode
+
+    if within_mode.applies(problem):  # a parallel mechanism: search its closure manifold
+        return within_mode.plan_within_mode(problem, seed=seed, time_limit=limit, progress=progress)
     seed_ompl(seed)
     system = problem.system
     names = tuple(f.name for f in system.fingers)

@@ -546,6 +546,9 @@ class _Builder:
             for link in sorted(groups, key=lambda j: -1 if j is None else j):
                 name = finger.name if link is None else f"{finger.name}_link{link}"
                 bodies.append(CollisionBody(name, i, link, tuple(groups[link])))
+        for k, s in enumerate(self.spec.obstacles):
+            shape = self.shape(s, f"obstacles[{k}]")
+            bodies.append(CollisionBody(f"obstacle{k}", None, None, (shape,), static=True))
         return tuple(bodies)
 
     # -- the initial grasp

@@ -86,6 +86,7 @@ class CollisionBody:
     finger: int | None
     link: int | None
     shapes: tuple[Shape, ...]
+    static: bool = False  # an obstacle: fixed in the palm, its shapes at their palm poses
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,6 +166,9 @@ class Problem:
             raise ValueError(f"q: expected shape ({self.system.n_q},), got {q.shape}")
         poses = {}
         for body in self.bodies:
+            if body.static:
+                poses[body.name] = np.eye(4)
+                continue
             if body.finger is None:
                 poses[body.name] = np.asarray(self.system.object_pose(q))
                 continue

@@ -458,3 +458,6 @@ class TaskFile(_Strict):
         Field(description="one number (rad/s or m/s) or a mapping joint name -> number")
     )
     planner: PlannerSpec = Field(default_factory=PlannerSpec)
+    obstacles: list[Shape] = Field(
+        default_factory=list, description="fixed collision shapes, each at its pose in the palm"
+    )
