@@ -17,6 +17,7 @@ found, the plan ends infeasible with the reason and how far the object got.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -24,6 +25,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from models import se3
 from models.limits import LimitEvaluator
 from models.tolerances import CLOSURE_TOL, EDGE_TOL, GOAL_TOL
 from planner import jumps
@@ -38,6 +40,8 @@ log = logging.getLogger(__name__)
 #: Velocity-segment samples per radian of object rotation (count), at least ``MIN_SAMPLES``.
 SAMPLES_PER_RAD = 30
 MIN_SAMPLES = 8
+#: Fractions of a velocity segment to back off to when no finger can jump at its end.
+BACK_OFF = (0.75, 0.5, 0.25)
 #: Most segments a plan may have (count): a guard against a search that makes no progress.
 MAX_SEGMENTS = 400
 
@@ -130,7 +134,15 @@ def plan(
             done = angle >= total - GOAL_TOL
             if done and not search.on_edge(q):
                 break
-            jump = search.jump(q, t, segment.event, total - angle if not done else total)
+            try:
+                jump = search.jump(q, t, segment.event, total - angle if not done else total)
+            except _Infeasible as no_jump:
+                if done:
+                    raise
+                # back off: end the segment earlier, where a jump may still be possible
+                jump, shorter, kept = search.back_off(segment, total - angle + turned, no_jump)
+                segments[-1] = shorter
+                angle += kept - turned
             segments.append(jump)
             q, t = jump.q[-1], float(jump.t[-1])
             search.report(f"segment {len(segments)}: jump of {jump.released}")
@@ -272,6 +284,38 @@ class _Search:
             values.append(tight.value)
             where.append(f"{tight.kind}:{tight.where}")
         return np.array(values), tuple(where)
+
+    def back_off(
+        self, segment: Segment, remaining: float, failure: _Infeasible
+    ) -> tuple[Segment, Segment, float]:
+        """Shorten a velocity segment to ``BACK_OFF`` fractions of its samples until a jump
+        is possible at its new end. Returns (the jump, the shortened segment, the rotation it
+        makes (rad)); raises ``failure`` (with a note) when no fraction works."""
+        k_end = len(segment.t) - 1
+        for fraction in BACK_OFF:
+            k = max(round(fraction * k_end), 1)
+            try:
+                jump = self.jump(segment.q[k], float(segment.t[k]), segment.event, remaining)
+            except _Infeasible:
+                continue
+            cut = slice(0, k + 1)
+            shorter = dataclasses.replace(
+                segment,
+                t=segment.t[cut],
+                q=segment.q[cut],
+                theta_dot=segment.theta_dot[cut],
+                T_PO=segment.T_PO[cut],
+                closure_residual=segment.closure_residual[cut],
+                rolling_residual=segment.rolling_residual[cut],
+                min_margin=segment.min_margin[cut],
+                min_margin_where=segment.min_margin_where[cut],
+                event=f"back-off before {segment.event}",
+            )
+            R = segment.T_PO[0][:3, :3].T @ segment.T_PO[k][:3, :3]
+            turned = float(np.linalg.norm(se3.log(se3.transform(R, np.zeros(3)))[3:]))
+            self.report(f"backed off to {fraction:.0%} of the segment to jump")
+            return jump, shorter, turned
+        raise _Infeasible(f"{failure} (also after shortening the segment)") from None
 
     def jump(self, q: np.ndarray, t0: float, event: str, remaining: float) -> Segment:
         problem, system = self.problem, self.problem.system

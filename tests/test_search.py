@@ -230,3 +230,26 @@ def test_a_turn_the_fingertips_cannot_roll_is_infeasible_with_the_reason(tmp_pat
     assert "no room to move: fingertip_patch:" in result.reason
     assert "the object turned by 0 rad" in result.reason
     assert result.n_velocity_segments == 0
+
+
+def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypatch):
+    """If the jump at the end of a segment fails, the planner ends the segment earlier and
+    jumps there (the issue's back-off); the plan still turns the baton by exactly π."""
+    import planner.search as search
+
+    original = search._Search.jump
+    first_end = PI / 3  # the first segment ends at t = π/(3 ω0), ω0 = 1
+
+    def jump(self, q, t0, event, remaining):
+        if abs(t0 - first_end) < 1e-9:
+            raise search._Infeasible("refused for the test")
+        return original(self, q, t0, event, remaining)
+
+    monkeypatch.setattr(search._Search, "jump", jump)
+    result = plan(problems.load(BATON), time_limit=60)
+    assert result.status is PlanStatus.PLANNED, result.reason
+    first = result.segments[0]
+    assert first.event == "back-off before fingertip_patch:f3"
+    assert first.t[-1] < first_end - 0.1
+    assert result.object_angle == pytest.approx(-PI, abs=1e-9)
+    assert result.min_margin()[0] >= -1e-12
