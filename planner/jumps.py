@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache, cmp_to_key
@@ -79,6 +80,7 @@ LOOKAHEAD_ATOL = 1e-11
 #: Time OMPL may spend on one transit (s), and the joint-space resolution of its motion
 #: checks as a fraction of the space's extent (dimensionless).
 TRANSIT_TIME = 2.0
+MIN_TRANSIT_TIME = 0.05  # s: what a transit gets even when the plan's time is up
 TRANSIT_RESOLUTION = 0.02
 #: Points on each straight lift or approach (count), and how close (m or rad) the lifted
 #: pose must come to its target.
@@ -469,6 +471,7 @@ def reengage(
     horizon: float,
     scene: CollisionScene,
     evaluator: LimitEvaluator,
+    deadline: float = math.inf,
 ) -> Reengagement | None:
     """The best valid re-engagement of finger ``release`` with the object held at q.
 
@@ -555,6 +558,8 @@ def reengage(
     drawn, attempts = 0, 0
     seeds = [x for x in _mirror_seeds(problem, q, release, T_PO) if valid(x)]
     for _ in range(ROUNDS):  # more samples only when none could be verified
+        if time.perf_counter() > deadline:
+            break
         samples = sample_manifold(
             constraint,
             lower,
@@ -581,7 +586,7 @@ def reengage(
         )
         verified = 0
         for x in ranked:
-            if verified >= REFINED:
+            if verified >= REFINED or time.perf_counter() > deadline:
                 break
             q_candidate = full(x)
             scored = score(q_candidate)
@@ -677,6 +682,7 @@ def transit(
     finger: int,
     T_PO: np.ndarray,
     scene: CollisionScene,
+    deadline: float = math.inf,
 ) -> np.ndarray | None:
     """Joint-space path (k, n_i) of the free finger from q_from to q_to, or None.
 
@@ -722,7 +728,8 @@ def transit(
         start[j], goal[j] = float(lift_a[j]), float(lift_b[j])
     setup.setStartAndGoalStates(start, goal)
     setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
-    if not setup.solve(TRANSIT_TIME) or not setup.haveExactSolutionPath():
+    budget = min(TRANSIT_TIME, max(deadline - time.perf_counter(), MIN_TRANSIT_TIME))
+    if not setup.solve(budget) or not setup.haveExactSolutionPath():
         return None
     setup.simplifySolution()
     path = setup.getSolutionPath()

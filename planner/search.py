@@ -104,6 +104,7 @@ def plan(
     if not isinstance(goal, RotateGoal):
         return finish(PlanStatus.INFEASIBLE, "only rotation goals are planned so far")
     search = _Search(problem, progress or (lambda message: None))
+    search.deadline = started + limit
     try:
         search.check_start()
         q, t = np.array(problem.q0), 0.0
@@ -137,7 +138,7 @@ def plan(
             try:
                 jump = search.jump(q, t, segment.event, total - angle if not done else total)
             except _Infeasible as no_jump:
-                if done:
+                if done or time.perf_counter() > search.deadline:
                     raise
                 # back off: end the segment earlier, where a jump may still be possible
                 jump, shorter, kept = search.back_off(segment, total - angle + turned, no_jump)
@@ -159,6 +160,7 @@ class _Search:
     def __init__(self, problem: Problem, report: Callable[[str], None]) -> None:
         self.problem = problem
         self.report = report
+        self.deadline = math.inf  # perf_counter() time by which the plan must be done
         system = problem.system
         goal = problem.goal
         self.rate = goal.rate
@@ -325,18 +327,20 @@ class _Search:
         if event == "goal":  # the goal and a limit met: the tightest limit says who jumps
             event = min(self.events[:-1], key=lambda limit: limit.margin(q)).name
         for release in jumps.release_order(event, system):
+            if time.perf_counter() > self.deadline:
+                raise _Infeasible("time limit reached during a jump")
             name = system.fingers[release].name
             holding = jumps.holding_check(problem, q, release)
             if not holding.ok:
                 reasons.append(f"{name}: {holding.reason}")
                 continue
             found = jumps.reengage(
-                problem, q, release, self.twist, horizon, self.scene, self.limits
+                problem, q, release, self.twist, horizon, self.scene, self.limits, self.deadline
             )
             if found is None:
                 reasons.append(f"{name}: no valid re-engagement")
                 continue
-            path = jumps.transit(problem, q, found.q, release, T_PO, self.scene)
+            path = jumps.transit(problem, q, found.q, release, T_PO, self.scene, self.deadline)
             if path is None:
                 reasons.append(f"{name}: no collision-free transit")
                 continue

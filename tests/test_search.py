@@ -253,3 +253,11 @@ def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypa
     assert first.t[-1] < first_end - 0.1
     assert result.object_angle == pytest.approx(-PI, abs=1e-9)
     assert result.min_margin()[0] >= -1e-12
+
+
+def test_the_time_limit_is_honoured():
+    """A plan that cannot finish in time stops within a small overshoot, and says why."""
+    result = plan(problems.load(BATON), time_limit=0.5)
+    assert result.status is PlanStatus.INFEASIBLE
+    assert "time limit" in result.reason
+    assert result.planning_time_s < 0.5 + 0.5  # at most one OMPL call's slack
