@@ -37,7 +37,8 @@ from problems.problem import RotateGoal
 
 log = logging.getLogger(__name__)
 
-#: Velocity-segment samples per radian of object rotation (count), at least ``MIN_SAMPLES``.
+#: Samples of a velocity segment (count): this many per radian of the goal still to go,
+#: counted up to half a turn, spread over the motion to its event; at least ``MIN_SAMPLES``.
 SAMPLES_PER_RAD = 30
 MIN_SAMPLES = 8
 #: Fractions of a velocity segment to back off to when no finger can jump at its end.
@@ -228,7 +229,8 @@ class _Search:
     def velocity_segment(self, q: np.ndarray, t0: float, remaining: float) -> tuple[Segment, float]:
         system = self.problem.system
         duration = remaining / self.rate
-        samples = max(MIN_SAMPLES, math.ceil(SAMPLES_PER_RAD * remaining))
+        # samples over the motion to its event: as many as for half a turn at most
+        samples = max(MIN_SAMPLES, math.ceil(SAMPLES_PER_RAD * min(remaining, math.pi)))
         traj = integrate(
             system,
             q,
