@@ -68,6 +68,19 @@ def baton_configuration_a(system: GraspedSystem, r_o: float, r_f: float) -> np.n
     return system.join(theta, phi)
 
 
+#: J_f of Example 3 as printed (eq. 41), for the configuration of ERRATA item 17.
+EQ41_J_F = np.array(
+    [
+        [-4, -7, 0, 3],
+        [0, 0, 0, 0],
+        [-3 * SQRT3, 0, -3 * SQRT3, 0],
+        [0, 0, 0, 0],
+        [1, 1, 1, 1],
+        [0, 0, 0, 0],
+    ]
+)
+
+
 def planar_finger(name: str, base_x: float, axis_sign: float, l1: float, l2: float) -> Finger:
     """A finger of Example 3 (ERRATA item 17): Trans(base) Rot(a, θ1) Trans(0,0,l1) Rot(a, θ2)
     Trans(0,0,l2), with a flat pad facing the fingertip's body z."""

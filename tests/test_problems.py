@@ -16,6 +16,7 @@ from models.contact_types import ContactType
 from models.examples import (
     BATON_DEFAULT,
     BATON_SECOND,
+    EQ41_J_F,
     PI,
     SQRT3,
     baton_configuration_a,
@@ -132,17 +133,7 @@ def test_planar_sphere_joints_given_contacts_solved_eq41():
     system = problem.system
     assert np.abs(np.asarray(system.closure_residual(problem.q0))).max() < CLOSURE_TOL
     _, J_f = system.contact_closure_matrices(problem.q0)
-    eq41 = np.array(
-        [
-            [-4, -7, 0, 3],
-            [0, 0, 0, 0],
-            [-3 * SQRT3, 0, -3 * SQRT3, 0],
-            [0, 0, 0, 0],
-            [1, 1, 1, 1],
-            [0, 0, 0, 0],
-        ]
-    )
-    np.testing.assert_allclose(J_f, eq41, atol=1e-13)
+    np.testing.assert_allclose(J_f, EQ41_J_F, atol=1e-13)
     # the same configuration as examples.py, which solves the contacts from chosen guesses
     _, q = example3_system(PI / 6, -2 * PI / 3)
     np.testing.assert_allclose(problem.q0, q, atol=1e-13)

@@ -11,8 +11,8 @@ from models.contact_types import ContactType, virtual_joint_basis
 from models.examples import (
     BATON_DEFAULT,
     BATON_SECOND,
+    EQ41_J_F,
     PI,
-    SQRT3,
     baton_configuration_a,
     baton_system,
     example3_system,
@@ -276,17 +276,7 @@ def test_example3_J_f_eq41():
     system, q = example3_system(PI / 6, -2 * PI / 3)
     assert np.abs(system.closure_residual(q)).max() < 1e-13
     _, J_f = system.contact_closure_matrices(q)
-    expected = np.array(
-        [
-            [-4, -7, 0, 3],
-            [0, 0, 0, 0],
-            [-3 * SQRT3, 0, -3 * SQRT3, 0],
-            [0, 0, 0, 0],
-            [1, 1, 1, 1],
-            [0, 0, 0, 0],
-        ]
-    )
-    np.testing.assert_allclose(J_f, expected, atol=1e-14)
+    np.testing.assert_allclose(J_f, EQ41_J_F, atol=1e-14)
 
 
 @pytest.mark.parametrize(
