@@ -605,6 +605,8 @@ def reengage(
             scored_ref = score(q_ref)
             if scored_ref is not None:
                 chosen.append((*scored_ref, q_ref, True))
+                if own_room(q_ref[s]) >= horizon * (1 - ROOM_TIE_RTOL):
+                    break  # refined to the whole horizon: no other basin is needed
         if chosen:
             break
     if not chosen:
