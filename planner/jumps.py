@@ -502,7 +502,7 @@ def reengage(
         T_e = system.extended_compiled(q_x)[0][:, 4 * release : 4 * release + 4]
         if np.abs(se3.log(T_OP @ T_e)).max() > CLOSURE_TOL:  # not closed (e.g. a half turn)
             return False
-        scene.set_poses(_poses(problem, q_x, T_PO))
+        scene.set_poses(problem.body_poses(q_x, T_PO))
         return evaluator(q_x, scene).tightest.value >= -START_MARGIN_TOL
 
     p_before = system.fingers[release].chain.forward(q[system.theta_slice(release)])[:3, 3]
@@ -624,33 +624,6 @@ def _finger_bodies(problem: Problem, finger: int) -> list[str]:
     return [b.name for b in problem.bodies if b.finger == finger]
 
 
-def _poses(
-    problem: Problem, q: np.ndarray, T_PO: np.ndarray, bodies: Sequence | None = None
-) -> dict[str, np.ndarray]:
-    """Body poses with the object held at T_PO (not read through a finger that is free), for
-    ``bodies`` (default every body of the task)."""
-    system = problem.system
-    poses = {}
-    for body in problem.bodies if bodies is None else bodies:
-        if body.static:
-            poses[body.name] = np.eye(4)
-            continue
-        if body.finger is None:
-            poses[body.name] = T_PO
-            continue
-        chain = system.fingers[body.finger].chain
-        theta = q[system.theta_slice(body.finger)]
-        if body.link is None:
-            poses[body.name] = chain.forward_compiled(theta)[0]
-        else:
-            poses[body.name] = np.asarray(
-                type(chain)(chain.joints[: body.link + 1], base=chain.base).forward(
-                    theta[: body.link + 1]
-                )
-            )
-    return poses
-
-
 def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> np.ndarray | None:
     """Joint values with the fingertip moved by ``LIFT_DISTANCE`` along the object's outward
     normal at the finger's contact (away from the object): the whole pose when the finger
@@ -702,12 +675,12 @@ def transit(
     mine = _finger_bodies(problem, finger)
     others = [b for b in scene.bodies if b not in mine]
     q_work = q_from.copy()
-    scene.set_poses(_poses(problem, q_work, T_PO))  # the others stay put: only mine move
+    scene.set_poses(problem.body_poses(q_work, T_PO))  # the others stay put: only mine move
     moving = [b for b in problem.bodies if b.name in mine]
 
     def clear(theta: np.ndarray) -> bool:
         q_work[system.theta_slice(finger)] = theta
-        scene.set_poses(_poses(problem, q_work, T_PO, moving))
+        scene.set_poses(problem.body_poses(q_work, T_PO, moving))
         return all(scene.distance(a, b).distance >= scene.clearance for a in mine for b in others)
 
     for name, theta in (("lift", lift_a), ("approach", lift_b)):

@@ -114,7 +114,6 @@ def problem_margins(problem: Any, fingers: Sequence[int] | None = None) -> Margi
     finger count. The collision scene (solidity) is posed at q each call.
     """
     from models.limits import LimitEvaluator, Margin, joint_margins
-    from problems.problem import OBJECT_BODY
 
     system = problem.system
     chosen = list(range(system.m)) if fingers is None else list(fingers)
@@ -139,10 +138,8 @@ def problem_margins(problem: Any, fingers: Sequence[int] | None = None) -> Margi
 
     def margins(q: np.ndarray) -> LimitReport:
         q = np.asarray(q, dtype=float)
-        poses = problem.body_poses(q)
-        if OBJECT_BODY in poses and chosen[0] != 0:
-            # body_poses reads the object through finger 1, which may be the one in transit
-            poses[OBJECT_BODY] = np.asarray(system.extended_transform(q, chosen[0]))
+        # the object through a finger that holds it (finger 1 may be the one in transit)
+        poses = problem.body_poses(q, np.asarray(system.extended_transform(q, chosen[0])))
         scene.set_poses({k: T for k, T in poses.items() if k in present})
         report = evaluator(q if sub is system else system.restrict(q, chosen), scene)
         extra: list[Margin] = [m for m in joint_margins(system, q) if m.where in free_joints]

@@ -165,7 +165,7 @@ def plan_within_mode(
             return False
         q_th = configuration(th)
         T_PO = system.extended_compiled(q_th)[0][:, :4]
-        scene.set_poses(jumps._poses(problem, q_th, T_PO))
+        scene.set_poses(problem.body_poses(q_th, T_PO))
         return scene.solidity().ok
 
     constraint = KernelConstraint(reduced, n, rank)
@@ -246,7 +246,7 @@ def plan_within_mode(
     theta_dot[0] = theta_dot[-1] = 0.0
     margins, where = [], []
     for qk in qs:
-        scene.set_poses(jumps._poses(problem, qk, system.extended_compiled(qk)[0][:, :4]))
+        scene.set_poses(problem.body_poses(qk, system.extended_compiled(qk)[0][:, :4]))
         tight = evaluator(qk, scene).tightest
         margins.append(tight.value)
         where.append(f"{tight.kind}:{tight.where}")

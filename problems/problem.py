@@ -6,7 +6,7 @@ Conventions (DESIGN.md): SI units, radians; ``T_ab`` is the pose of frame b in f
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -159,30 +159,50 @@ class Problem:
                     scene.allow_contact(finger.name, OBJECT_BODY)
         return scene
 
-    def body_poses(self, q: np.ndarray) -> dict[str, np.ndarray]:
-        """The palm-frame pose T_PB (4, 4) of every collision body at configuration q (n_q,)."""
+    def body_poses(
+        self,
+        q: np.ndarray,
+        T_PO: np.ndarray | None = None,
+        bodies: Sequence[CollisionBody] | None = None,
+    ) -> dict[str, np.ndarray]:
+        """The palm-frame pose T_PB (4, 4) of collision bodies at configuration q (n_q,).
+
+        Parameters
+        ----------
+        T_PO : (4, 4), optional
+            The object's pose; default read through finger 1 (``system.object_pose``). Give
+            it when finger 1 may be free (in a jump's transit).
+        bodies
+            The bodies to place (default every body of the task); obstacles sit at the
+            identity (their shapes carry their palm poses).
+        """
         q = np.asarray(q, dtype=float)
         if q.shape != (self.system.n_q,):
             raise ValueError(f"q: expected shape ({self.system.n_q},), got {q.shape}")
         poses = {}
-        for body in self.bodies:
+        for body in self.bodies if bodies is None else bodies:
             if body.static:
                 poses[body.name] = np.eye(4)
                 continue
             if body.finger is None:
-                poses[body.name] = np.asarray(self.system.object_pose(q))
+                poses[body.name] = (
+                    np.asarray(self.system.object_pose(q)) if T_PO is None else np.asarray(T_PO)
+                )
                 continue
             theta = q[self.system.theta_slice(body.finger)]
             chain = self.system.fingers[body.finger].chain
             if body.link is None:
-                poses[body.name] = np.asarray(chain.forward(theta))
+                poses[body.name] = chain.forward_compiled(theta)[0]
             else:
                 links = Chain(chain.joints[: body.link + 1], base=chain.base)
                 poses[body.name] = np.asarray(links.forward(theta[: body.link + 1]))
         return poses
 
-    def pose_scene(self, scene: CollisionScene, q: np.ndarray) -> None:
+    def pose_scene(
+        self, scene: CollisionScene, q: np.ndarray, T_PO: np.ndarray | None = None
+    ) -> None:
         """Place the bodies of ``scene`` (built by ``collision_scene``) at configuration q:
-        the object at ``system.object_pose(q)``, each fingertip and link through its chain."""
+        the object at T_PO (default ``system.object_pose(q)``), each fingertip and link
+        through its chain."""
         present = set(scene.bodies)
-        scene.set_poses({k: T for k, T in self.body_poses(q).items() if k in present})
+        scene.set_poses({k: T for k, T in self.body_poses(q, T_PO).items() if k in present})

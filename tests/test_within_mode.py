@@ -6,7 +6,6 @@ import pytest
 
 import problems
 from models import se3
-from planner import jumps
 from planner.plan import PlanStatus
 from planner.search import plan
 from tests.conftest import TASKS
@@ -48,7 +47,7 @@ def test_the_straight_path_would_hit_the_bar_and_the_plan_goes_around(carried):
     scene = problem.collision_scene()
 
     def clear(q):
-        scene.set_poses(jumps._poses(problem, q, system.extended_compiled(q)[0][:, :4]))
+        scene.set_poses(problem.body_poses(q, system.extended_compiled(q)[0][:, :4]))
         return scene.solidity().ok
 
     straight = [(1 - a) * segment.q[0] + a * segment.q[-1] for a in np.linspace(0, 1, 41)]
