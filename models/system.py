@@ -183,6 +183,16 @@ class GraspedSystem:
         """Where [θ_i; φ_i] sits in q."""
         return slice(int(self._offsets[i]), int(self._offsets[i + 1]))
 
+    @cached_property
+    def theta_index(self) -> np.ndarray:
+        """Where every joint value sits in q: θ = q[theta_index], shape (Σ n_i,) (finger order)."""
+        return np.concatenate([np.arange(self.n_q)[self.theta_slice(i)] for i in range(self.m)])
+
+    @cached_property
+    def phi_index(self) -> np.ndarray:
+        """Where every contact coordinate sits in q: [φ_1; …; φ_m] = q[phi_index], (5m,)."""
+        return np.concatenate([np.arange(self.n_q)[self.phi_slice(i)] for i in range(self.m)])
+
     def join(self, thetas: Sequence[Any], phis: Sequence[Any]) -> np.ndarray:
         """Assemble q from per-finger θ_i (n_i,) and φ_i (5,). Returns shape (n_q,)."""
         if len(thetas) != self.m or len(phis) != self.m:

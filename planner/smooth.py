@@ -346,10 +346,7 @@ class SegmentSmoother:
         self.start_at_rest, self.end_at_rest = bool(start_at_rest), bool(end_at_rest)
         self.hessian = hessian
         self._expand = bool(expand)
-        n_q = system.n_q
-        self.theta_index = np.concatenate(
-            [np.arange(n_q)[system.theta_slice(i)] for i in range(system.m)]
-        )
+        self.theta_index = system.theta_index
         self.n_theta = len(self.theta_index)
         t0 = time.perf_counter()
         self._build_functions()

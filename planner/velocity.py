@@ -329,12 +329,8 @@ class VelocityKinematics:
         )
         self.bases = [virtual_joint_basis(c) for c in system.contact_types]
         self.n_joints = [f.n_joints for f in system.fingers]
-        self.theta_index = np.concatenate(
-            [np.arange(system.n_q)[system.theta_slice(i)] for i in range(m)]
-        )
-        self.phi_index = np.concatenate(
-            [np.arange(system.n_q)[system.phi_slice(i)] for i in range(m)]
-        )
+        self.theta_index = system.theta_index
+        self.phi_index = system.phi_index
         self.physical = system.physical_constraints(maintain_contact=True)
 
 

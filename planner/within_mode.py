@@ -88,9 +88,7 @@ def plan_within_mode(
     names = tuple(f.name for f in system.fingers)
     joints = tuple(tuple(j.name for j in f.chain.joints) for f in system.fingers)
     q0 = np.array(problem.q0)
-    theta_index = np.concatenate(
-        [np.arange(system.n_q)[system.theta_slice(i)] for i in range(system.m)]
-    )
+    theta_index = system.theta_index
 
     def finish(status: PlanStatus, reason: str, segments: tuple[Segment, ...] = ()) -> Plan:
         return Plan(

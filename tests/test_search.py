@@ -204,7 +204,7 @@ def test_smoothing_every_velocity_segment_keeps_ends_and_residuals(baton_problem
     assert all("smoothed" in m for m in messages), messages
     assert len(smoothed.segments) == len(baton_plan.segments)
     system = baton_problem.system
-    theta = np.concatenate([np.arange(system.n_q)[system.theta_slice(i)] for i in range(3)])
+    theta = system.theta_index
     for before, after in zip(baton_plan.segments, smoothed.segments, strict=True):
         np.testing.assert_allclose(after.q[0], before.q[0], atol=1e-12)
         np.testing.assert_allclose(after.q[-1], before.q[-1], atol=1e-9)

@@ -354,3 +354,14 @@ def test_closure_residual_has_no_root_at_a_half_turn():
     # error, which validity checks use, sees the whole half turn
     flipped = T_PO @ se3.transform(se3.rotation_about([0, 0, 1], PI), np.zeros(3))
     assert np.abs(se3.log(se3.inverse(flipped) @ T_PO)[3:]).max() == pytest.approx(PI)
+
+
+def test_theta_and_phi_index_pick_the_layout(random_system):
+    system, q = random_system
+    np.testing.assert_array_equal(
+        q[system.theta_index], np.concatenate([q[system.theta_slice(i)] for i in range(3)])
+    )
+    np.testing.assert_array_equal(
+        q[system.phi_index], np.concatenate([q[system.phi_slice(i)] for i in range(3)])
+    )
+    assert sorted([*system.theta_index, *system.phi_index]) == list(range(system.n_q))
