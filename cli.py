@@ -7,7 +7,7 @@ import sys
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``hyperjump`` command; returns the exit code."""
-    from planner.cli_app import run
+    from hyperjump.planner.cli_app import run
 
     return run(sys.argv[1:] if argv is None else argv)
 

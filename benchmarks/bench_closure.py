@@ -23,7 +23,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from timing import median_us
 
-from models.examples import BATON_DEFAULT, baton_configuration_a, baton_system
+from hyperjump.models.examples import BATON_DEFAULT, baton_configuration_a, baton_system
 
 
 def numpy_closure(q, r_o, r_f, tip_rotations):

@@ -18,9 +18,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 from timing import median_us
 
-from models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
-from models.geometry import Capsule, CollisionScene
-from models.limits import LimitEvaluator, joint_margins, patch_margins
+from hyperjump.models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
+from hyperjump.models.geometry import Capsule, CollisionScene
+from hyperjump.models.limits import LimitEvaluator, joint_margins, patch_margins
 
 MU = 0.5
 

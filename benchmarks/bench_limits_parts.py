@@ -8,15 +8,12 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from models.contact_types import ContactType
-from models.form_closure import force_closure, lp_closure, primitive_wrenches
-from models.geometry import Capsule, CollisionScene
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.form_closure import force_closure, lp_closure, primitive_wrenches
+from hyperjump.models.geometry import Capsule, CollisionScene
 
 N_CALLS = 1000
 R_O, R_F, H, TIP_LENGTH = 0.01, 0.008, 0.1, 0.02  # m

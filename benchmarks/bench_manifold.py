@@ -12,7 +12,7 @@ from __future__ import annotations
 import statistics
 import time
 
-from planner.manifold import SPACES, sample_manifold, seed_ompl
+from hyperjump.planner.manifold import SPACES, sample_manifold, seed_ompl
 from tests.test_manifold import _constraint, reengagement_case
 
 SAMPLES = 20

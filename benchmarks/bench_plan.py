@@ -27,7 +27,8 @@ def run(half_turns: int, seed: int) -> dict:
         out = Path(tmp) / "summary.json"
         command = [
             sys.executable,
-            str(ROOT / "cli.py"),
+            "-m",
+            "hyperjump",
             "plan",
             str(ROOT / "problems/baton.yaml"),
             "--set",

@@ -19,18 +19,14 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 import scipy.optimize
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
-from planner.smooth import SegmentLimits, SegmentSmoother
+from hyperjump.models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
+from hyperjump.planner.smooth import SegmentLimits, SegmentSmoother
 from tests.test_baton_grasp import configuration_from_paper
 
 

@@ -16,9 +16,15 @@ import math
 import statistics
 import time
 
-from models.examples import BATON_DEFAULT, BATON_SECOND, PI, baton_configuration_a, baton_system
-from models.tolerances import INTEGRATION_ATOL, INTEGRATION_RTOL
-from planner.velocity import (
+from hyperjump.models.examples import (
+    BATON_DEFAULT,
+    BATON_SECOND,
+    PI,
+    baton_configuration_a,
+    baton_system,
+)
+from hyperjump.models.tolerances import INTEGRATION_ATOL, INTEGRATION_RTOL
+from hyperjump.planner.velocity import (
     INTEGRATION_METHOD,
     integrate,
     object_velocity_control,

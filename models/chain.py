@@ -19,11 +19,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from models import se3
-from models.checks import check_transform, check_unit_vector
-from models.compiled import CompiledFunction, compile_function
-from models.pose_solve import solve_pose
-from models.symbolic import as_column, numeric_or_symbolic
+from hyperjump.models import se3
+from hyperjump.models.checks import check_transform, check_unit_vector
+from hyperjump.models.compiled import CompiledFunction, compile_function
+from hyperjump.models.pose_solve import solve_pose
+from hyperjump.models.symbolic import as_column, numeric_or_symbolic
 
 
 class JointType(enum.Enum):

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from models.tolerances import RANK_RTOL, ROTATION_TOL
+from hyperjump.models.tolerances import RANK_RTOL, ROTATION_TOL
 
 
 def check_transform(T: Any, name: str) -> np.ndarray:

@@ -17,11 +17,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from models import se3
-from models.pose_solve import solve_pose
-from models.surface import ParametricSurface
-from models.symbolic import as_column, numeric_or_symbolic
-from models.tolerances import POSE_SOLVE_ACCEPT
+from hyperjump.models import se3
+from hyperjump.models.pose_solve import solve_pose
+from hyperjump.models.surface import ParametricSurface
+from hyperjump.models.symbolic import as_column, numeric_or_symbolic
+from hyperjump.models.tolerances import POSE_SOLVE_ACCEPT
 
 #: R0 of eq. 26.
 R0 = ca.DM([[0, 1], [-1, 0]])

@@ -12,12 +12,12 @@ import math
 
 import numpy as np
 
-from models import se3
-from models.chain import Chain, Joint, JointType
-from models.contact import solve_contact_coordinates
-from models.contact_types import ContactType
-from models.surface import Cylinder, Plane, Sphere
-from models.system import Finger, GraspedSystem
+from hyperjump.models import se3
+from hyperjump.models.chain import Chain, Joint, JointType
+from hyperjump.models.contact import solve_contact_coordinates
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.surface import Cylinder, Plane, Sphere
+from hyperjump.models.system import Finger, GraspedSystem
 
 SQRT3 = math.sqrt(3)
 PI = math.pi

@@ -53,9 +53,9 @@ from numpy.typing import ArrayLike
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
-from models.checks import numerical_rank
-from models.contact_types import ContactType
-from models.tolerances import (
+from hyperjump.models.checks import numerical_rank
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.tolerances import (
     FLAT_TOL,
     RANK_RTOL,
     ROTATION_TOL,
@@ -63,7 +63,7 @@ from models.tolerances import (
     WOLFE_RTOL,
     WOLFE_WEIGHT_TOL,
 )
-from models.tolerances import FORCE_CLOSURE_TOL as MARGIN_TOL
+from hyperjump.models.tolerances import FORCE_CLOSURE_TOL as MARGIN_TOL
 
 logger = logging.getLogger(__name__)
 

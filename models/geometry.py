@@ -37,9 +37,9 @@ import numpy as np
 import trimesh
 from numpy.typing import ArrayLike
 
-from models.checks import check_transform
-from models.tolerances import CLEARANCE as DEFAULT_CLEARANCE
-from models.tolerances import PENETRATION_TOL as DEFAULT_PENETRATION_TOL
+from hyperjump.models.checks import check_transform
+from hyperjump.models.tolerances import CLEARANCE as DEFAULT_CLEARANCE
+from hyperjump.models.tolerances import PENETRATION_TOL as DEFAULT_PENETRATION_TOL
 
 logger = logging.getLogger(__name__)
 

@@ -24,10 +24,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from models.compiled import compile_function
-from models.form_closure import MARGIN_UNIT, force_closure
-from models.geometry import CollisionScene
-from models.system import GraspedSystem
+from hyperjump.models.compiled import compile_function
+from hyperjump.models.form_closure import MARGIN_UNIT, force_closure
+from hyperjump.models.geometry import CollisionScene
+from hyperjump.models.system import GraspedSystem
 
 #: A legal patch: ((u_min, u_max), (v_min, v_max)) in the surface's coordinates.
 Patch = tuple[tuple[float, float], tuple[float, float]]

@@ -13,8 +13,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from models import se3
-from models.tolerances import POSE_SOLVE_ITERATIONS, POSE_SOLVE_MIN_STEP, POSE_SOLVE_TOL
+from hyperjump.models import se3
+from hyperjump.models.tolerances import POSE_SOLVE_ITERATIONS, POSE_SOLVE_MIN_STEP, POSE_SOLVE_TOL
 
 
 def solve_pose(

@@ -16,7 +16,7 @@ from typing import Any
 
 import casadi as ca
 
-from models.symbolic import as_column, as_matrix, numeric_or_symbolic
+from hyperjump.models.symbolic import as_column, as_matrix, numeric_or_symbolic
 
 
 @numeric_or_symbolic

@@ -23,9 +23,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from models.expression import evaluate
-from models.symbolic import as_column, numeric_or_symbolic
-from models.tolerances import DEGENERACY_TOL, ORTHOGONALITY_TOL
+from hyperjump.models.expression import evaluate
+from hyperjump.models.symbolic import as_column, numeric_or_symbolic
+from hyperjump.models.tolerances import DEGENERACY_TOL, ORTHOGONALITY_TOL
 
 #: Points per coordinate at which a new parametrisation is checked for orthogonality and
 #: degeneracy (a grid inside U, away from its edges by ``_CHECK_MARGIN`` of its width).

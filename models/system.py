@@ -25,14 +25,14 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from models import se3
-from models.chain import Chain
-from models.checks import numerical_rank
-from models.compiled import CompiledFunction, compile_function
-from models.contact import contact_kinematics
-from models.contact_types import ContactType, constraint_rows, virtual_joint_basis
-from models.surface import ParametricSurface
-from models.symbolic import as_column, as_matrix, numeric_or_symbolic
+from hyperjump.models import se3
+from hyperjump.models.chain import Chain
+from hyperjump.models.checks import numerical_rank
+from hyperjump.models.compiled import CompiledFunction, compile_function
+from hyperjump.models.contact import contact_kinematics
+from hyperjump.models.contact_types import ContactType, constraint_rows, virtual_joint_basis
+from hyperjump.models.surface import ParametricSurface
+from hyperjump.models.symbolic import as_column, as_matrix, numeric_or_symbolic
 
 #: Floor of 1 + trace(R) in the rotation residual (dimensionless): it keeps the residual finite
 #: at a half-turn error, where its magnitude is 2 whatever the floor.

@@ -116,7 +116,7 @@ def _positive(text: str) -> float:
 def parse_overrides(items: Sequence[str]) -> dict[str, str]:
     """``NAME=VALUE`` strings -> {name: expression}; the expressions are evaluated by the
     loader in the task file's scope (``models.expression``), like the file's own numbers."""
-    from models.expression import ExpressionError, evaluate
+    from hyperjump.models.expression import ExpressionError, evaluate
 
     out: dict[str, str] = {}
     for item in items:
@@ -149,7 +149,7 @@ def run(argv: list[str]) -> int:
         level=logging.DEBUG if debug else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
-    from problems import InfeasibleTaskError, TaskFileError
+    from hyperjump.problems import InfeasibleTaskError, TaskFileError
 
     commands = {"selfcheck": _selfcheck, "check": _check, "plan": _plan, "plot": _plot}
     try:
@@ -178,7 +178,7 @@ def run(argv: list[str]) -> int:
 
 
 def _load(task: str, overrides: Sequence[str]):
-    from problems import load
+    from hyperjump.problems import load
 
     return load(task, parse_overrides(overrides))
 
@@ -199,7 +199,7 @@ def _output(path: str | None, what: str) -> Path | None:
 
 
 def _selfcheck(args: argparse.Namespace) -> int:
-    from planner.selfcheck import run_selfcheck
+    from hyperjump.planner.selfcheck import run_selfcheck
 
     result = run_selfcheck()
     print("baton (§3.5) at configuration (a), r_o = 0.01 m, r_f = 0.008 m, h = 0.1 m")
@@ -217,8 +217,8 @@ def _selfcheck(args: argparse.Namespace) -> int:
 def _check(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from models.tolerances import CLOSURE_TOL, FORCE_CLOSURE_TOL, START_MARGIN_TOL
-    from planner.trajectory import problem_margins
+    from hyperjump.models.tolerances import CLOSURE_TOL, FORCE_CLOSURE_TOL, START_MARGIN_TOL
+    from hyperjump.planner.trajectory import problem_margins
 
     problem = _load(args.task, args.overrides)
     system, q0 = problem.system, problem.q0
@@ -273,14 +273,14 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _plan(args: argparse.Namespace) -> int:
-    from planner import trajectory
+    from hyperjump.planner import trajectory
 
     out = _output(args.out, "--out")
     figure = _output(args.plot, "--plot")
     summary_path = _output(args.json, "--json")
     problem = _load(args.task, args.overrides)
     try:
-        from planner.search import plan as search_plan
+        from hyperjump.planner.search import plan as search_plan
     except ImportError as error:
         raise RuntimeError(f"the planner (planner.search) is not available: {error}") from None
 
@@ -291,13 +291,13 @@ def _plan(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     result = search_plan(problem, seed=args.seed, time_limit=args.time_limit, progress=progress)
     if args.smooth and result.segments:
-        from planner.search import smooth_plan
+        from hyperjump.planner.search import smooth_plan
 
         result = smooth_plan(problem, result, progress)
     elapsed = time.perf_counter() - start
     info = trajectory.summary(result)
     _print_summary(problem, info, elapsed)
-    from planner.plan import PlanStatus
+    from hyperjump.planner.plan import PlanStatus
 
     if result.status is not PlanStatus.PLANNED:
         raise Infeasible(f"{result.reason or 'no plan found'} (no output written)")
@@ -308,7 +308,7 @@ def _plan(args: argparse.Namespace) -> int:
     if summary_path is not None:
         texts.append((summary_path, trajectory.json_text(info), False))
     if figure is not None:
-        from planner.plot import render_png
+        from hyperjump.planner.plot import render_png
 
         texts.append((figure, render_png(result, problem), True))
     for path, data, binary in texts:
@@ -345,8 +345,8 @@ def _print_summary(problem: Any, info: dict[str, Any], elapsed: float) -> None:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from planner.plot import plot_plan
-    from planner.trajectory import read_csv
+    from hyperjump.planner.plot import plot_plan
+    from hyperjump.planner.trajectory import read_csv
 
     source = Path(args.plan_csv)
     out = _output(args.out, "--out") or source.with_suffix(".png")

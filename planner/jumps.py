@@ -34,16 +34,16 @@ import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 
-from models import se3
-from models.compiled import compile_function
-from models.contact import contact_equations, contact_guess
-from models.contact_types import virtual_joint_basis
-from models.form_closure import force_closure
-from models.geometry import CollisionScene
-from models.limits import LimitEvaluator, joint_margins, patch_margins
-from models.pose_solve import solve_pose
-from models.system import GraspedSystem
-from models.tolerances import (
+from hyperjump.models import se3
+from hyperjump.models.compiled import compile_function
+from hyperjump.models.contact import contact_equations, contact_guess
+from hyperjump.models.contact_types import virtual_joint_basis
+from hyperjump.models.form_closure import force_closure
+from hyperjump.models.geometry import CollisionScene
+from hyperjump.models.limits import LimitEvaluator, joint_margins, patch_margins
+from hyperjump.models.pose_solve import solve_pose
+from hyperjump.models.system import GraspedSystem
+from hyperjump.models.tolerances import (
     CLOSURE_TOL,
     CROSSING_TOL,
     POSE_SOLVE_ITERATIONS,
@@ -52,9 +52,9 @@ from models.tolerances import (
     ROOM_TIE_RTOL,
     START_MARGIN_TOL,
 )
-from planner.manifold import KernelConstraint, ManifoldSamples, sample_manifold
-from planner.velocity import Status, integrate
-from problems import Problem
+from hyperjump.planner.manifold import KernelConstraint, ManifoldSamples, sample_manifold
+from hyperjump.planner.velocity import Status, integrate
+from hyperjump.problems import Problem
 
 log = logging.getLogger(__name__)
 

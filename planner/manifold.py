@@ -21,8 +21,8 @@ import numpy as np
 from ompl import base as ob
 from ompl import util as ou
 
-from models.compiled import CompiledFunction
-from models.tolerances import PROJECTION_TOL
+from hyperjump.models.compiled import CompiledFunction
+from hyperjump.models.tolerances import PROJECTION_TOL
 
 log = logging.getLogger(__name__)
 

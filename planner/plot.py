@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from planner.plan import Plan, SegmentKind
-from planner.trajectory import atomic_write
+from hyperjump.planner.plan import Plan, SegmentKind
+from hyperjump.planner.trajectory import atomic_write
 
 #: Colours of the fingers (cycled).
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
@@ -226,7 +226,7 @@ def _draw_surface(ax, surface: Any, T: np.ndarray, frame, colour, fill: bool, z:
     """A surface at pose T (palm frame) in the drawing plane, to scale."""
     from matplotlib.patches import Circle, Polygon
 
-    from models.surface import Cylinder, Plane, Sphere
+    from hyperjump.models.surface import Cylinder, Plane, Sphere
 
     centre = _project(T[:3, 3], frame)
     style = {"facecolor": colour if fill else "none", "edgecolor": colour, "lw": 1.4, "zorder": z}

@@ -25,15 +25,15 @@ from collections.abc import Callable
 
 import numpy as np
 
-from models import se3
-from models.limits import LimitEvaluator
-from models.tolerances import CLOSURE_TOL, EDGE_TOL, GOAL_TOL
-from planner import jumps
-from planner.manifold import seed_ompl
-from planner.plan import Plan, PlanStatus, Segment, SegmentKind
-from planner.velocity import Limit, Status, integrate, patch_limits, rotation_twist
-from problems import Problem
-from problems.problem import RotateGoal
+from hyperjump.models import se3
+from hyperjump.models.limits import LimitEvaluator
+from hyperjump.models.tolerances import CLOSURE_TOL, EDGE_TOL, GOAL_TOL
+from hyperjump.planner import jumps
+from hyperjump.planner.manifold import seed_ompl
+from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
+from hyperjump.planner.velocity import Limit, Status, integrate, patch_limits, rotation_twist
+from hyperjump.problems import Problem
+from hyperjump.problems.problem import RotateGoal
 
 log = logging.getLogger(__name__)
 
@@ -85,7 +85,7 @@ def plan(
     started = time.perf_counter()
     seed = problem.seed if seed is None else int(seed)
     limit = problem.time_limit if time_limit is None else float(time_limit)
-    from planner import within_mode
+    from hyperjump.planner import within_mode
 
     if within_mode.applies(problem):  # a parallel mechanism: search its closure manifold
         return within_mode.plan_within_mode(problem, seed=seed, time_limit=limit, progress=progress)
@@ -420,7 +420,7 @@ def smooth_plan(
     solve is kept as planned and reported through ``progress`` with IPOPT's status, never
     replaced by the initial guess silently. Jumps are kept as they are.
     """
-    from planner.smooth import SegmentLimits, smooth_segment
+    from hyperjump.planner.smooth import SegmentLimits, smooth_segment
 
     report = progress or (lambda message: None)
     system = problem.system

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.examples import BATON_DEFAULT, baton_configuration_a, baton_system
-from models.tolerances import CLOSURE_TOL
+from hyperjump.models.examples import BATON_DEFAULT, baton_configuration_a, baton_system
+from hyperjump.models.tolerances import CLOSURE_TOL
 
 
 @dataclass(frozen=True)

@@ -88,12 +88,12 @@ import casadi as ca
 import numpy as np
 import scipy.interpolate
 
-from models import se3
-from models.contact import contact_jacobian
-from models.contact_types import VZ, constraint_rows
-from models.limits import Margin, Patch, joint_margins, patch_margins
-from models.system import GraspedSystem
-from models.tolerances import CLOSURE_TOL, SMOOTH_MARGIN_TOL
+from hyperjump.models import se3
+from hyperjump.models.contact import contact_jacobian
+from hyperjump.models.contact_types import VZ, constraint_rows
+from hyperjump.models.limits import Margin, Patch, joint_margins, patch_margins
+from hyperjump.models.system import GraspedSystem
+from hyperjump.models.tolerances import CLOSURE_TOL, SMOOTH_MARGIN_TOL
 
 #: IPOPT's convergence tolerance (its scaled NLP error, in practice the dual infeasibility:
 #: the objective is normalised to 1 at the initial guess and the variables to order one).

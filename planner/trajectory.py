@@ -42,9 +42,9 @@ from typing import IO, Any
 
 import numpy as np
 
-from models import se3
-from models.limits import LimitReport
-from planner.plan import Plan, PlanStatus, Segment, SegmentKind
+from hyperjump.models import se3
+from hyperjump.models.limits import LimitReport
+from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
 
 #: A function q (n_q,) -> every generalized-joint-limit margin there.
 MarginFunction = Callable[[np.ndarray], LimitReport]
@@ -113,7 +113,7 @@ def problem_margins(problem: Any, fingers: Sequence[int] | None = None) -> Margi
     the holding subsystem with the problem's holding contact types; the joint limits of every
     finger count. The collision scene (solidity) is posed at q each call.
     """
-    from models.limits import LimitEvaluator, Margin, joint_margins
+    from hyperjump.models.limits import LimitEvaluator, Margin, joint_margins
 
     system = problem.system
     chosen = list(range(system.m)) if fingers is None else list(fingers)

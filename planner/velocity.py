@@ -39,14 +39,14 @@ import casadi as ca
 import numpy as np
 import scipy.integrate
 
-from models import se3
-from models.checks import check_unit_vector
-from models.compiled import CompiledFunction, compile_function
-from models.contact import contact_equations
-from models.contact_types import virtual_joint_basis
-from models.limits import Patch, patch_margins
-from models.system import GraspedSystem
-from models.tolerances import (
+from hyperjump.models import se3
+from hyperjump.models.checks import check_unit_vector
+from hyperjump.models.compiled import CompiledFunction, compile_function
+from hyperjump.models.contact import contact_equations
+from hyperjump.models.contact_types import virtual_joint_basis
+from hyperjump.models.limits import Patch, patch_margins
+from hyperjump.models.system import GraspedSystem
+from hyperjump.models.tolerances import (
     CLOSURE_TOL,
     CONTACT_RESIDUAL_RTOL,
     INTEGRATION_ATOL,

@@ -27,17 +27,17 @@ import scipy.linalg
 from ompl import base as ob
 from ompl import geometric as og
 
-from models import se3
-from models.compiled import compile_function
-from models.contact import contact_transform
-from models.contact_types import ContactType
-from models.limits import LimitEvaluator
-from models.tolerances import CLOSURE_TOL, PROJECTION_TOL, RANK_RTOL
-from planner import jumps
-from planner.manifold import PROJECTION_ITERATIONS, KernelConstraint, seed_ompl
-from planner.plan import Plan, PlanStatus, Segment, SegmentKind
-from problems import Problem
-from problems.problem import PoseGoal
+from hyperjump.models import se3
+from hyperjump.models.compiled import compile_function
+from hyperjump.models.contact import contact_transform
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.limits import LimitEvaluator
+from hyperjump.models.tolerances import CLOSURE_TOL, PROJECTION_TOL, RANK_RTOL
+from hyperjump.planner import jumps
+from hyperjump.planner.manifold import PROJECTION_ITERATIONS, KernelConstraint, seed_ompl
+from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
+from hyperjump.problems import Problem
+from hyperjump.problems.problem import PoseGoal
 
 log = logging.getLogger(__name__)
 

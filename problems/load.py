@@ -26,13 +26,13 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from models import geometry, se3
-from models.chain import Chain, Joint, JointType
-from models.contact import contact_body_jacobian, contact_guess, contact_transform
-from models.expression import ExpressionError, evaluate
-from models.limits import Patch
-from models.pose_solve import solve_pose
-from models.surface import (
+from hyperjump.models import geometry, se3
+from hyperjump.models.chain import Chain, Joint, JointType
+from hyperjump.models.contact import contact_body_jacobian, contact_guess, contact_transform
+from hyperjump.models.expression import ExpressionError, evaluate
+from hyperjump.models.limits import Patch
+from hyperjump.models.pose_solve import solve_pose
+from hyperjump.models.surface import (
     Cylinder,
     Ellipsoid,
     ParametricSurface,
@@ -40,11 +40,11 @@ from models.surface import (
     Sphere,
     Torus,
 )
-from models.system import Finger, GraspedSystem
-from models.tolerances import CLOSURE_TOL
-from problems import schema
-from problems.errors import InfeasibleTaskError, TaskFileError
-from problems.problem import OBJECT_BODY, CollisionBody, PoseGoal, Problem, RotateGoal
+from hyperjump.models.system import Finger, GraspedSystem
+from hyperjump.models.tolerances import CLOSURE_TOL
+from hyperjump.problems import schema
+from hyperjump.problems.errors import InfeasibleTaskError, TaskFileError
+from hyperjump.problems.problem import OBJECT_BODY, CollisionBody, PoseGoal, Problem, RotateGoal
 
 #: Longest rendering of a value in an error message (characters).
 _MAX_SHOWN = 80

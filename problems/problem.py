@@ -12,13 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from models import se3
-from models.chain import Chain
-from models.contact_types import ContactType
-from models.geometry import CollisionScene, Shape
-from models.limits import Patch
-from models.system import GraspedSystem
-from models.tolerances import CLEARANCE, PENETRATION_TOL
+from hyperjump.models import se3
+from hyperjump.models.chain import Chain
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.geometry import CollisionScene, Shape
+from hyperjump.models.limits import Patch
+from hyperjump.models.system import GraspedSystem
+from hyperjump.models.tolerances import CLEARANCE, PENETRATION_TOL
 
 #: Name of the object's body in a collision scene.
 OBJECT_BODY = "object"

@@ -29,9 +29,9 @@ from pydantic import (
     model_validator,
 )
 
-from models.contact_types import ContactType
-from models.expression import CONSTANTS, FUNCTIONS, ExpressionError, evaluate
-from models.tolerances import ROTATION_TOL
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.expression import CONSTANTS, FUNCTIONS, ExpressionError, evaluate
+from hyperjump.models.tolerances import ROTATION_TOL
 
 #: Names a parameter may not take: the expression constants and functions, and the surface
 #: coordinates of a ``parametric`` surface.

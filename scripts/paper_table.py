@@ -24,12 +24,12 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 
-import problems  # noqa: E402
-from planner.plan import SegmentKind  # noqa: E402
-from planner.search import plan as search_plan  # noqa: E402
-from planner.trajectory import read_csv, write_csv  # noqa: E402
+
+from hyperjump import problems  # noqa: E402
+from hyperjump.planner.plan import SegmentKind  # noqa: E402
+from hyperjump.planner.search import plan as search_plan  # noqa: E402
+from hyperjump.planner.trajectory import read_csv, write_csv  # noqa: E402
 
 S3 = math.sqrt(3)
 #: End contacts per phase and finger, (a, b, c): u_o = (a π r_f, b π r_o), u_f = (0, c π r_f).

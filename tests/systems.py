@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 
-from models import se3
-from models.chain import Chain, Joint, JointType
-from models.contact import contact_transform
-from models.contact_types import ContactType
-from models.surface import ParametricSurface
-from models.system import Finger, GraspedSystem
+from hyperjump.models import se3
+from hyperjump.models.chain import Chain, Joint, JointType
+from hyperjump.models.contact import contact_transform
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.surface import ParametricSurface
+from hyperjump.models.system import Finger, GraspedSystem
 
 PI = math.pi
 

@@ -8,17 +8,17 @@ Cartesian fingertips cannot rotate, so the chain closes only if eqs. 69-71 are r
 import numpy as np
 import pytest
 
-from models import se3
-from models.contact import contact_transform
-from models.contact_types import ContactType
-from models.examples import (
+from hyperjump.models import se3
+from hyperjump.models.contact import contact_transform
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.examples import (
     BATON_DEFAULT,
     BATON_SECOND,
     PI,
     baton_configuration_a,
     baton_system,
 )
-from models.form_closure import force_closure
+from hyperjump.models.form_closure import force_closure
 
 #: Coulomb friction and torsional friction (m) assumed for the baton's contacts.
 MU = 0.5

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from models import se3
-from models.chain import Chain, Joint, JointType
+from hyperjump.models import se3
+from hyperjump.models.chain import Chain, Joint, JointType
 from tests.systems import random_chain_joints, random_transform
 
 #: Central finite-difference step (rad or m) and the tolerance it supports.

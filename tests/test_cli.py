@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 import yaml
 
-import cli
-from planner.plan import PlanStatus
-from planner.trajectory import read_csv, write_csv
-from tests.conftest import BATON, PLANAR
+from hyperjump import cli
+from hyperjump.planner.plan import PlanStatus
+from hyperjump.planner.trajectory import read_csv, write_csv
+from tests.paths import BATON, PLANAR
 
 
 def test_selfcheck_through_main(capsys):
@@ -37,7 +37,7 @@ def test_unknown_command_is_bad_input(capsys):
 
 def test_selfcheck_as_a_subprocess():
     result = subprocess.run(
-        [sys.executable, "cli.py", "selfcheck"],
+        [sys.executable, "-m", "hyperjump", "selfcheck"],
         capture_output=True,
         text=True,
         check=False,
@@ -143,7 +143,7 @@ def test_missing_task_file_is_bad_input(tmp_path, capsys):
 
 def test_check_as_a_subprocess():
     result = subprocess.run(
-        [sys.executable, "cli.py", "check", "problems/baton.yaml", "--set", "r_o=0.013"],
+        [sys.executable, "-m", "hyperjump", "check", str(BATON), "--set", "r_o=0.013"],
         capture_output=True,
         text=True,
         check=False,
@@ -170,9 +170,9 @@ def fake_search(monkeypatch, baton_plan):
             raise result
         return result
 
-    module = types.ModuleType("planner.search")
+    module = types.ModuleType("hyperjump.planner.search")
     module.plan = plan
-    monkeypatch.setitem(sys.modules, "planner.search", module)
+    monkeypatch.setitem(sys.modules, "hyperjump.planner.search", module)
     return calls
 
 
@@ -248,7 +248,7 @@ def test_a_plan_with_nan_is_an_internal_error_and_writes_nothing(
 
 
 def test_a_failing_write_leaves_the_output_untouched(fake_search, tmp_path, monkeypatch, capsys):
-    from planner import trajectory
+    from hyperjump.planner import trajectory
 
     def broken_replace(src, dst):
         raise OSError("disk full (simulated)")
@@ -276,16 +276,16 @@ def test_plan_infeasible_task_at_load(fake_search, tmp_path, capsys):
 
 
 def test_plan_without_the_search_module_is_an_internal_error(monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "planner.search", None)  # import raises ImportError
+    monkeypatch.setitem(sys.modules, "hyperjump.planner.search", None)  # import raises ImportError
     assert cli.main(["plan", str(BATON)]) == 3
     err = capsys.readouterr().err
     assert "internal error" in err
-    assert "planner.search" in err
+    assert "hyperjump.planner.search" in err
 
 
 def _search_importable() -> bool:
     try:
-        return importlib.util.find_spec("planner.search") is not None
+        return importlib.util.find_spec("hyperjump.planner.search") is not None
     except ImportError:
         return False
 
@@ -296,9 +296,9 @@ def _search_importable() -> bool:
 def test_plan_with_the_real_search(tmp_path):
     """End to end with the real planner, in a subprocess (OMPL seeds once per process)."""
     out = tmp_path / "baton.csv"
-    argv = ["plan", "problems/baton.yaml", "--out", str(out), "--time-limit", "0.5", "--quiet"]
+    argv = ["plan", str(BATON), "--out", str(out), "--time-limit", "0.5", "--quiet"]
     result = subprocess.run(
-        [sys.executable, "cli.py", *argv],
+        [sys.executable, "-m", "hyperjump", *argv],
         capture_output=True,
         text=True,
         check=False,

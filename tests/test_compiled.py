@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from models import compiled
+from hyperjump.models import compiled
 
 
 def _function():

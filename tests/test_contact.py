@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from models import se3
-from models.contact import (
+from hyperjump.models import se3
+from hyperjump.models.contact import (
     T_psi,
     contact_body_jacobian,
     contact_equations,
@@ -14,8 +14,8 @@ from models.contact import (
     contact_transform,
     solve_contact_coordinates,
 )
-from models.contact_types import ContactType, constraint_rows, virtual_joint_basis
-from models.surface import Cylinder, Ellipsoid, Plane, Sphere, Torus
+from hyperjump.models.contact_types import ContactType, constraint_rows, virtual_joint_basis
+from hyperjump.models.surface import Cylinder, Ellipsoid, Plane, Sphere, Torus
 from tests.systems import helicoid
 
 #: Central-difference step along φ(t) = φ + t φ̇ (s) and the relative tolerance it supports.

@@ -5,7 +5,7 @@ import math
 import casadi as ca
 import pytest
 
-from models.expression import ExpressionError, evaluate
+from hyperjump.models.expression import ExpressionError, evaluate
 
 
 @pytest.mark.parametrize(

@@ -7,8 +7,8 @@ import itertools
 import numpy as np
 import pytest
 
-from models.contact_types import ContactType
-from models.form_closure import (
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.form_closure import (
     MARGIN_TOL,
     force_closure,
     lp_closure,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from models.geometry import (
+from hyperjump.models.geometry import (
     Box,
     Capsule,
     CollisionScene,

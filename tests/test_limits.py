@@ -5,14 +5,20 @@ import math
 import numpy as np
 import pytest
 
-from models import se3
-from models.chain import Chain, Joint, JointType
-from models.contact_types import ContactType
-from models.examples import BATON_DEFAULT, BATON_SECOND, PI, baton_configuration_a, baton_system
-from models.geometry import Capsule, CollisionScene
-from models.limits import LimitEvaluator, evaluate_limits, joint_margins, patch_margins
-from models.surface import Sphere
-from models.system import Finger, GraspedSystem
+from hyperjump.models import se3
+from hyperjump.models.chain import Chain, Joint, JointType
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.examples import (
+    BATON_DEFAULT,
+    BATON_SECOND,
+    PI,
+    baton_configuration_a,
+    baton_system,
+)
+from hyperjump.models.geometry import Capsule, CollisionScene
+from hyperjump.models.limits import LimitEvaluator, evaluate_limits, joint_margins, patch_margins
+from hyperjump.models.surface import Sphere
+from hyperjump.models.system import Finger, GraspedSystem
 from tests.test_baton_grasp import configuration_b
 
 MU = 0.5

@@ -12,9 +12,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
-from models.limits import LimitEvaluator
-from planner.manifold import SPACES, KernelConstraint, sample_manifold
+from hyperjump.models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
+from hyperjump.models.limits import LimitEvaluator
+from hyperjump.planner.manifold import SPACES, KernelConstraint, sample_manifold
 from tests.test_baton_grasp import configuration_b, configuration_from_paper
 
 #: Central-difference step (m or rad) and the tolerance it supports for the pose Jacobian.
@@ -156,7 +156,7 @@ _SCRIPT = textwrap.dedent(
     """
     import sys
     import numpy as np
-    from planner.manifold import sample_manifold, seed_ompl
+    from hyperjump.planner.manifold import sample_manifold, seed_ompl
     from tests.test_manifold import _constraint, reengagement_case
     seed_ompl(int(sys.argv[1]))
     case = reengagement_case()

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import yaml
 
-import problems
-from models.contact_types import ContactType
-from models.examples import (
+from hyperjump import problems
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.examples import (
     BATON_DEFAULT,
     BATON_SECOND,
     EQ41_J_F,
@@ -23,9 +23,9 @@ from models.examples import (
     baton_system,
     example3_system,
 )
-from models.tolerances import CLOSURE_TOL
-from problems import InfeasibleTaskError, PoseGoal, RotateGoal, TaskFileError, load
-from problems.problem import OBJECT_BODY
+from hyperjump.models.tolerances import CLOSURE_TOL
+from hyperjump.problems import InfeasibleTaskError, PoseGoal, RotateGoal, TaskFileError, load
+from hyperjump.problems.problem import OBJECT_BODY
 
 TASKS = Path(problems.__file__).parent
 BATON = TASKS / "baton.yaml"

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from models import se3
+from hyperjump.models import se3
 from tests.systems import random_transform
 
 #: Central finite-difference step (dimensionless time) and the tolerance it supports.

@@ -12,10 +12,10 @@ import sys
 import numpy as np
 import pytest
 
-import problems
-from planner.plan import PlanStatus, SegmentKind
-from planner.search import plan
-from tests.conftest import BATON
+from hyperjump import problems
+from hyperjump.planner.plan import PlanStatus, SegmentKind
+from hyperjump.planner.search import plan
+from tests.paths import BATON
 
 PI = math.pi
 RTOL = 1e-6
@@ -143,7 +143,8 @@ def test_same_seed_same_plan_bit_for_bit(tmp_path):
         result = subprocess.run(
             [
                 sys.executable,
-                "cli.py",
+                "-m",
+                "hyperjump",
                 "plan",
                 str(BATON),
                 "--out",
@@ -169,7 +170,8 @@ def test_five_half_turns_in_a_fresh_process(tmp_path):
     result = subprocess.run(
         [
             sys.executable,
-            "cli.py",
+            "-m",
+            "hyperjump",
             "plan",
             str(BATON),
             "--set",
@@ -196,8 +198,8 @@ def test_five_half_turns_in_a_fresh_process(tmp_path):
 def test_smoothing_every_velocity_segment_keeps_ends_and_residuals(baton_problem, baton_plan):
     """The planner hands each velocity segment to the CasADi smoother (issue 6): same ends
     and durations, lower joint-acceleration cost, residuals still below tolerance."""
-    from planner.search import smooth_plan
-    from planner.smooth import acceleration_cost
+    from hyperjump.planner.search import smooth_plan
+    from hyperjump.planner.smooth import acceleration_cost
 
     messages = []
     smoothed = smooth_plan(baton_problem, baton_plan, messages.append)
@@ -235,7 +237,7 @@ def test_a_turn_the_fingertips_cannot_roll_is_infeasible_with_the_reason(tmp_pat
 def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypatch):
     """If the jump at the end of a segment fails, the planner ends the segment earlier and
     jumps there (the issue's back-off); the plan still turns the baton by exactly π."""
-    import planner.search as search
+    from hyperjump.planner import search
 
     original = search._Search.jump
     first_end = PI / 3  # the first segment ends at t = π/(3 ω0), ω0 = 1

@@ -9,15 +9,15 @@ joint velocities are eqs. 66-68 (with ω0 t as the angle). The phase lasts π/(3
 import numpy as np
 import pytest
 
-from models import se3
-from models.examples import (
+from hyperjump.models import se3
+from hyperjump.models.examples import (
     BATON_DEFAULT,
     BATON_SECOND,
     PI,
     baton_configuration_a,
     baton_system,
 )
-from planner.smooth import (
+from hyperjump.planner.smooth import (
     EndMode,
     SegmentLimits,
     SmoothStatus,

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from models.surface import Cylinder, Ellipsoid, ParametricSurface, Plane, Sphere, Torus
+from hyperjump.models.surface import Cylinder, Ellipsoid, ParametricSurface, Plane, Sphere, Torus
 from tests.systems import helicoid
 
 #: Finite-difference step for the geometric quantities, as a fraction of each coordinate

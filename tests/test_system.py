@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from models import se3
-from models.contact import contact_equations, contact_jacobian
-from models.contact_types import ContactType, virtual_joint_basis
-from models.examples import (
+from hyperjump.models import se3
+from hyperjump.models.contact import contact_equations, contact_jacobian
+from hyperjump.models.contact_types import ContactType, virtual_joint_basis
+from hyperjump.models.examples import (
     BATON_DEFAULT,
     BATON_SECOND,
     EQ41_J_F,
@@ -17,7 +17,7 @@ from models.examples import (
     baton_system,
     example3_system,
 )
-from models.surface import Ellipsoid, Sphere, Torus
+from hyperjump.models.surface import Ellipsoid, Sphere, Torus
 from tests.systems import helicoid, random_closed_system
 
 #: Central-difference step along q(t) = q + t q̇ and the tolerance it supports (relative).

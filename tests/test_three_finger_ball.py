@@ -12,12 +12,11 @@ import math
 import numpy as np
 import pytest
 
-import cli
-import problems
-from models import se3
-from planner.plan import PlanStatus, SegmentKind
-from planner.search import plan
-from tests.conftest import TASKS
+from hyperjump import cli, problems
+from hyperjump.models import se3
+from hyperjump.planner.plan import PlanStatus, SegmentKind
+from hyperjump.planner.search import plan
+from tests.paths import TASKS
 
 BALL = TASKS / "three_finger_ball.yaml"
 

@@ -9,10 +9,10 @@ import os
 import numpy as np
 import pytest
 
-from models import se3
-from planner import trajectory
-from planner.plan import Plan, PlanStatus, SegmentKind
-from planner.trajectory import (
+from hyperjump.models import se3
+from hyperjump.planner import trajectory
+from hyperjump.planner.plan import Plan, PlanStatus, SegmentKind
+from hyperjump.planner.trajectory import (
     csv_header,
     quaternion_from_rotation,
     read_csv,
@@ -239,7 +239,7 @@ def test_summary_of_an_empty_infeasible_plan_is_valid_json(tmp_path):
 
 
 def test_plot_writes_a_png_atomically(baton_plan, baton_problem, tmp_path, monkeypatch):
-    from planner import plot
+    from hyperjump.planner import plot
 
     path = tmp_path / "fig.png"
     plot.plot_plan(baton_plan, baton_problem, path)

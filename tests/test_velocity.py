@@ -12,11 +12,11 @@ import math
 import numpy as np
 import pytest
 
-from models import se3
-from models.chain import Chain
-from models.contact import contact_kinematics, contact_transform
-from models.contact_types import ContactType
-from models.examples import (
+from hyperjump.models import se3
+from hyperjump.models.chain import Chain
+from hyperjump.models.contact import contact_kinematics, contact_transform
+from hyperjump.models.contact_types import ContactType
+from hyperjump.models.examples import (
     BATON_DEFAULT,
     BATON_SECOND,
     PI,
@@ -24,10 +24,10 @@ from models.examples import (
     baton_finger,
     baton_system,
 )
-from models.surface import Ellipsoid, Sphere, Torus
-from models.system import Finger, GraspedSystem
-from models.tolerances import PROJECTION_TOL
-from planner.velocity import (
+from hyperjump.models.surface import Ellipsoid, Sphere, Torus
+from hyperjump.models.system import Finger, GraspedSystem
+from hyperjump.models.tolerances import PROJECTION_TOL
+from hyperjump.planner.velocity import (
     DRIFT_TOL,
     INTEGRATION_ATOL,
     Limit,

@@ -4,11 +4,11 @@ bar by searching its closure manifold with OMPL, not by velocity control."""
 import numpy as np
 import pytest
 
-import problems
-from models import se3
-from planner.plan import PlanStatus
-from planner.search import plan
-from tests.conftest import TASKS
+from hyperjump import problems
+from hyperjump.models import se3
+from hyperjump.planner.plan import PlanStatus
+from hyperjump.planner.search import plan
+from tests.paths import TASKS
 
 TASK = TASKS / "baton_adhesive.yaml"
 
