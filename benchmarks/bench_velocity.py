@@ -23,13 +23,13 @@ from hyperjump.models.examples import (
     baton_configuration_a,
     baton_system,
 )
+from hyperjump.models.motion import rotation_twist
 from hyperjump.models.tolerances import INTEGRATION_ATOL, INTEGRATION_RTOL
 from hyperjump.planner.velocity import (
     INTEGRATION_METHOD,
     integrate,
     object_velocity_control,
     patch_limits,
-    rotation_twist,
     velocity_kinematics,
 )
 

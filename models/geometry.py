@@ -222,14 +222,31 @@ class SolidityReport:
     worst: PairDistance | None
 
 
+def _round(shape: Shape) -> tuple[float, float] | None:
+    """(radius, half length of the axis segment) of a shape that is the set of points within
+    a radius of a segment along its z (a sphere, a capsule, a capsule-modelled cylinder)."""
+    if isinstance(shape, Sphere):
+        return float(shape.radius), 0.0
+    if isinstance(shape, Capsule) or (isinstance(shape, Cylinder) and shape.model == "capsule"):
+        return float(shape.radius), 0.5 * float(shape.length)
+    return None
+
+
 class _Entry:
-    __slots__ = ("body", "geometry", "obj", "shape")
+    __slots__ = ("T", "body", "geometry", "obj", "round", "shape")
 
     def __init__(self, body: str, shape: Shape) -> None:
         self.body = body
         self.shape = shape
         self.geometry = shape.make_geometry()
         self.obj = fcl.CollisionObject(self.geometry, fcl.Transform())
+        self.round = _round(shape)
+        self.T = shape.T_BS.copy()  # the shape's pose in the world (m)
+
+    def axis(self) -> tuple[np.ndarray, np.ndarray]:
+        """World end points of a round shape's axis segment (m)."""
+        half = self.round[1] * self.T[:3, 2]  # type: ignore[index]
+        return self.T[:3, 3] - half, self.T[:3, 3] + half
 
 
 def _set_transform(obj: fcl.CollisionObject, T: np.ndarray) -> None:
@@ -287,6 +304,7 @@ class CollisionScene:
         entries = [_Entry(name, s) for s in shapes]
         for e in entries:
             _set_transform(e.obj, e.shape.T_BS)
+            e.T = e.shape.T_BS.copy()
             self._by_geometry[id(e.geometry)] = e
             self._manager.registerObject(e.obj)
         self._bodies[name] = entries
@@ -299,6 +317,11 @@ class CollisionScene:
         if body_a == body_b:
             raise ValueError(f"expected two different bodies, got {body_a!r} twice")
         self._allowed.add(frozenset((body_a, body_b)))
+
+    def disallow_contact(self, body_a: str, body_b: str) -> None:
+        """Undo ``allow_contact``: the pair must keep the clearance again (e.g. a fingertip in
+        transit and the object)."""
+        self._allowed.discard(frozenset((body_a, body_b)))
 
     def is_allowed(self, body_a: str, body_b: str) -> bool:
         """Whether the pair is an intended contact."""
@@ -318,7 +341,8 @@ class CollisionScene:
             entries = self._check_body(name)
             T_WB = check_transform(T, f"pose of {name!r}")
             for e in entries:
-                _set_transform(e.obj, T_WB @ e.shape.T_BS)
+                e.T = T_WB @ e.shape.T_BS
+                _set_transform(e.obj, e.T)
         self._dirty = True
 
     def _update(self) -> None:
@@ -331,10 +355,17 @@ class CollisionScene:
     def _shape_pair(self, ea: _Entry, eb: _Entry) -> tuple[float, np.ndarray, np.ndarray]:
         """Signed distance of two shapes: unsigned first, signed (or mesh depth) if d <= 0.
 
-        A BVH mesh pair is tested with ``collide`` first: FCL's BVH distance of a colliding
-        pair is meaningless (0, -1 or an uninitialised value), so its depth comes from the
-        deepest contact instead.
+        Two round shapes (spheres, capsules, capsule-modelled cylinders) are measured exactly:
+        the distance of their axis segments minus both radii, signed (FCL's signed distance of
+        capsules that barely touch can be off by their length). A BVH mesh pair is tested
+        with ``collide`` first: FCL's BVH distance of a colliding pair is meaningless (0, -1
+        or an uninitialised value), so its depth comes from the deepest contact instead.
         """
+        if ea.round is not None and eb.round is not None:
+            d, p, q = segment_segment_distance(*ea.axis(), *eb.axis())
+            gap = d - ea.round[0] - eb.round[0]
+            direction = (q - p) / d if d > 0 else np.array([0.0, 0.0, 1.0])
+            return gap, p + ea.round[0] * direction, q - eb.round[0] * direction
         if ea.shape.is_mesh or eb.shape.is_mesh:
             request = fcl.CollisionRequest(num_max_contacts=MAX_MESH_CONTACTS, enable_contact=True)
             cresult = fcl.CollisionResult()
@@ -394,7 +425,7 @@ class CollisionScene:
             ea, eb = lookup[id(result.o1)], lookup[id(result.o2)]
             if ea.body == eb.body or (not include_allowed and self.is_allowed(ea.body, eb.body)):
                 return False, state["best"]
-            if ea.shape.is_mesh or eb.shape.is_mesh:
+            if ea.shape.is_mesh or eb.shape.is_mesh or (ea.round and eb.round):
                 d = self._shape_pair(ea, eb)[0]
             if d < state["best"]:
                 state["best"] = float(d)

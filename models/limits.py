@@ -17,6 +17,7 @@ Sources and units:
 
 from __future__ import annotations
 
+import enum
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -33,26 +34,86 @@ from hyperjump.models.system import GraspedSystem
 Patch = tuple[tuple[float, float], tuple[float, float]]
 
 
+class LimitKind(enum.Enum):
+    """The kinds of generalized joint limit (§3.2), and the joint velocity limits."""
+
+    JOINT = "joint"
+    FINGERTIP_PATCH = "fingertip_patch"
+    OBJECT_PATCH = "object_patch"
+    FORM_CLOSURE = "form_closure"
+    SOLIDITY = "solidity"
+    JOINT_VELOCITY = "joint_velocity"
+
+
+@dataclass(frozen=True)
+class LimitId:
+    """Which limit a margin belongs to: a value type that code compares, never parses.
+
+    Attributes
+    ----------
+    kind
+        The kind of limit.
+    where
+        What it belongs to, for output: a joint name, a finger name, the contact set
+        ("f1+f2+f3"), or the body pair ("f1-object").
+    fingers
+        The indices of the fingers it concerns (system order): the joint's or patch's finger,
+        the contact set's fingers, the fingers whose bodies a solidity pair holds; empty for
+        none (the object against an obstacle).
+
+    ``str(limit)`` is ``"kind:where"`` (the CSV's ``min_margin_where``, reports).
+    """
+
+    kind: LimitKind
+    where: str
+    fingers: tuple[int, ...] = ()
+
+    def __str__(self) -> str:
+        return f"{self.kind.value}:{self.where}"
+
+    @property
+    def finger(self) -> int | None:
+        """The one finger a per-finger limit (joint, patch) belongs to; None otherwise."""
+        per_finger = (
+            LimitKind.JOINT,
+            LimitKind.FINGERTIP_PATCH,
+            LimitKind.OBJECT_PATCH,
+            LimitKind.JOINT_VELOCITY,
+        )
+        return self.fingers[0] if self.kind in per_finger and self.fingers else None
+
+    def concerns(self, finger: int) -> bool:
+        """True when the limit involves finger ``finger``."""
+        return finger in self.fingers
+
+
 @dataclass(frozen=True)
 class Margin:
     """One generalized joint limit at one configuration.
 
     Attributes
     ----------
-    kind
-        ``joint``, ``fingertip_patch``, ``object_patch``, ``form_closure`` or ``solidity``.
-    where
-        What it belongs to: a joint name, a finger name, or the contact set.
+    limit
+        Which limit (``LimitId``).
     value
         Signed margin: > 0 inside, 0 on the boundary, < 0 outside.
     unit
         The unit of ``value``.
     """
 
-    kind: str
-    where: str
+    limit: LimitId
     value: float
     unit: str
+
+    @property
+    def kind(self) -> str:
+        """The limit's kind as text (``LimitKind`` value), for output."""
+        return self.limit.kind.value
+
+    @property
+    def where(self) -> str:
+        """What the limit belongs to, for output (``LimitId.where``)."""
+        return self.limit.where
 
 
 @dataclass(frozen=True)
@@ -77,8 +138,25 @@ def _box_margin(u: np.ndarray, patch: Patch) -> float:
     return float(min(u[0] - u0, u1 - u[0], u[1] - v0, v1 - u[1]))
 
 
-def joint_margins(system: GraspedSystem, q: np.ndarray) -> list[Margin]:
-    """Joint-limit margins of every finger joint with a finite limit (rad or m)."""
+def _indices(system: GraspedSystem, fingers: Sequence[int] | None) -> tuple[int, ...]:
+    """The fingers' indices to report (a subsystem's fingers in the whole system's order)."""
+    if fingers is None:
+        return tuple(range(system.m))
+    fingers = tuple(int(i) for i in fingers)
+    if len(fingers) != system.m:
+        raise ValueError(f"fingers: expected {system.m} indices, got {list(fingers)}")
+    return fingers
+
+
+def joint_margins(
+    system: GraspedSystem, q: np.ndarray, fingers: Sequence[int] | None = None
+) -> list[Margin]:
+    """Joint-limit margins of every finger joint with a finite limit (rad or m).
+
+    ``fingers`` gives the index each of the system's fingers has in the limits' ``LimitId``
+    (a subsystem's fingers in the whole system's order); default 0, 1, …
+    """
+    index = _indices(system, fingers)
     margins = []
     for i, finger in enumerate(system.fingers):
         theta = q[system.theta_slice(i)]
@@ -87,7 +165,8 @@ def joint_margins(system: GraspedSystem, q: np.ndarray) -> list[Margin]:
                 continue
             margin = min(value - joint.lower, joint.upper - value)
             unit = "rad" if joint.kind.value == "revolute" else "m"
-            margins.append(Margin("joint", joint.name, float(margin), unit))
+            limit = LimitId(LimitKind.JOINT, joint.name, (index[i],))
+            margins.append(Margin(limit, float(margin), unit))
     return margins
 
 
@@ -96,6 +175,7 @@ def patch_margins(
     q: np.ndarray,
     fingertip_patches: Mapping[str, Patch] | None = None,
     object_patch: Patch | None = None,
+    fingers: Sequence[int] | None = None,
 ) -> list[Margin]:
     """Contact-point limits on the fingertips and on the object (§3.2 (ii), (iii)).
 
@@ -105,7 +185,10 @@ def patch_margins(
         Legal patch per finger name; a finger without one uses its surface's box U.
     object_patch
         Legal patch on the object; default its surface's box U.
+    fingers
+        The fingers' indices in the ``LimitId`` (see ``joint_margins``).
     """
+    index = _indices(system, fingers)
     fingertip_patches = fingertip_patches or {}
     obj = system.object_surface
     object_patch = object_patch or (obj.u_range, obj.v_range)
@@ -113,10 +196,10 @@ def patch_margins(
     for i, finger in enumerate(system.fingers):
         phi = q[system.phi_slice(i)]
         patch = fingertip_patches.get(finger.name, (finger.tip.u_range, finger.tip.v_range))
-        margins.append(Margin("fingertip_patch", finger.name, _box_margin(phi[2:4], patch), "u"))
-        margins.append(
-            Margin("object_patch", finger.name, _box_margin(phi[0:2], object_patch), "u")
-        )
+        tip = LimitId(LimitKind.FINGERTIP_PATCH, finger.name, (index[i],))
+        margins.append(Margin(tip, _box_margin(phi[2:4], patch), "u"))
+        on_object = LimitId(LimitKind.OBJECT_PATCH, finger.name, (index[i],))
+        margins.append(Margin(on_object, _box_margin(phi[0:2], object_patch), "u"))
     return margins
 
 
@@ -147,6 +230,7 @@ def _closure_margin(
     torsional_mu: float,
     characteristic_length: float | None,
     hint: Sequence[int] | None = None,
+    fingers: Sequence[int] | None = None,
 ) -> tuple[Margin, tuple[int, ...]]:
     result = force_closure(
         frames,
@@ -157,7 +241,8 @@ def _closure_margin(
         hint=hint,
     )
     names = "+".join(f.name for f in system.fingers)
-    return Margin("form_closure", names, float(result.margin), MARGIN_UNIT), result.support
+    limit = LimitId(LimitKind.FORM_CLOSURE, names, _indices(system, fingers))
+    return Margin(limit, float(result.margin), MARGIN_UNIT), result.support
 
 
 class LimitEvaluator:
@@ -176,6 +261,12 @@ class LimitEvaluator:
         Friction for the form-closure test (torsional_mu in m, L in m).
     fingertip_patches, object_patch
         Legal contact patches (see ``patch_margins``).
+    fingers
+        The index of each of the system's fingers in the limits' ``LimitId`` (a subsystem's
+        fingers in the whole system's order); default 0, 1, …
+    body_fingers
+        For solidity: the finger each collision body belongs to (bodies not named belong to
+        none: the object, obstacles).
     """
 
     def __init__(
@@ -186,8 +277,12 @@ class LimitEvaluator:
         characteristic_length: float | None = None,
         fingertip_patches: Mapping[str, Patch] | None = None,
         object_patch: Patch | None = None,
+        fingers: Sequence[int] | None = None,
+        body_fingers: Mapping[str, int] | None = None,
     ) -> None:
         self.system = system
+        self.fingers = _indices(system, fingers)
+        self.body_fingers = dict(body_fingers or {})
         self.mu, self.torsional_mu = mu, torsional_mu
         self.characteristic_length = characteristic_length
         self.fingertip_patches = fingertip_patches
@@ -212,8 +307,8 @@ class LimitEvaluator:
         q = np.asarray(q, dtype=float)
         if q.shape != (system.n_q,):
             raise ValueError(f"q: expected shape ({system.n_q},), got {q.shape}")
-        margins = joint_margins(system, q)
-        margins += patch_margins(system, q, self.fingertip_patches, self.object_patch)
+        margins = joint_margins(system, q, self.fingers)
+        margins += patch_margins(system, q, self.fingertip_patches, self.object_patch, self.fingers)
         closure, self._support = _closure_margin(
             system,
             self.contact_frames(q),
@@ -221,14 +316,24 @@ class LimitEvaluator:
             self.torsional_mu,
             self.characteristic_length,
             self._support,
+            self.fingers,
         )
         margins.append(closure)
         if scene is not None:
-            report = scene.solidity()
-            worst = report.worst
-            where = f"{worst.body_a}-{worst.body_b}" if worst is not None else "scene"
-            margins.append(Margin("solidity", where, float(report.margin), "m"))
+            margins.append(self.solidity(scene))
         return LimitReport(tuple(margins))
+
+    def solidity(self, scene: CollisionScene) -> Margin:
+        """The solidity margin of a posed scene (m), its ``LimitId`` naming the closest pair
+        and the fingers its bodies belong to."""
+        report = scene.solidity()
+        worst = report.worst
+        if worst is None:
+            return Margin(LimitId(LimitKind.SOLIDITY, "scene"), float(report.margin), "m")
+        owners = [self.body_fingers.get(b) for b in (worst.body_a, worst.body_b)]
+        fingers = tuple(sorted({i for i in owners if i is not None}))
+        limit = LimitId(LimitKind.SOLIDITY, f"{worst.body_a}-{worst.body_b}", fingers)
+        return Margin(limit, float(report.margin), "m")
 
 
 def evaluate_limits(

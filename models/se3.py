@@ -7,14 +7,17 @@ Conventions (DESIGN.md, pinned by ``tests/test_se3.py``):
 * The body velocity of a motion T(t) is ``V = T^{-1} dT/dt`` (eq. 24), a 4x4 element of se(3).
 * Twists are 6-vectors ``[v; ω]``: translational part first (γ1, eq. 3).
 
-Every function accepts CasADi symbols or numbers (see ``models.symbolic``).
+Every function accepts CasADi symbols or numbers (see ``models.symbolic``), but for the
+conversions at the end (``quaternion_from_rotation``, ``rotation_angle``), which take numbers.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import casadi as ca
+import numpy as np
 
 from hyperjump.models.symbolic import as_column, as_matrix, numeric_or_symbolic
 
@@ -179,3 +182,45 @@ def log(T: Any) -> Any:
     )
     V_inv = ca.DM.eye(3) - 0.5 * W + k * ca.mtimes(W, W)
     return ca.vertcat(ca.mtimes(V_inv, T[:3, 3]), w)
+
+
+# ---------------------------------------------------------------- numbers only
+
+
+def quaternion_from_rotation(R: np.ndarray) -> np.ndarray:
+    """The unit quaternion (w, x, y, z) of a rotation matrix (3, 3): the inverse of
+    ``quaternion_rotation``.
+
+    Shepperd's method (the largest of w², x², y², z² is taken first, so no division by a
+    small number). The sign is fixed: w > 0, or for a half turn (w = 0) the first non-zero
+    of x, y, z positive. Shape (4,).
+    """
+    R = np.asarray(R, dtype=float)
+    if R.shape != (3, 3):
+        raise ValueError(f"R: expected shape (3, 3), got {R.shape}")
+    trace = R[0, 0] + R[1, 1] + R[2, 2]
+    k = int(np.argmax([trace, R[0, 0], R[1, 1], R[2, 2]]))
+    if k == 0:
+        s = 2.0 * math.sqrt(max(1.0 + trace, 0.0))
+        q = [s / 4, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    elif k == 1:
+        s = 2.0 * math.sqrt(max(1.0 + R[0, 0] - R[1, 1] - R[2, 2], 0.0))
+        q = [(R[2, 1] - R[1, 2]) / s, s / 4, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
+    elif k == 2:
+        s = 2.0 * math.sqrt(max(1.0 - R[0, 0] + R[1, 1] - R[2, 2], 0.0))
+        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, s / 4, (R[1, 2] + R[2, 1]) / s]
+    else:
+        s = 2.0 * math.sqrt(max(1.0 - R[0, 0] - R[1, 1] + R[2, 2], 0.0))
+        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4]
+    q = np.array(q)
+    q /= np.linalg.norm(q)
+    first = next((x for x in q if x != 0.0), 1.0)
+    return -q if first < 0 else q
+
+
+def rotation_angle(R: np.ndarray) -> float:
+    """The angle (rad, in [0, π]) of a rotation matrix (3, 3)."""
+    R = np.asarray(R, dtype=float)
+    cos = (np.trace(R) - 1.0) / 2.0
+    sin = np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2.0
+    return float(math.atan2(sin, cos))

@@ -155,6 +155,7 @@ class GraspedSystem:
                 f"contact_types: expected {len(self.fingers)} ContactType values, "
                 f"got {list(contact_types)}"
             )
+        self._subsystems: dict[tuple, GraspedSystem] = {}
         sizes = [f.n_joints + 5 for f in self.fingers]
         self._offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
 
@@ -470,10 +471,23 @@ class GraspedSystem:
         fingers: Sequence[int],
         contact_types: ContactType | Sequence[ContactType] | None = None,
     ) -> GraspedSystem:
-        """The system of a subset of the fingers (e.g. those holding during a jump)."""
-        chosen = [self.fingers[i] for i in fingers]
-        types = [self.contact_types[i] for i in fingers] if contact_types is None else contact_types
-        return GraspedSystem(chosen, self.object_surface, types)
+        """The system of a subset of the fingers (e.g. those holding during a jump).
+
+        Built once per (fingers, contact types) and kept: its compiled kernels are reused.
+        """
+        fingers = tuple(int(i) for i in fingers)
+        if contact_types is None:
+            types = tuple(self.contact_types[i] for i in fingers)
+        elif isinstance(contact_types, ContactType):
+            types = (contact_types,) * len(fingers)
+        else:
+            types = tuple(contact_types)
+        key = (fingers, types)
+        found = self._subsystems.get(key)
+        if found is None:
+            chosen = [self.fingers[i] for i in fingers]
+            found = self._subsystems[key] = GraspedSystem(chosen, self.object_surface, types)
+        return found
 
     def restrict(self, q: np.ndarray, fingers: Sequence[int]) -> np.ndarray:
         """The part of q that belongs to the given fingers, in the subsystem's layout."""

@@ -90,6 +90,24 @@ POSE_SOLVE_MIN_STEP = 1e-4
 #: horizon counts as not moving in the refinement (dimensionless).
 RATE_FLOOR_RTOL = 1e-9
 
+#: IPOPT's tolerances in the re-engagement refinement (``planner.jumps``): the optimality
+#: tolerance (the objectives are scaled to order one, dimensionless) and the constraint
+#: violation (m and rad: the closure of the released finger onto the held object).
+REFINE_IPOPT_TOL = 1e-12
+REFINE_CONSTR_VIOL_TOL = 1e-13
+
+#: The smallest extent (m or rad) a coordinate's sampling box is taken to have, so that a
+#: rate relative to it stays finite.
+EXTENT_FLOOR = 1e-12
+
+#: The mirrored re-engagement seed is used when the fingertip pose it asks for is reached
+#: by inverse kinematics within this (m, rad).
+MIRROR_IK_TOL = 1e-6
+
+#: A lifted fingertip (a jump's lift-off and approach) is where it should be within this
+#: (m, rad).
+LIFT_TOL = 1e-9
+
 #: A refined coordinate this close to a bound of its patch (m or rad) is put on the bound.
 REFINE_SNAP_TOL = 1e-10
 
@@ -100,8 +118,30 @@ ROOM_TIE_RTOL = 1e-6
 #: A margin counts as crossed in the look-ahead when it falls below minus this (its unit).
 CROSSING_TOL = 1e-12
 
-#: The goal rotation counts as reached within this (rad).
+#: The goal's progress counts as reached within this (radian-equivalents: rad for a
+#: rotation, translation divided by the length scale; ``models.motion``).
 GOAL_TOL = 1e-9
+
+#: A plan reaches its goal when the object's last pose is within this of the goal pose (m
+#: and rad); checked on the plan's samples (``planner.verify``).
+GOAL_POSE_TOL = 1e-7
+
+#: A plan's sample respects a generalized joint limit when its margin is above minus this (in
+#: the limit's unit): limits are met exactly by events, and to within IPOPT's bound
+#: relaxation by the smoother (``SMOOTH_MARGIN_TOL``).
+PLAN_MARGIN_TOL = 1e-9
+
+#: A plan's velocity samples respect the physical constraints of eq. 45 when the largest
+#: entry of Q~ ṽ_c is at most this (m/s or rad/s).
+ROLLING_TOL = 1e-8
+
+#: A cycle of a segment and a jump makes progress when the goal's progress grows by more
+#: than this (radian-equivalents).
+PROGRESS_TOL = 1e-9
+
+#: A sample respects a joint velocity limit when |θ̇_j| is at most the limit times
+#: (1 + this) (dimensionless): the time scaling meets the limit exactly, up to rounding.
+VELOCITY_LIMIT_RTOL = 1e-9
 
 #: A contact whose patch margin is within this of zero at the goal is "on the edge" (its unit).
 EDGE_TOL = 1e-9

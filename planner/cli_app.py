@@ -74,9 +74,11 @@ def _parser() -> argparse.ArgumentParser:
     check = commands.add_parser(
         "check",
         parents=[common, overrides],
-        help="validate a task without planning: schema, closure, limits, eq. 45 rank, closure",
+        help="validate a task without planning: schema, closure, limits, eq. 45 rank, closure, "
+        "the goal",
     )
     check.add_argument("task", metavar="TASK.yaml")
+    check.add_argument("--planner", metavar="NAME", help="check against this planner")
 
     plan = commands.add_parser(
         "plan", parents=[common, overrides], help="plan a task and write the trajectory"
@@ -88,6 +90,12 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--plot", metavar="FIG.png", help="write the figures as PNG")
     plan.add_argument("--json", metavar="SUMMARY.json", help="write the summary as JSON")
     plan.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    plan.add_argument(
+        "--planner",
+        metavar="NAME",
+        help="the planner by name (within_mode, gaiting); default: the task's, else the first "
+        "that applies",
+    )
     plan.add_argument(
         "--smooth",
         action="store_true",
@@ -215,58 +223,43 @@ def _selfcheck(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from hyperjump.models.tolerances import CLOSURE_TOL, FORCE_CLOSURE_TOL, START_MARGIN_TOL
-    from hyperjump.planner.trajectory import problem_margins
+    from hyperjump.planner.check import check
 
     problem = _load(args.task, args.overrides)
-    system, q0 = problem.system, problem.q0
-    failures: list[str] = []
+    report = check(problem, _planner_name(args, problem))
 
     def line(label: str, value: str, ok: bool) -> None:
         print(f"  {label:<34} {value:<34} {'ok' if ok else 'FAILED'}")
 
-    print(f"{problem.name} ({problem.path}): the initial grasp, {system.m} fingers")
-    residual = float(np.abs(np.asarray(system.closure_residual(q0))).max(initial=0.0))
-    ok = residual <= CLOSURE_TOL
-    line("closure residual (eq. 35)", f"{residual:.2e} m|rad (tol {CLOSURE_TOL:g})", ok)
-    if not ok:
-        failures.append(f"closure residual {residual:.3g} above {CLOSURE_TOL:g}")
-    rank = system.kinematic_determination(q0)
-    determined = "determined" if rank.determined else f"deficient by {rank.deficiency}"
-    line(
-        "rank [J~_c; Q~] (eq. 45)",
-        f"{rank.rank} of {rank.n_contact_velocities}: {determined}",
-        rank.determined,
-    )
-    if not rank.determined:
-        failures.append(
-            f"the contact velocities are not kinematically determined (eq. 45 rank "
-            f"{rank.rank} of {rank.n_contact_velocities}, deficiency {rank.deficiency})"
-        )
-    report = problem_margins(problem)(q0)
-    closure = [m for m in report.margins if m.kind == "form_closure"]
-    for m in closure:
-        ok = m.value > FORCE_CLOSURE_TOL
-        line(f"form closure ({m.where})", f"margin {m.value:.3g} N/N", ok)
-        if not ok:
-            failures.append(f"no frictional form closure of {m.where} (margin {m.value:.3g})")
+    print(f"{problem.name} ({problem.path}): the initial grasp, {problem.system.m} fingers")
+    for item in report.grasp:
+        line(item.label, item.value, item.ok)
     print("  generalized joint limits (signed margins, > 0 inside):")
-    for m in report.margins:
-        if m.kind == "form_closure":
-            continue
-        ok = m.value >= -START_MARGIN_TOL
-        unit = "m" if m.unit == "m" else m.unit
-        line(f"  {m.kind} {m.where}", f"{m.value:.4g} {unit}", ok)
-        if not ok:
-            failures.append(f"{m.kind}:{m.where} is crossed (margin {m.value:.3g} {unit})")
-    tightest = report.tightest
-    print(f"  tightest: {tightest.kind}:{tightest.where} = {tightest.value:.3g} {tightest.unit}")
-    if failures:
-        raise Infeasible("; ".join(failures))
+    for item in report.limits:
+        line(f"  {item.label}", item.value, item.ok)
+    print(f"  tightest: {report.tightest}")
+    print("  the goal:")
+    for item in report.goal:
+        line(f"  {item.label}", item.value, item.ok)
+    if not report.ok:
+        raise Infeasible("; ".join(report.failures))
     print("  ok")
     return EXIT_OK
+
+
+def _planner_name(args: argparse.Namespace, problem: Any) -> str | None:
+    """The planner asked for (``--planner`` or the task's), checked against the registry."""
+    from hyperjump.planner.registry import PLANNERS
+
+    name = getattr(args, "planner", None)
+    if name is not None and name not in PLANNERS:
+        raise BadInput(f"--planner {name!r}: expected one of {', '.join(PLANNERS)}")
+    task_name = problem.settings.name
+    if name is None and task_name is not None and task_name not in PLANNERS:
+        raise BadInput(
+            f"{problem.path}: planner.name = {task_name!r}: expected one of {', '.join(PLANNERS)}"
+        )
+    return name
 
 
 # ---------------------------------------------------------------- plan
@@ -279,21 +272,26 @@ def _plan(args: argparse.Namespace) -> int:
     figure = _output(args.plot, "--plot")
     summary_path = _output(args.json, "--json")
     problem = _load(args.task, args.overrides)
-    try:
-        from hyperjump.planner.search import plan as search_plan
-    except ImportError as error:
-        raise RuntimeError(f"the planner (planner.search) is not available: {error}") from None
+    planner = _planner_name(args, problem)
+    from hyperjump.planner.registry import plan as run_plan
 
     def progress(message: str) -> None:
         if not args.quiet:
             print(f"hyperjump: {message}", file=sys.stderr, flush=True)
 
     start = time.perf_counter()
-    result = search_plan(problem, seed=args.seed, time_limit=args.time_limit, progress=progress)
+    result = run_plan(
+        problem,
+        planner=planner,
+        seed=args.seed,
+        time_limit=args.time_limit,
+        progress=progress,
+    )
     if args.smooth and result.segments:
-        from hyperjump.planner.search import smooth_plan
+        from hyperjump.planner.smooth import smooth_plan
+        from hyperjump.planner.verify import verify
 
-        result = smooth_plan(problem, result, progress)
+        result = verify(problem, smooth_plan(problem, result, progress))
     elapsed = time.perf_counter() - start
     info = trajectory.summary(result)
     _print_summary(problem, info, elapsed)
@@ -324,11 +322,34 @@ def _print_summary(problem: Any, info: dict[str, Any], elapsed: float) -> None:
     jumps = f"{info['jumps']} jumps" + (f" ({', '.join(released)})" if released else "")
     print(f"  segments          {info['segments']}: {info['velocity_segments']} velocity, {jumps}")
     angle = info["object_angle_rad"]
-    print(
-        f"  object motion     {angle:+.6g} rad ({math.degrees(angle):+.2f}°) about the goal "
-        f"axis; rotated {info['object_rotation_rad']:.6g} rad, moved "
-        f"{info['object_translation_m']:.3g} m"
-    )
+    if getattr(problem.goal, "kind", "") == "rotate":
+        print(
+            f"  object motion     {angle:+.6g} rad ({math.degrees(angle):+.2f}°) about the goal "
+            f"axis; rotated {info['object_rotation_rad']:.6g} rad, moved "
+            f"{info['object_translation_m']:.3g} m"
+        )
+    else:
+        print(
+            f"  object motion     rotated {info['object_rotation_rad']:.6g} rad, moved "
+            f"{info['object_translation_m']:.6g} m"
+        )
+    if info["goal_length"]:
+        share = info["progress"] / info["goal_length"]
+        error = ""
+        if info["goal_error_m"] is not None:
+            error = (
+                f"; the last pose is {info['goal_error_m']:.3g} m and "
+                f"{info['goal_error_rad']:.3g} rad from the goal's"
+            )
+        print(
+            f"  goal ({problem.goal.kind}){' ' * max(11 - len(problem.goal.kind), 1)}"
+            f"{share:.1%} of its path{error}"
+        )
+    if info["slowest"] < 1:
+        print(
+            f"  speed             down to {info['slowest']:.1%} of the goal's rate "
+            "(joint velocity limits)"
+        )
     print(f"  closure residual  {info['max_closure_residual']:.3g} m|rad (eq. 35, largest)")
     print(f"  eq. 45 residual   {info['max_rolling_residual']:.3g} m/s|rad/s (largest)")
     if info["min_margin"] is None:

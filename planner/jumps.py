@@ -4,20 +4,28 @@ A jump releases one finger while the others hold the object still with their hol
 contact type (the baton's soft fingers, §3.5), then re-engages it elsewhere:
 
 1. **Release** (``holding_check``): the remaining fingers must immobilise the object: the
-   eq. 45 rank test with the contact-maintenance rows (ERRATA item 6) and frictional form
-   closure of their holding contacts.
+   eq. 45 rank test with the contact-maintenance rows (v_z = 0) and frictional form closure
+   of their holding contacts.
 2. **Re-engagement** (``reengage``): candidates are valid states of the released finger's
    closed chain onto the held object (``GraspedSystem.pose_residual``), sampled with OMPL
-   (``planner.manifold``) under every limit of the new grasp. Each is scored by looking ahead
-   with velocity control: the time each finger may keep moving before one of its limits is
-   crossed. Candidates are ranked by those times, smallest first (the room for the next
-   segment, then for the ones after: a lexicographic max-min), then by the fingertip's
-   travel. The best is refined locally so that the answer does not depend on sampling luck:
-   the coordinate that limits the released finger is moved to the far edge of its patch and
-   the travel is minimised on the manifold (IPOPT).
+   (``planner.manifold``) under every limit of the new grasp, in four stages:
+
+   * *draw*: OMPL samples of the manifold (and a deterministic mirrored seed);
+   * *rank*: every sample by a cheap estimate, the released finger's own room along the
+     motion at its present rates, then its travel;
+   * *verify*: the best few by looking ahead with velocity control along the goal's path:
+     the progress each finger may make before one of its limits is crossed. Candidates are
+     ranked by those rooms, smallest first (the room for the next segment, then for the ones
+     after: a lexicographic max-min), then by the fingertip's travel;
+   * *refine*: locally, so that the answer does not depend on sampling luck: the coordinate
+     that limits the released finger is moved to the far edge of its patch and the travel is
+     minimised on the manifold (IPOPT).
 3. **Transit** (``transit``): the free finger leaves along the contact normal, travels in
    joint space with OMPL (RRTConnect) kept clear of the object and the other fingers by FCL,
    and approaches along the new contact normal.
+
+Rooms and horizons are in units of the goal's progress (``models.motion``: radians for a
+rotation), not time: the path is the same at any speed.
 """
 
 from __future__ import annotations
@@ -40,20 +48,26 @@ from hyperjump.models.contact import contact_equations, contact_guess
 from hyperjump.models.contact_types import virtual_joint_basis
 from hyperjump.models.form_closure import force_closure
 from hyperjump.models.geometry import CollisionScene
-from hyperjump.models.limits import LimitEvaluator, joint_margins, patch_margins
+from hyperjump.models.limits import LimitEvaluator, LimitId, LimitKind, joint_margins, patch_margins
+from hyperjump.models.motion import ObjectPath
 from hyperjump.models.pose_solve import solve_pose
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import (
     CLOSURE_TOL,
     CROSSING_TOL,
+    EXTENT_FLOOR,
+    LIFT_TOL,
+    MIRROR_IK_TOL,
     POSE_SOLVE_ITERATIONS,
     RATE_FLOOR_RTOL,
+    REFINE_CONSTR_VIOL_TOL,
+    REFINE_IPOPT_TOL,
     REFINE_SNAP_TOL,
     ROOM_TIE_RTOL,
     START_MARGIN_TOL,
 )
-from hyperjump.planner.manifold import KernelConstraint, ManifoldSamples, sample_manifold
-from hyperjump.planner.velocity import Status, integrate
+from hyperjump.planner.manifold import KernelConstraint, sample_manifold
+from hyperjump.planner.velocity import Status, follow
 from hyperjump.problems import Problem
 
 log = logging.getLogger(__name__)
@@ -61,19 +75,10 @@ log = logging.getLogger(__name__)
 #: How far the free fingertip retreats along the contact normal before it travels, and
 #: stands off before it approaches (m).
 LIFT_DISTANCE = 2e-3
-#: Candidate re-engagements drawn from the manifold (count) and the draws allowed (count).
-CANDIDATES = 16
-CANDIDATE_ATTEMPTS = 2000
-#: Rounds of sampling before a re-engagement is given up (count).
-ROUNDS = 3
 #: A re-engagement must let the next segment run for at least this fraction of the horizon.
 MIN_ROOM = 1e-3
-#: Candidates verified by a look-ahead (best first by their own room) and refined (count).
-REFINED = 2
 #: How far (m or rad) from where they are the released finger's joints are sampled.
 REACH = 0.5
-#: Samples of the look-ahead integration that scores a candidate (count).
-LOOKAHEAD_SAMPLES = 16
 #: ODE tolerances of the look-ahead (relative; m or rad): it ranks, it is not a plan.
 LOOKAHEAD_RTOL = 1e-8
 LOOKAHEAD_ATOL = 1e-11
@@ -81,11 +86,37 @@ LOOKAHEAD_ATOL = 1e-11
 #: checks as a fraction of the space's extent (dimensionless).
 TRANSIT_TIME = 2.0
 MIN_TRANSIT_TIME = 0.05  # s: what a transit gets even when the plan's time is up
-TRANSIT_RESOLUTION = 0.02
-#: Points on each straight lift or approach (count), and how close (m or rad) the lifted
-#: pose must come to its target.
-LIFT_POINTS = 5
-LIFT_TOL = 1e-9
+TRANSIT_RESOLUTION = 0.01
+#: OMPL keeps the free finger this much farther (m) from every other body than the scene's
+#: clearance: its motion checks are discrete, and the written samples between them must keep
+#: the clearance (``planner.segments`` checks them; a transit that breaks it is not used).
+TRANSIT_MARGIN = 5e-4
+
+
+@dataclass(frozen=True)
+class Motion:
+    """The object motion a jump prepares for: the goal's path from progress ``s`` on.
+
+    Attributes
+    ----------
+    path
+        The goal's path (``models.motion.ObjectPath``).
+    s
+        The progress where the jump happens.
+    """
+
+    path: ObjectPath
+    s: float
+
+    @property
+    def twist(self) -> np.ndarray:
+        """The body twist per unit of progress at the jump, (6,)."""
+        return self.path.body_twist(self.s)
+
+    def twist_ahead(self, s: float, q: np.ndarray) -> np.ndarray:
+        """The body twist per unit of progress ``s`` after the jump, (6,) (past the path's end:
+        its last twist, as if the motion went on)."""
+        return self.path.body_twist(min(self.s + s, self.path.length))
 
 
 @dataclass(frozen=True)
@@ -107,7 +138,7 @@ class Reengagement:
     q : (n_q,)
         The new configuration of the whole system (the object where it was held).
     rooms : tuple of float
-        Per finger, the look-ahead time (s) before one of its limits is crossed.
+        Per finger, the look-ahead progress before one of its limits is crossed.
     travel : float
         Distance between the fingertip origins before and after (m).
     candidates, attempts
@@ -124,27 +155,19 @@ class Reengagement:
     refined: bool
 
 
-@cache
-def held_subsystem(system: GraspedSystem, keep: tuple[int, ...], types: tuple) -> GraspedSystem:
-    """A subsystem of some fingers with given contact types, built once per system (its
-    compiled kernels are reused)."""
-    return system.subsystem(keep, types)
-
-
 def holding_check(problem: Problem, q: np.ndarray, release: int) -> Holding:
     """Can every finger but ``release`` hold the object with its holding contact type?"""
     system = problem.system
     keep = [i for i in range(system.m) if i != release]
     if not keep:
         return Holding(False, "no finger would be left to hold the object", 0, -math.inf)
-    types = tuple(problem.holding_contact_types[i] for i in keep)
-    held = held_subsystem(system, tuple(keep), types)
+    held = problem.holding_subsystem(keep)
     q_held = system.restrict(q, keep)
     rank = held.kinematic_determination(q_held)
     frames = np.array([system.object_surface.gauss_frame(q[system.phi_slice(i)][:2]) for i in keep])
     closure = force_closure(
         frames,
-        types,
+        held.contact_types,
         problem.mu,
         problem.torsional_mu,
         characteristic_length=problem.characteristic_length,
@@ -162,15 +185,12 @@ def holding_check(problem: Problem, q: np.ndarray, release: int) -> Holding:
     return Holding(True, "", rank.rank, closure.margin)
 
 
-def _margins(problem: Problem, q: np.ndarray) -> list[tuple[int, str, float]]:
-    """(finger, name, margin) of every per-finger limit: joints and contact patches."""
+def _finger_margins(problem: Problem, q: np.ndarray) -> list[tuple[int, LimitId, float]]:
+    """(finger, limit, margin) of every per-finger limit: joints and contact patches."""
     system = problem.system
-    names = {f.name: i for i, f in enumerate(system.fingers)}
-    joint_finger = {j.name: i for i, f in enumerate(system.fingers) for j in f.chain.joints}
-    out = [(joint_finger[m.where], f"joint:{m.where}", m.value) for m in joint_margins(system, q)]
-    for m in patch_margins(system, q, problem.fingertip_patches, problem.object_patch):
-        out.append((names[m.where], f"{m.kind}:{m.where}", m.value))
-    return out
+    margins = joint_margins(system, q)
+    margins += patch_margins(system, q, problem.fingertip_patches, problem.object_patch)
+    return [(m.limit.finger, m.limit, m.value) for m in margins]
 
 
 @dataclass(frozen=True)
@@ -180,55 +200,57 @@ class Lookahead:
     Attributes
     ----------
     rooms : tuple of float
-        Per finger, the time (s) before one of its limits (joints, contact patches) is
+        Per finger, the progress before one of its limits (joints, contact patches) is
         crossed, capped at the horizon.
     q_end : (n_q,)
         The configuration when the first finger's room runs out (the next segment's end).
+    limiting
+        Per finger, what ends its room (a ``LimitId``, or None at the end of the look-ahead).
     """
 
     rooms: tuple[float, ...]
     q_end: np.ndarray
-    limiting: tuple[str, ...] = ()
+    limiting: tuple[LimitId | None, ...] = ()
 
 
-def lookahead(
-    problem: Problem, q: np.ndarray, twist: np.ndarray, horizon: float
-) -> Lookahead | None:
-    """Run velocity control from q for ``horizon`` (s) without stopping at limits, and find
-    when each finger's limits are crossed. None when the twist cannot be followed from q, or
-    velocity control turns singular before the first limit (a singularity after it only
-    ends the look-ahead: a revolute finger's elbow straightens long after its limits).
+def lookahead(problem: Problem, q: np.ndarray, motion: Motion, horizon: float) -> Lookahead | None:
+    """Run velocity control from q along the motion for ``horizon`` (progress) without stopping
+    at limits, and find where each finger's limits are crossed. None when the motion cannot be
+    followed from q, or velocity control turns singular before the first limit (a singularity
+    after it only ends the look-ahead: a revolute finger's elbow straightens long after its
+    limits).
 
     A ranking estimate: looser ODE tolerances (``LOOKAHEAD_RTOL``) than a planned segment."""
     system = problem.system
-    traj = integrate(
+    traj = follow(
         system,
         q,
-        twist,
+        motion.twist_ahead,
         horizon,
-        samples=LOOKAHEAD_SAMPLES,
+        samples=problem.settings.lookahead_samples,
         rtol=LOOKAHEAD_RTOL,
         atol=LOOKAHEAD_ATOL,
     )
-    if traj.status in (Status.SOLVER_FAILED, Status.LIMIT_AT_START) or traj.t_end <= 0:
+    end = float(traj.s[-1])
+    if traj.status in (Status.SOLVER_FAILED, Status.LIMIT_AT_START) or end <= 0:
         return None
-    rooms = [traj.t_end] * system.m
-    limiting = ["end of look-ahead"] * system.m
+    rooms = [end] * system.m
+    limiting: list[LimitId | None] = [None] * system.m
     previous = None
-    for k, (t, qk) in enumerate(zip(traj.t, traj.q, strict=True)):
-        margins = _margins(problem, qk)
+    for k, (s, qk) in enumerate(zip(traj.s, traj.q, strict=True)):
+        margins = _finger_margins(problem, qk)
         if previous is not None:
-            for (finger, name, value), (_, _, before) in zip(margins, previous, strict=True):
+            for (finger, limit, value), (_, _, before) in zip(margins, previous, strict=True):
                 if value < -CROSSING_TOL and before >= -CROSSING_TOL:
-                    t0 = traj.t[k - 1]
-                    crossing = t0 + (t - t0) * before / (before - value)
+                    s0 = traj.s[k - 1]
+                    crossing = s0 + (s - s0) * before / (before - value)
                     if crossing < rooms[finger]:
-                        rooms[finger], limiting[finger] = crossing, name
+                        rooms[finger], limiting[finger] = crossing, limit
         previous = margins
     first = min(rooms)
-    if traj.status is Status.NOT_ACHIEVABLE and first >= traj.t_end:
+    if traj.status is Status.NOT_ACHIEVABLE and first >= end:
         return None  # velocity control turns singular before any limit ends the next segment
-    k_end = max(int(np.searchsorted(traj.t, first, side="right")) - 1, 0)
+    k_end = max(int(np.searchsorted(traj.s, first, side="right")) - 1, 0)
     return Lookahead(tuple(rooms), traj.q[k_end], tuple(limiting))
 
 
@@ -242,12 +264,12 @@ def _mirror_seeds(
     turning usually needs, and random samples of it can be rare."""
     system = problem.system
     finger = system.fingers[release]
-    single = held_subsystem(system, (release,), (system.contact_types[release],))
+    single = system.subsystem((release,))
     theta = q[system.theta_slice(release)]
     T_PF = finger.chain.forward_compiled(theta)[0].copy()
     T_PF[:3, 3] = 2 * T_PO[:3, 3] - T_PF[:3, 3]
     theta_seed, error = finger.chain.inverse_kinematics(T_PF, theta)
-    if error > 1e-6:
+    if error > MIRROR_IK_TOL:
         return []
     T_PF = finger.chain.forward_compiled(theta_seed)[0]
     tip_patch = problem.fingertip_patches.get(finger.name, (finger.tip.u_range, finger.tip.v_range))
@@ -268,7 +290,7 @@ def _mirror_seeds(
 
 
 def _closure(evaluator: LimitEvaluator, q: np.ndarray) -> float:
-    return next(m for m in evaluator(q).margins if m.kind == "form_closure").value
+    return next(m for m in evaluator(q).margins if m.limit.kind is LimitKind.FORM_CLOSURE).value
 
 
 def _rank_key(
@@ -342,12 +364,13 @@ def _pattern(
 
 
 @cache
+@cache
 def _rates(system: GraspedSystem, release: int) -> tuple[ca.Function, ca.Function]:
     """The released finger's coordinate rates under object-velocity control, as CasADi
     functions (x = [θ; φ] of the finger, v the object body twist) -> ẋ: eq. 50 solved for
     [θ̇; ṽ_cr] (minimum norm), ṽ_c = B ṽ_cr, φ̇ from the contact equations. Returns the
     symbolic-capable function and a compiled one for numbers."""
-    single = system.subsystem([release])
+    single = system.subsystem((release,))
     n = single.n_q
     x, v = ca.SX.sym("x", n), ca.SX.sym("v", 6)
     finger = single.fingers[0]
@@ -366,7 +389,7 @@ def _refiners(
 ) -> tuple[ca.Function, ca.Function]:
     """Two IPOPT solvers on the released finger's manifold (object held at a parameter pose).
 
-    Decision x = [θ; φ] of the finger and τ (s). A coordinate moving up (``pattern`` +1) at
+    Decision x = [θ; φ] of the finger and τ (progress). A coordinate moving up (``pattern`` +1) at
     rate ẋ_c(x) lasts (hi_c - x_c)/ẋ_c, one moving down (-1) lasts (x_c - lo_c)/(-ẋ_c);
     ``pattern`` 0 marks a coordinate that does not move (only its box holds):
 
@@ -377,7 +400,7 @@ def _refiners(
     L (m) the length that scales the travel objective to order one (IPOPT's tolerances are
     absolute: an objective of 1e-4 m² would stop ~1e-7 m short of the optimum).
     """
-    single = system.subsystem([release])
+    single = system.subsystem((release,))
     n = single.n_q
     x, tau = ca.SX.sym("x", n), ca.SX.sym("tau")
     p = ca.SX.sym("p", 27 + 2 * n)
@@ -398,8 +421,8 @@ def _refiners(
         "ipopt.print_level": 0,
         "print_time": False,
         "ipopt.sb": "yes",
-        "ipopt.tol": 1e-12,
-        "ipopt.constr_viol_tol": 1e-13,
+        "ipopt.tol": REFINE_IPOPT_TOL,
+        "ipopt.constr_viol_tol": REFINE_CONSTR_VIOL_TOL,
     }
     variables = ca.vertcat(x, tau)
     g = ca.vertcat(pose, *last, tau - p[-1])
@@ -432,7 +455,7 @@ def _refine(
     lower, upper = bounds
     n = lower.size
     rate = _rates(system, release)[1](q_candidate[s], twist)[0]
-    pattern = _pattern(rate, limits, horizon, np.maximum(upper - lower, 1e-12))
+    pattern = _pattern(rate, limits, horizon, np.maximum(upper - lower, EXTENT_FLOOR))
     room, travel = _refiners(system, release, pattern)
     p0 = system.fingers[release].chain.forward(q_release[system.theta_slice(release)])[:3, 3]
     length = problem.characteristic_length or float(np.linalg.norm(p0)) or 1.0
@@ -457,92 +480,131 @@ def _refine(
         lower,
         np.where(np.abs(x - upper) < REFINE_SNAP_TOL, upper, x),
     )
-    log.debug("refinement: the released finger lasts %.9g s", tau)
+    log.debug("refinement: the released finger lasts %.9g (progress)", tau)
     q = q_candidate.copy()
     q[s] = x
     return q
 
 
-def reengage(
-    problem: Problem,
-    q: np.ndarray,
-    release: int,
-    twist: np.ndarray,
-    horizon: float,
-    scene: CollisionScene,
-    evaluator: LimitEvaluator,
-    deadline: float = math.inf,
-) -> Reengagement | None:
-    """The best valid re-engagement of finger ``release`` with the object held at q.
+@dataclass(frozen=True)
+class _Candidate:
+    """A re-engagement that passed verification: its configuration and its rank key."""
 
-    Valid: every generalized joint limit of the new grasp holds (``evaluator``, the system's
-    ``LimitEvaluator``; ``scene`` for solidity);
-    and if the next velocity segment is predicted to end before the horizon, the finger that
-    ends it can be released there (the others hold), so that the search can go on.
+    q: np.ndarray
+    key: tuple[float, ...]
+    rooms: tuple[float, ...]
+    refined: bool
 
-    Returns None when no valid re-engagement was found.
-    """
-    system = problem.system
-    T_PO = np.asarray(system.object_pose(q))  # q is closed: any finger gives the same pose
-    single = held_subsystem(system, (release,), (system.contact_types[release],))
-    s = system.finger_slice(release)
-    constraint = KernelConstraint(single.pose_compiled, single.n_q, 6, [T_PO.ravel(order="F")])
-    limits = _limit_box(problem, release)
-    lower, upper = _sampling_box(problem, q, release, limits)
 
-    def full(x: np.ndarray) -> np.ndarray:
-        out = q.copy()
-        out[s] = x
+class _Reengagement:
+    """The stages of one re-engagement search (draw, rank, verify, refine): the state they
+    share (the held object, the finger's manifold, its limits and sampling box)."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        q: np.ndarray,
+        release: int,
+        motion: Motion,
+        horizon: float,
+        scene: CollisionScene,
+        evaluator: LimitEvaluator,
+    ) -> None:
+        system = problem.system
+        self.problem, self.q, self.release = problem, q, release
+        self.motion, self.horizon = motion, horizon
+        self.scene, self.evaluator = scene, evaluator
+        self.T_PO = np.asarray(system.object_pose(q))  # q is closed: any finger gives it
+        self.T_OP = se3.inverse(self.T_PO)
+        single = system.subsystem((release,))
+        self.constraint = KernelConstraint(
+            single.pose_compiled, single.n_q, 6, [self.T_PO.ravel(order="F")]
+        )
+        self.slice = system.finger_slice(release)
+        self.limits = _limit_box(problem, release)
+        self.lower, self.upper = _sampling_box(problem, q, release, self.limits)
+        self.chain = system.fingers[release].chain
+        self.p_before = self.chain.forward(q[system.theta_slice(release)])[:3, 3]
+        self.rates = _rates(system, release)[1]
+        self.twist = motion.twist
+
+    def full(self, x: np.ndarray) -> np.ndarray:
+        """The whole configuration with the released finger's [θ; φ] = x."""
+        out = self.q.copy()
+        out[self.slice] = x
         return out
 
-    T_OP = se3.inverse(T_PO)
-
-    def valid(x: np.ndarray) -> bool:
-        q_x = full(x)
-        T_e = system.extended_compiled(q_x)[0][:, 4 * release : 4 * release + 4]
-        if np.abs(se3.log(T_OP @ T_e)).max() > CLOSURE_TOL:  # not closed (e.g. a half turn)
+    def valid(self, x: np.ndarray) -> bool:
+        """Closed onto the held object (the log map: no false root at a half turn) and every
+        generalized joint limit of the new grasp holds."""
+        problem, system = self.problem, self.problem.system
+        q_x = self.full(x)
+        r = self.release
+        T_e = system.extended_compiled(q_x)[0][:, 4 * r : 4 * r + 4]
+        if np.abs(se3.log(self.T_OP @ T_e)).max() > CLOSURE_TOL:
             return False
-        scene.set_poses(problem.body_poses(q_x, T_PO))
-        return evaluator(q_x, scene).tightest.value >= -START_MARGIN_TOL
+        self.scene.set_poses(problem.body_poses(q_x, self.T_PO))
+        return self.evaluator(q_x, self.scene).tightest.value >= -START_MARGIN_TOL
 
-    p_before = system.fingers[release].chain.forward(q[system.theta_slice(release)])[:3, 3]
-    chain = system.fingers[release].chain
-    rates = _rates(system, release)[1]
+    def travel(self, x: np.ndarray) -> float:
+        """Distance the fingertip origin moves (m)."""
+        tip = self.chain.forward_compiled(x[: self.chain.n_joints])[0][:3, 3]
+        return float(np.linalg.norm(tip - self.p_before))
 
-    def travel_of(x: np.ndarray) -> float:
-        return float(
-            np.linalg.norm(chain.forward_compiled(x[: chain.n_joints])[0][:3, 3] - p_before)
-        )
-
-    def own_room(x: np.ndarray) -> float:
-        """The released finger's room to its limits along the motion, at its current rates."""
-        rate = rates(x, twist)[0]
-        pattern = _pattern(rate, limits, horizon, np.maximum(upper - lower, 1e-12))
-        times = [
-            (limits[1][c] - x[c]) / rate[c] if sign > 0 else (x[c] - limits[0][c]) / -rate[c]
+    def own_room(self, x: np.ndarray) -> float:
+        """The released finger's room to its limits along the motion at its present rates."""
+        rate = self.rates(x, self.twist)[0]
+        lower, upper = self.limits
+        pattern = _pattern(rate, self.limits, self.horizon, self._extent)
+        rooms = [
+            (upper[c] - x[c]) / rate[c] if sign > 0 else (x[c] - lower[c]) / -rate[c]
             for c, sign in enumerate(pattern)
             if sign
         ]
-        return float(min([horizon, *times]))
+        return float(min([self.horizon, *rooms]))
 
-    def score(q_new: np.ndarray) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
-        """The true rank key (look-ahead rooms of every finger, then travel), or None when
-        the next segment would end where no finger can be released."""
-        ahead = lookahead(problem, q_new, twist, horizon)
+    @property
+    def _extent(self) -> np.ndarray:
+        return np.maximum(self.upper - self.lower, EXTENT_FLOOR)
+
+    # -- the stages
+    def draw(self, seeds: list[np.ndarray]) -> tuple[np.ndarray, int]:
+        """Valid samples of the manifold (OMPL), the deterministic seeds first; and the draws."""
+        settings = self.problem.settings
+        samples = sample_manifold(
+            self.constraint,
+            self.lower,
+            self.upper,
+            self.valid,
+            settings.candidates,
+            anchors=[self.q[self.slice]],
+            space=settings.space,
+            max_attempts=settings.candidate_attempts,
+        )
+        states = np.vstack([np.array(seeds), samples.states]) if seeds else samples.states
+        return states, samples.attempts
+
+    def rank(self, states: np.ndarray) -> list[np.ndarray]:
+        """Cheapest first: the released finger's own room, then its travel (best first)."""
+        keys = [(self.own_room(x), -self.travel(x)) for x in states]
+        order = cmp_to_key(lambda a, b: _compare(keys[a], keys[b], self.horizon))
+        return [states[k] for k in sorted(range(len(keys)), key=order, reverse=True)]
+
+    def verify(self, q_new: np.ndarray, refined: bool) -> _Candidate | None:
+        """The true rank key (look-ahead rooms of every finger, own room, travel), or None
+        when the next segment would hardly move or end where no finger can be released."""
+        problem = self.problem
+        ahead = lookahead(problem, q_new, self.motion, self.horizon)
         if ahead is None:
             log.debug("candidate rejected: velocity control cannot start from it")
             return None
         rooms = ahead.rooms
-        if min(rooms) < MIN_ROOM * horizon:
-            log.debug(
-                "candidate rejected: the next segment would hardly move (%s, %s)",
-                rooms,
-                ahead.limiting,
-            )
+        if min(rooms) < MIN_ROOM * self.horizon:
+            log.debug("candidate rejected: the next segment would hardly move (%s)", rooms)
             return None
-        if min(rooms) < horizon * (1 - ROOM_TIE_RTOL):
+        if min(rooms) < self.horizon * (1 - ROOM_TIE_RTOL):
             ends = int(np.argmin(rooms))
-            closure = _closure(evaluator, ahead.q_end)
+            closure = _closure(self.evaluator, ahead.q_end)
             holding = holding_check(problem, ahead.q_end, ends)
             if closure <= 0 or not holding.ok:
                 log.debug(
@@ -552,72 +614,114 @@ def reengage(
                     holding.reason,
                 )
                 return None
-        return _rank_key(rooms, own_room(q_new[s]), travel_of(q_new[s]), horizon), rooms
+        x = q_new[self.slice]
+        key = _rank_key(rooms, self.own_room(x), self.travel(x), self.horizon)
+        return _Candidate(q_new, key, rooms, refined)
 
-    chosen: list[tuple[tuple[float, ...], tuple[float, ...], np.ndarray, bool]] = []
+    def refine(self, q_candidate: np.ndarray) -> np.ndarray | None:
+        """The candidate moved to the most room, then the shortest travel (``_refine``); None
+        when a solve fails or the result is not valid."""
+        q_ref = _refine(
+            self.problem,
+            q_candidate,
+            self.q,
+            self.release,
+            self.T_PO,
+            self.twist,
+            self.horizon,
+            (self.lower, self.upper),
+            self.limits,
+        )
+        if q_ref is None:
+            return None
+        if not self.valid(q_ref[self.slice]):
+            log.debug("refined candidate is not valid: %s", self.evaluator(q_ref).tightest)
+            return None
+        return q_ref
+
+    def whole_horizon(self, q_new: np.ndarray) -> bool:
+        """True when the released finger's own room covers the whole horizon."""
+        return self.own_room(q_new[self.slice]) >= self.horizon * (1 - ROOM_TIE_RTOL)
+
+
+def reengage(
+    problem: Problem,
+    q: np.ndarray,
+    release: int,
+    motion: Motion,
+    horizon: float,
+    scene: CollisionScene,
+    evaluator: LimitEvaluator,
+    deadline: float = math.inf,
+) -> Reengagement | None:
+    """The best valid re-engagement of finger ``release`` with the object held at q.
+
+    Valid: every generalized joint limit of the new grasp holds (``evaluator``, the system's
+    ``LimitEvaluator``; ``scene`` for solidity); and if the next velocity segment is predicted
+    to end before the horizon (progress along ``motion``), the finger that ends it can be
+    released there (the others hold), so that the search can go on.
+
+    Sampling goes in rounds (``problem.settings``: candidates and draws per round, rounds),
+    more only when no sample could be verified. Returns None when no valid re-engagement was
+    found.
+    """
+    search = _Reengagement(problem, q, release, motion, horizon, scene, evaluator)
+    settings = problem.settings
+    chosen: list[_Candidate] = []
     drawn, attempts = 0, 0
-    seeds = [x for x in _mirror_seeds(problem, q, release, T_PO) if valid(x)]
-    for _ in range(ROUNDS):  # more samples only when none could be verified
+    seeds = [x for x in _mirror_seeds(problem, q, release, search.T_PO) if search.valid(x)]
+    for _ in range(settings.rounds):
         if time.perf_counter() > deadline:
             break
-        samples = sample_manifold(
-            constraint,
-            lower,
-            upper,
-            valid,
-            CANDIDATES,
-            anchors=[q[s]],
-            max_attempts=CANDIDATE_ATTEMPTS,
-        )
-        if seeds:  # the deterministic candidates join the first round
-            states = np.vstack([np.array(seeds), samples.states])
-            samples = ManifoldSamples(states, samples.attempts, samples.max_residual)
-            seeds = []
-        drawn, attempts = drawn + len(samples.states), attempts + samples.attempts
-        # cheap ranking of every sample: the released finger's own room, then its travel
-        ranked = sorted(
-            samples.states,
-            key=cmp_to_key(
-                lambda x, y: _compare(
-                    (own_room(x), -travel_of(x)), (own_room(y), -travel_of(y)), horizon
-                )
-            ),
-            reverse=True,
-        )
+        states, tries = search.draw(seeds)
+        seeds = []  # the deterministic candidates join the first round only
+        drawn, attempts = drawn + len(states), attempts + tries
         verified = 0
-        for x in ranked:
-            if verified >= REFINED or time.perf_counter() > deadline:
+        for x in search.rank(states):
+            if verified >= settings.refined or time.perf_counter() > deadline:
                 break
-            q_candidate = full(x)
-            scored = score(q_candidate)
-            if scored is None:
+            candidate = search.verify(search.full(x), refined=False)
+            if candidate is None:
                 continue
             verified += 1
-            chosen.append((*scored, q_candidate, False))
-            q_ref = _refine(
-                problem, q_candidate, q, release, T_PO, twist, horizon, (lower, upper), limits
-            )
-            if q_ref is None:
-                continue
-            if not valid(q_ref[s]):
-                log.debug("refined candidate is not valid: %s", evaluator(q_ref, scene).tightest)
-                continue
-            scored_ref = score(q_ref)
-            if scored_ref is not None:
-                chosen.append((*scored_ref, q_ref, True))
-                if own_room(q_ref[s]) >= horizon * (1 - ROOM_TIE_RTOL):
+            chosen.append(candidate)
+            q_ref = search.refine(candidate.q)
+            better = None if q_ref is None else search.verify(q_ref, refined=True)
+            if better is not None:
+                chosen.append(better)
+                if search.whole_horizon(q_ref):
                     break  # refined to the whole horizon: no other basin is needed
         if chosen:
             break
     if not chosen:
         return None
-    _, rooms, q_best, refined = max(
-        chosen, key=cmp_to_key(lambda x, y: _compare(x[0], y[0], horizon))
+    best = max(chosen, key=cmp_to_key(lambda a, b: _compare(a.key, b.key, horizon)))
+    return Reengagement(
+        best.q, best.rooms, search.travel(best.q[search.slice]), drawn, attempts, best.refined
     )
-    return Reengagement(q_best, rooms, travel_of(q_best[s]), drawn, attempts, refined)
 
 
 # ---------------------------------------------------------------- transit
+
+
+@dataclass(frozen=True)
+class Transit:
+    """A jump's path of the free finger's joints.
+
+    Attributes
+    ----------
+    path : (k, n_i)
+        Corners in joint space: the contact, the lifted point, OMPL's path, the point before
+        the approach, the new contact; straight in joint space between them.
+    lift, approach
+        The indices of the lifted point and of the point the approach starts from: between
+        them the fingertip keeps the clearance from the object; before and after it leaves or
+        nears its contact.
+    """
+
+    path: np.ndarray
+    lift: int
+    approach: int
 
 
 def _finger_bodies(problem: Problem, finger: int) -> list[str]:
@@ -658,8 +762,8 @@ def transit(
     T_PO: np.ndarray,
     scene: CollisionScene,
     deadline: float = math.inf,
-) -> np.ndarray | None:
-    """Joint-space path (k, n_i) of the free finger from q_from to q_to, or None.
+) -> Transit | None:
+    """The free finger's joint-space path from q_from to q_to (``Transit``), or None.
 
     Lift along the old contact normal, OMPL RRTConnect clear of every other body (FCL,
     ``scene``'s clearance), approach along the new normal. The object is held at T_PO.
@@ -681,7 +785,8 @@ def transit(
     def clear(theta: np.ndarray) -> bool:
         q_work[system.theta_slice(finger)] = theta
         scene.set_poses(problem.body_poses(q_work, T_PO, moving))
-        return all(scene.distance(a, b).distance >= scene.clearance for a in mine for b in others)
+        clearance = scene.clearance + TRANSIT_MARGIN
+        return all(scene.distance(a, b).distance >= clearance for a in mine for b in others)
 
     for name, theta in (("lift", lift_a), ("approach", lift_b)):
         if not clear(theta):
@@ -709,28 +814,14 @@ def transit(
     setup.simplifySolution()
     path = setup.getSolutionPath()
     middle = np.array([[s[j] for j in range(n)] for s in path.getStates()])
-    line = np.linspace(0, 1, LIFT_POINTS)[:, None]
-    leave = theta_a + line * (lift_a - theta_a)
-    arrive = lift_b + line * (theta_b - lift_b)
-    path = np.vstack([leave, middle[1:-1], arrive])
-    keep = np.r_[True, np.abs(np.diff(path, axis=0)).max(axis=1) > 0]  # no zero-length steps
-    return path[keep]
+    # middle runs from lift_a to lift_b: the lift and the approach are its first and last pieces
+    return Transit(np.vstack([theta_a, middle, theta_b]), 1, len(middle))
 
 
-def timed(path: np.ndarray, velocity_limits: np.ndarray) -> np.ndarray:
-    """Times (s) along a joint path at the joint velocity limits: each piece takes the time of
-    its slowest joint. Returns (k,) starting at 0."""
-    steps = np.abs(np.diff(path, axis=0)) / np.asarray(velocity_limits)[None, :]
-    return np.r_[0.0, np.cumsum(steps.max(axis=1))]
-
-
-def release_order(event: str | None, system: GraspedSystem) -> list[int]:
-    """Fingers to try releasing: the one whose limit ended the segment first, then the rest."""
-    order = list(range(system.m))
-    if event:
-        name = event.split(":")[-1]
-        for i, finger in enumerate(system.fingers):
-            if finger.name == name:
-                order.remove(i)
-                order.insert(0, i)
-    return order
+def release_order(event: LimitId | None, m: int) -> list[int]:
+    """Fingers to try releasing: the fingers of the limit that ended the segment first (a
+    joint's or patch's finger, a solidity pair's fingers), then the rest in order."""
+    first = [] if event is None else [i for i in event.fingers if 0 <= i < m]
+    if event is not None and event.kind is LimitKind.FORM_CLOSURE:
+        first = []  # every finger takes part in the contact set: no preference
+    return [*first, *(i for i in range(m) if i not in first)]

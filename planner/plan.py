@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hyperjump.models.limits import LimitId
+
 
 class SegmentKind(enum.Enum):
     """How a segment moves through configuration space (§3.3, §3.4)."""
@@ -58,7 +60,16 @@ class Segment:
     released
         The finger a jump releases (its name), or None.
     event
-        What ended a velocity segment ("fingertip_patch:f3", "goal", …), or "" for a jump.
+        What ended a velocity segment ("fingertip_patch:f3", "goal", "waypoint", …), or ""
+        for a jump.
+    event_limit
+        The limit that ended a velocity segment (None at the goal, a waypoint, or for a jump).
+    progress : (k,), optional
+        The goal's progress at each sample (radian-equivalents, ``models.motion``); constant
+        in a jump. None when unknown (a plan read from a CSV).
+    slowdown
+        The smallest fraction of the goal's nominal speed the segment moved at (1: never held
+        back by a joint velocity limit).
     """
 
     kind: SegmentKind
@@ -73,6 +84,9 @@ class Segment:
     min_margin_where: tuple[str, ...]
     released: str | None = None
     event: str = ""
+    event_limit: LimitId | None = None
+    progress: np.ndarray | None = None
+    slowdown: float = 1.0
 
     @property
     def duration(self) -> float:
@@ -100,6 +114,10 @@ class Plan:
         Wall time of planning and smoothing (s), without interpreter start-up.
     object_angle
         The object rotation achieved about the goal axis (rad), when the goal is a rotation.
+    progress, goal_length
+        The goal's progress achieved and the whole of it (radian-equivalents).
+    goal_error
+        How far the object's last pose is from the goal's (m, rad); None when not measured.
     """
 
     status: PlanStatus
@@ -110,6 +128,9 @@ class Plan:
     seed: int = 0
     planning_time_s: float = 0.0
     object_angle: float = 0.0
+    progress: float = 0.0
+    goal_length: float = 0.0
+    goal_error: tuple[float, float] | None = None
 
     @property
     def n_jumps(self) -> int:

@@ -77,6 +77,7 @@ Conventions: SI units, radians; twists [v; ω]; the object body velocity
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 import time
@@ -91,9 +92,17 @@ import scipy.interpolate
 from hyperjump.models import se3
 from hyperjump.models.contact import contact_jacobian
 from hyperjump.models.contact_types import VZ, constraint_rows
-from hyperjump.models.limits import Margin, Patch, joint_margins, patch_margins
+from hyperjump.models.limits import (
+    LimitId,
+    LimitKind,
+    Margin,
+    Patch,
+    joint_margins,
+    patch_margins,
+)
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import CLOSURE_TOL, SMOOTH_MARGIN_TOL
+from hyperjump.planner.plan import Plan, SegmentKind
 
 #: IPOPT's convergence tolerance (its scaled NLP error, in practice the dual infeasibility:
 #: the objective is normalised to 1 at the initial guess and the variables to order one).
@@ -820,10 +829,10 @@ class SegmentSmoother:
     def _margins(self, Qf: np.ndarray, Df: np.ndarray, limits: SegmentLimits) -> list[Margin]:
         """The imposed limits' tightest margin over the samples, one ``Margin`` per limit."""
         system = self.system
-        worst: dict[tuple[str, str], Margin] = {}
+        worst: dict[LimitId, Margin] = {}
 
         def keep(margin: Margin) -> None:
-            key = (margin.kind, margin.where)
+            key = margin.limit
             if key not in worst or margin.value < worst[key].value:
                 worst[key] = margin
 
@@ -834,25 +843,21 @@ class SegmentSmoother:
                     keep(margin)
             if patches or limits.object_patch is not None:
                 for margin in patch_margins(system, qk, patches, limits.object_patch):
-                    tip = margin.kind == "fingertip_patch" and margin.where in patches
-                    obj = margin.kind == "object_patch" and limits.object_patch is not None
+                    kind = margin.limit.kind
+                    tip = kind is LimitKind.FINGERTIP_PATCH and margin.where in patches
+                    obj = kind is LimitKind.OBJECT_PATCH and limits.object_patch is not None
                     if tip or obj:
                         keep(margin)
         if limits.joint_velocity is not None:
             v = np.broadcast_to(np.asarray(limits.joint_velocity, dtype=float), (self.n_theta,))
             slack = v - np.abs(Df[:, self.theta_index])
-            names = [j.name for f in system.fingers for j in f.chain.joints]
-            for j in range(self.n_theta):
-                value = float(slack[:, j].min())
-                unit = "rad/s" if system_joint_kind(system, j) == "revolute" else "m/s"
-                keep(Margin("joint_velocity", names[j], value, unit))
+            joints = [(i, j) for i, f in enumerate(system.fingers) for j in f.chain.joints]
+            for k, (finger, joint) in enumerate(joints):
+                value = float(slack[:, k].min())
+                unit = "rad/s" if joint.kind.value == "revolute" else "m/s"
+                limit = LimitId(LimitKind.JOINT_VELOCITY, joint.name, (finger,))
+                keep(Margin(limit, value, unit))
         return list(worst.values())
-
-
-def system_joint_kind(system: GraspedSystem, j: int) -> str:
-    """The kind ("revolute" or "prismatic") of the j-th joint in θ order."""
-    joints = [joint for f in system.fingers for joint in f.chain.joints]
-    return joints[j].kind.value
 
 
 # ---------------------------------------------------------------------------- cache
@@ -908,3 +913,52 @@ def smooth_segment(
         system, n_nodes, end=EndMode(end), free_duration=free_duration, hessian=hessian
     )
     return smoother.solve(times, q, **solve_options)  # type: ignore[arg-type]
+
+
+def smooth_plan(problem, plan_: Plan, progress: Callable[[str], None] | None = None) -> Plan:
+    """Hand every velocity segment of a plan to the smoother (``smooth_segment``).
+
+    Each segment keeps its start and end configurations and its duration; the object's rate
+    is free in between, the joint, joint-velocity and fingertip-patch limits are bounds, and
+    the objective is the integrated squared joint acceleration. A segment the smoother cannot
+    solve is kept as planned and reported through ``progress`` with IPOPT's status, never
+    replaced by the initial guess silently. Jumps are kept as they are. The smoothed segments
+    are built (with their diagnostics) by ``planner.segments.SegmentBuilder``.
+    """
+    from hyperjump.planner.segments import SegmentBuilder
+
+    report = progress or (lambda message: None)
+    system = problem.system
+    builder = SegmentBuilder(problem)
+    limits = SegmentLimits(
+        joint_velocity=np.asarray(problem.joint_velocity_limits),
+        fingertip_patches=dict(problem.fingertip_patches),
+    )
+    started = time.perf_counter()
+    segments = []
+    for k, segment in enumerate(plan_.segments):
+        if segment.kind is not SegmentKind.VELOCITY:
+            segments.append(segment)
+            continue
+        result = smooth_segment(
+            system, segment.t, segment.q, n_nodes=problem.settings.smooth_nodes, limits=limits
+        )
+        if not result.success:
+            report(f"segment {k + 1}: smoothing failed ({result.ipopt_status}): kept as planned")
+            segments.append(segment)
+            continue
+        segments.append(
+            builder.velocity(
+                t=result.times,
+                q=result.q,
+                q_dot=result.qdot,
+                theta_dot=result.theta_dot,
+                event=segment.event,
+                event_limit=segment.event_limit,
+            )
+        )
+        report(f"segment {k + 1}: smoothed, ∫|θ̈|² = {result.cost:.3g}")
+    elapsed = time.perf_counter() - started
+    return dataclasses.replace(
+        plan_, segments=tuple(segments), planning_time_s=plan_.planning_time_s + elapsed
+    )

@@ -1,4 +1,4 @@
-"""A ``Plan`` on disk: CSV (one row per time sample) and a JSON summary; building segments.
+"""A ``Plan`` on disk: CSV (one row per time sample) and a JSON summary.
 
 CSV layout (one header row, comma-separated, SI units, every value finite, floats written
 ``repr``-exact so that reading gives back the same doubles). Columns, in this order:
@@ -10,7 +10,8 @@ CSV layout (one header row, comma-separated, SI units, every value finite, float
   ``uf2_F`` (the surfaces' coordinate units: m for cylinders and planes, rad for spheres),
   ``psi_F`` (rad): φ_F = [u_o; u_f; ψ], the last contact values held while the finger is free;
 * the object pose in the palm: ``obj_x``, ``obj_y``, ``obj_z`` (m), ``obj_qw``, ``obj_qx``,
-  ``obj_qy``, ``obj_qz`` (unit quaternion, w first, sign fixed by ``quaternion_from_rotation``);
+  ``obj_qy``, ``obj_qz`` (unit quaternion, w first, sign fixed by
+  ``models.se3.quaternion_from_rotation``);
 * ``closure_residual`` (m or rad, eq. 35), ``rolling_residual`` (m/s or rad/s, eq. 45),
   ``min_margin`` (the unit of its limit), ``min_margin_where`` (text, ``kind:where``).
 
@@ -18,9 +19,10 @@ Segments are the runs of equal ``segment``; a segment's first and last instants 
 the instant between two segments appears twice. ``read_csv`` gives back every array bit for
 bit except the rotation block of ``T_PO``, which passes through the quaternion (a few ulp;
 writing what was read gives the same file but for the last digit of a quaternion). What the
-CSV does not hold (status, reason, seed, planning time, object angle, events, joint names)
-comes from the JSON summary (``summary``) when it is passed to ``read_csv``, else it is
-defaulted there.
+CSV does not hold (status, reason, seed, planning time, object angle, the goal's progress and
+error, events, slowdowns, joint names) comes from the JSON summary (``summary``) when it is
+passed to ``read_csv``, else it is defaulted there. Neither holds a segment's ``event_limit``
+(the search's typed identity of the limit; its text is the event) nor its ``progress`` samples.
 
 Writing is atomic (``atomic_write``): a temporary file in the target's directory, renamed
 over the target only when complete; on any error the temporary file is removed and an
@@ -31,6 +33,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import io
 import json
 import math
@@ -43,11 +46,7 @@ from typing import IO, Any
 import numpy as np
 
 from hyperjump.models import se3
-from hyperjump.models.limits import LimitReport
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
-
-#: A function q (n_q,) -> every generalized-joint-limit margin there.
-MarginFunction = Callable[[np.ndarray], LimitReport]
 
 _PHI_NAMES = ("uo1", "uo2", "uf1", "uf2", "psi")
 _OBJECT_NAMES = ("obj_x", "obj_y", "obj_z", "obj_qw", "obj_qx", "obj_qy", "obj_qz")
@@ -57,95 +56,11 @@ _TAIL_NAMES = ("closure_residual", "rolling_residual", "min_margin", "min_margin
 # ---------------------------------------------------------------- rotations
 
 
-def quaternion_from_rotation(R: np.ndarray) -> np.ndarray:
-    """The unit quaternion (w, x, y, z) of a rotation matrix (3, 3): the inverse of
-    ``models.se3.quaternion_rotation``.
-
-    Shepperd's method (the largest of w², x², y², z² is taken first, so no division by a
-    small number). The sign is fixed: w > 0, or for a half turn (w = 0) the first non-zero
-    of x, y, z positive. Shape (4,).
-    """
-    R = np.asarray(R, dtype=float)
-    if R.shape != (3, 3):
-        raise ValueError(f"R: expected shape (3, 3), got {R.shape}")
-    trace = R[0, 0] + R[1, 1] + R[2, 2]
-    k = int(np.argmax([trace, R[0, 0], R[1, 1], R[2, 2]]))
-    if k == 0:
-        s = 2.0 * math.sqrt(max(1.0 + trace, 0.0))
-        q = [s / 4, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
-    elif k == 1:
-        s = 2.0 * math.sqrt(max(1.0 + R[0, 0] - R[1, 1] - R[2, 2], 0.0))
-        q = [(R[2, 1] - R[1, 2]) / s, s / 4, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
-    elif k == 2:
-        s = 2.0 * math.sqrt(max(1.0 - R[0, 0] + R[1, 1] - R[2, 2], 0.0))
-        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, s / 4, (R[1, 2] + R[2, 1]) / s]
-    else:
-        s = 2.0 * math.sqrt(max(1.0 - R[0, 0] - R[1, 1] + R[2, 2], 0.0))
-        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4]
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    first = next((x for x in q if x != 0.0), 1.0)
-    return -q if first < 0 else q
-
-
 def _pose_from_row(position: Sequence[float], quaternion: Sequence[float]) -> np.ndarray:
     T = np.eye(4)
     T[:3, :3] = se3.quaternion_rotation(np.asarray(quaternion, dtype=float))
     T[:3, 3] = position
     return T
-
-
-def rotation_angle(R: np.ndarray) -> float:
-    """The angle (rad, in [0, π]) of a rotation matrix (3, 3)."""
-    R = np.asarray(R, dtype=float)
-    cos = (np.trace(R) - 1.0) / 2.0
-    sin = np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2.0
-    return float(math.atan2(sin, cos))
-
-
-# ---------------------------------------------------------------- building segments
-
-
-def problem_margins(problem: Any, fingers: Sequence[int] | None = None) -> MarginFunction:
-    """q (n_q, whole system) -> every generalized joint limit of ``problem`` there.
-
-    With ``fingers`` (a jump's holding set) the contact limits and form closure are those of
-    the holding subsystem with the problem's holding contact types; the joint limits of every
-    finger count. The collision scene (solidity) is posed at q each call.
-    """
-    from hyperjump.models.limits import LimitEvaluator, Margin, joint_margins
-
-    system = problem.system
-    chosen = list(range(system.m)) if fingers is None else list(fingers)
-    if len(chosen) == system.m:
-        sub, types = system, None
-    else:
-        types = [problem.holding_contact_types[i] for i in chosen]
-        sub = system.subsystem(chosen, types)
-    evaluator = LimitEvaluator(
-        sub,
-        problem.mu,
-        problem.torsional_mu,
-        problem.characteristic_length,
-        dict(problem.fingertip_patches),
-        problem.object_patch,
-    )
-    scene = problem.collision_scene()
-    free = [system.fingers[i].chain for i in range(system.m) if i not in chosen]
-    free_joints = {j.name for chain in free for j in chain.joints}
-
-    present = set(scene.bodies)
-
-    def margins(q: np.ndarray) -> LimitReport:
-        q = np.asarray(q, dtype=float)
-        # the object through a finger that holds it (finger 1 may be the one in transit)
-        poses = problem.body_poses(q, np.asarray(system.extended_transform(q, chosen[0])))
-        scene.set_poses({k: T for k, T in poses.items() if k in present})
-        report = evaluator(q if sub is system else system.restrict(q, chosen), scene)
-        extra: list[Margin] = [m for m in joint_margins(system, q) if m.where in free_joints]
-        return LimitReport(report.margins + tuple(extra))
-
-    return margins
 
 
 # ---------------------------------------------------------------- atomic writing
@@ -259,7 +174,7 @@ def _rows(plan: Plan) -> Iterator[list[str]]:
                 row.append(contact[i])
                 row += [repr(float(x)) for x in q[phi[i]]]
             row += [repr(float(x)) for x in T[:3, 3]]
-            row += [repr(float(x)) for x in quaternion_from_rotation(T[:3, :3])]
+            row += [repr(float(x)) for x in se3.quaternion_from_rotation(T[:3, :3])]
             row += [
                 repr(float(seg.closure_residual[k])),
                 repr(float(seg.rolling_residual[k])),
@@ -373,9 +288,16 @@ def read_csv(
     events = list(summary.get("events") or [""] * len(groups))
     if len(events) != len(groups):
         raise ValueError(f"{file}: {len(groups)} segments but {len(events)} events in the summary")
+    slowdowns = list(summary.get("slowdowns") or [1.0] * len(groups))
+    if len(slowdowns) != len(groups):
+        raise ValueError(f"{file}: {len(groups)} segments but {len(slowdowns)} slowdowns")
     segments = [
-        _segment(group, fingers, counts, n_q, events[s], file) for s, group in enumerate(groups)
+        dataclasses.replace(
+            _segment(group, fingers, counts, n_q, events[s], file), slowdown=float(slowdowns[s])
+        )
+        for s, group in enumerate(groups)
     ]
+    error = (summary.get("goal_error_m"), summary.get("goal_error_rad"))
     outcome = summary.get("outcome", PlanStatus.PLANNED.value)
     return Plan(
         status=PlanStatus(outcome),
@@ -386,6 +308,9 @@ def read_csv(
         seed=int(summary.get("seed", 0)),
         planning_time_s=float(summary.get("planning_time_s", 0.0)),
         object_angle=float(summary.get("object_angle_rad", 0.0)),
+        progress=float(summary.get("progress", 0.0)),
+        goal_length=float(summary.get("goal_length", 0.0)),
+        goal_error=None if None in error else (float(error[0]), float(error[1])),
     )
 
 
@@ -475,7 +400,7 @@ def summary(plan: Plan) -> dict[str, Any]:
     rotation = translation = 0.0
     if plan.segments:
         T0, T1 = plan.segments[0].T_PO[0], plan.segments[-1].T_PO[-1]
-        rotation = rotation_angle(T1[:3, :3] @ T0[:3, :3].T)
+        rotation = se3.rotation_angle(T1[:3, :3] @ T0[:3, :3].T)
         translation = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]))
     return {
         "outcome": plan.status.value,
@@ -498,8 +423,14 @@ def summary(plan: Plan) -> dict[str, Any]:
         "object_translation_m": translation,
         "finger_names": list(plan.finger_names),
         "joint_names": [list(n) for n in plan.joint_names],
+        "progress": float(plan.progress),
+        "goal_length": float(plan.goal_length),
+        "goal_error_m": None if plan.goal_error is None else float(plan.goal_error[0]),
+        "goal_error_rad": None if plan.goal_error is None else float(plan.goal_error[1]),
+        "slowest": min((float(s.slowdown) for s in plan.segments), default=1.0),
         "events": [s.event for s in plan.segments],
         "released": [s.released for s in plan.segments],
+        "slowdowns": [float(s.slowdown) for s in plan.segments],
     }
 
 

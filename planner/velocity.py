@@ -39,12 +39,10 @@ import casadi as ca
 import numpy as np
 import scipy.integrate
 
-from hyperjump.models import se3
-from hyperjump.models.checks import check_unit_vector
 from hyperjump.models.compiled import CompiledFunction, compile_function
 from hyperjump.models.contact import contact_equations
 from hyperjump.models.contact_types import virtual_joint_basis
-from hyperjump.models.limits import Patch, patch_margins
+from hyperjump.models.limits import LimitId, Patch, patch_margins
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import (
     CLOSURE_TOL,
@@ -202,10 +200,14 @@ class Limit:
         For reports, e.g. ``fingertip_patch:f3``.
     margin
         q (n_q,) -> float: > 0 inside, 0 on the boundary, < 0 outside.
+    id
+        Which limit it is (``models.limits.LimitId``), for code that acts on it; None for an
+        ad-hoc limit.
     """
 
     name: str
     margin: Callable[[np.ndarray], float]
+    id: LimitId | None = None
 
 
 class Status(enum.Enum):
@@ -213,7 +215,7 @@ class Status(enum.Enum):
 
     LIMIT = "limit"  # a limit margin reached zero (terminal event)
     GOAL_ANGLE = "goal_angle"  # the object turned by the goal angle
-    TIME = "time"  # t_max reached
+    TIME = "time"  # t_max (or the end of the progress asked for) reached
     NOT_ACHIEVABLE = "not_achievable"  # the twist could not be followed (eq. 50 residual)
     LIMIT_AT_START = "limit_at_start"  # a limit was already crossed at q0
     SOLVER_FAILED = "solver_failed"  # solve_ivp reported a failure
@@ -227,6 +229,11 @@ class Trajectory:
     ----------
     t : (N,)
         Sample times (s), from 0 to the end time.
+    s : (N,)
+        Progress at the samples, from 0 (``follow``; equal to ``t`` for ``integrate``).
+    speed : (N,)
+        ds/dt at the samples: the nominal speed, or less where a joint velocity limit holds
+        the motion back (time scaling).
     q : (N, n_q)
         Configurations (after projection, when it was needed).
     theta_dot : (N, Σ n_i)
@@ -245,6 +252,8 @@ class Trajectory:
         How it ended.
     event
         The name of the limit (or goal) that ended it, or None.
+    event_limit
+        The ``LimitId`` of the limit that ended it, when it has one.
     n_steps, nfev
         Accepted solver steps and right-hand-side evaluations.
     max_twist_residual : float
@@ -254,6 +263,8 @@ class Trajectory:
     """
 
     t: np.ndarray
+    s: np.ndarray
+    speed: np.ndarray
     q: np.ndarray
     theta_dot: np.ndarray
     q_dot: np.ndarray
@@ -264,6 +275,7 @@ class Trajectory:
     projected: bool
     status: Status
     event: str | None
+    event_limit: LimitId | None
     n_steps: int
     nfev: int
     max_twist_residual: float
@@ -513,39 +525,11 @@ def patch_limits(
             memo["q"], memo["values"] = q.copy(), [mg.value for mg in margins]
         return memo["values"]  # type: ignore[return-value]
 
-    names = [
-        f"{mg.kind}:{mg.where}"
+    ids = [
+        mg.limit
         for mg in patch_margins(system, np.zeros(system.n_q), fingertip_patches, object_patch)
     ]
-    return [Limit(name, lambda q, k=k: values(q)[k]) for k, name in enumerate(names)]
-
-
-def rotation_twist(
-    T_PO: np.ndarray, axis: np.ndarray, rate: float, centre: np.ndarray | None = None
-) -> np.ndarray:
-    """The constant body twist of a rotation at ``rate`` (rad/s) about a palm-fixed axis.
-
-    Parameters
-    ----------
-    T_PO : (4, 4)
-        The object's pose at the start (any pose along the motion gives the same twist).
-    axis : (3,)
-        Unit axis in the palm frame; positive rate turns right-handedly about it.
-    rate
-        Angular speed (rad/s).
-    centre : (3,), optional
-        A palm point on the axis (m); default the palm origin.
-
-    Returns
-    -------
-    (6,)
-        ``γ2(T_PO) [-ω × c; ω]``, ω = rate axis: the spatial twist about the axis written as
-        the body twist γ1(T_PO^{-1} dT_PO/dt).
-    """
-    axis = check_unit_vector(axis, "axis")
-    c = np.zeros(3) if centre is None else _vector(centre, 3, "centre")
-    w = rate * axis
-    return se3.gamma2(T_PO) @ np.r_[-np.cross(w, c), w]
+    return [Limit(str(i), lambda q, k=k: values(q)[k], i) for k, i in enumerate(ids)]
 
 
 # ---------------------------------------------------------------- integration
@@ -568,9 +552,7 @@ def integrate(
 ) -> Trajectory:
     """Move the object with a body twist under object-velocity control until an event.
 
-    The state is q = [θ_1; φ_1; …] (plus the accumulated rotation angle ∫|ω| dt); its rate
-    is ``object_velocity_control(system, q, twist).q_dot``: joints and contact coordinates
-    evolve together.
+    ``follow`` with time as the progress (ds/dt = 1) and no joint velocity limits.
 
     Parameters
     ----------
@@ -580,86 +562,176 @@ def integrate(
         The object body twist [v; ω] (6,) (constant), or ``twist(t, q) -> (6,)``.
     t_max
         Stop at this time at the latest (s).
+    limits, goal_angle, samples, project, rtol, atol, max_step
+        As ``follow`` (``samples`` in s).
+    """
+    if not (math.isfinite(t_max) and t_max > 0):
+        raise ValueError(f"t_max: expected a positive finite time, got {t_max}")
+    return follow(
+        system,
+        q0,
+        twist,
+        t_max,
+        limits=limits,
+        goal_angle=goal_angle,
+        samples=samples,
+        project=project,
+        rtol=rtol,
+        atol=atol,
+        max_step=max_step,
+    )
+
+
+def follow(
+    system: GraspedSystem,
+    q0: np.ndarray,
+    twist: TwistSource,
+    s_end: float,
+    limits: Sequence[Limit] = (),
+    speed: float = 1.0,
+    joint_velocity_limits: np.ndarray | None = None,
+    goal_angle: float | None = None,
+    samples: int | Sequence[float] | None = None,
+    project: str = "auto",
+    rtol: float = INTEGRATION_RTOL,
+    atol: float = INTEGRATION_ATOL,
+    max_step: float = math.inf,
+) -> Trajectory:
+    """Follow an object motion given per unit of progress s, under object-velocity control
+    (eqs. 49-50), until the end of the progress asked for or an event.
+
+    The geometry is integrated in s: dq/ds = ``object_velocity_control(system, q, twist).q_dot``
+    with the twist per unit of progress (joints and contact coordinates evolve together; plus
+    the accumulated rotation angle ∫|ω| ds). Time follows from the speed ds/dt, which is
+    ``speed`` where every joint allows it and less where a joint velocity limit holds the
+    motion back (time scaling: ``ds/dt = min(speed, min_j limit_j / |dθ_j/ds|)``, so that
+    |θ̇_j| ≤ limit_j at every instant; the path is the same at any speed). The time is
+    ``s / speed + τ`` with τ' = 1/(ds/dt) - 1/speed integrated beside q: exactly ``s / speed``
+    when no limit slows the motion.
+
+    Parameters
+    ----------
+    q0 : (n_q,)
+        A closed start configuration.
+    twist
+        The object body twist per unit of progress [v; ω] (6,) (constant), or
+        ``twist(s, q) -> (6,)``.
+    s_end
+        Stop at this progress at the latest (> 0).
     limits
         Signed margins (``Limit``); the motion stops exactly where one reaches zero from
         inside (a terminal event, located by root finding on the dense output).
+    speed
+        The nominal ds/dt (> 0).
+    joint_velocity_limits : (Σ n_i,), optional
+        |θ̇_j| bounds (m/s or rad/s), > 0; None: no time scaling.
     goal_angle
         Stop when the object has turned by this total angle (rad), if given.
     samples
-        None: the solver's steps; an int: that many uniform times over the motion; a
-        sequence: those times (those before the end), always with the end time.
+        None: the solver's steps; an int: that many uniform values of s over the motion; a
+        sequence: those values of s (those before the end), always with the end.
     project
         ``"auto"``: project samples whose closure residual exceeds ``DRIFT_TOL`` back onto
         the manifold (Gauss-Newton, minimum-norm steps); ``"always"``; ``"never"``.
     rtol, atol
         ODE tolerances (``INTEGRATION_RTOL``, ``INTEGRATION_ATOL``).
     max_step
-        Largest solver step (s). Events are detected by a sign change between steps: a
+        Largest solver step in s. Events are detected by a sign change between steps: a
         limit that is crossed and re-entered within one step is missed, so bound the step
         when margins are not monotonic along the motion (the baton phase takes 6 steps).
 
     Returns
     -------
     Trajectory
-        Ends with ``Status.LIMIT`` (``event`` names the limit), ``GOAL_ANGLE``, ``TIME``,
-        ``NOT_ACHIEVABLE`` (at the start, or when the eq. 50 residual leaves the tolerance),
-        ``LIMIT_AT_START`` or ``SOLVER_FAILED``.
+        Ends with ``Status.LIMIT`` (``event`` names the limit), ``GOAL_ANGLE``, ``TIME`` (the
+        end of the progress), ``NOT_ACHIEVABLE`` (at the start, or when the eq. 50 residual
+        leaves the tolerance), ``LIMIT_AT_START`` or ``SOLVER_FAILED``.
     """
     kin = velocity_kinematics(system)
     n_q = system.n_q
     q0 = _vector(q0, n_q, "q0")
-    if not (math.isfinite(t_max) and t_max > 0):
-        raise ValueError(f"t_max: expected a positive finite time, got {t_max}")
+    if not (math.isfinite(s_end) and s_end > 0):
+        raise ValueError(f"s_end: expected a positive finite progress, got {s_end}")
+    if not (math.isfinite(speed) and speed > 0):
+        raise ValueError(f"speed: expected a positive finite ds/dt, got {speed}")
     if project not in ("auto", "always", "never"):
         raise ValueError(f"project: expected 'auto', 'always' or 'never', got {project!r}")
     if goal_angle is not None and not (math.isfinite(goal_angle) and goal_angle > 0):
         raise ValueError(f"goal_angle: expected a positive angle (rad), got {goal_angle}")
+    bounds = None
+    if joint_velocity_limits is not None:
+        bounds = _vector(joint_velocity_limits, kin.theta_index.size, "joint_velocity_limits")
+        if not np.all(bounds > 0):
+            raise ValueError("joint_velocity_limits: expected positive numbers")
     if callable(twist):
         twist_fn = twist
     else:
         constant = _vector(twist, 6, "twist")
 
-        def twist_fn(t: float, q: np.ndarray) -> np.ndarray:
+        def twist_fn(s: float, q: np.ndarray) -> np.ndarray:
             return constant
 
     memo: dict[str, object] = {"key": None, "result": None}
 
-    def control(t: float, q: np.ndarray) -> ObjectVelocityResult:
-        key = (t, q.tobytes())
+    def control(s: float, q: np.ndarray) -> ObjectVelocityResult:
+        key = (s, q.tobytes())
         if memo["key"] != key:
-            v = _vector(twist_fn(t, q), 6, "twist(t, q)")
+            v = _vector(twist_fn(s, q), 6, "twist(s, q)")
             memo["key"], memo["result"] = key, _object_velocity(kin, q, v)
         return memo["result"]  # type: ignore[return-value]
 
-    def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        result = control(t, y[:n_q])
-        return np.r_[result.q_dot, np.linalg.norm(result.v_object[3:])]
+    def rate(result: ObjectVelocityResult) -> float:
+        """ds/dt at a configuration: the nominal speed unless a joint holds it back."""
+        if bounds is None:
+            return speed
+        fastest = float(np.max(np.abs(result.theta_dot) / bounds))
+        return speed if fastest * speed <= 1.0 else 1.0 / fastest
 
-    def finish(status, event, message, t, Y, n_steps=0, nfev=0):
-        return _trajectory(kin, status, event, message, t, Y, n_steps, nfev, control, project)
+    def rhs(s: float, y: np.ndarray) -> np.ndarray:
+        result = control(s, y[:n_q])
+        delay = 1.0 / rate(result) - 1.0 / speed
+        return np.r_[result.q_dot, np.linalg.norm(result.v_object[3:]), delay]
 
+    def finish(status, event, message, s, Y, n_steps=0, nfev=0):
+        event_limit = by_name[event].id if event in by_name else None
+        return _trajectory(
+            kin,
+            status,
+            event,
+            event_limit,
+            message,
+            s,
+            Y,
+            n_steps,
+            nfev,
+            control,
+            project,
+            speed,
+            rate,
+        )
+
+    by_name = {limit.name: limit for limit in limits}
+    y0 = np.r_[q0, 0.0, 0.0]
     start = control(0.0, q0)
     if not start.achievable:
         message = f"eq. 50 residual {start.residual:.3g} > {start.tolerance:.3g} at the start"
-        return finish(Status.NOT_ACHIEVABLE, None, message, np.zeros(1), np.r_[q0, 0.0][None])
+        return finish(Status.NOT_ACHIEVABLE, None, message, np.zeros(1), y0[None])
     for limit in limits:
         value = float(limit.margin(q0))
         if value < -START_MARGIN_TOL:
             message = f"{limit.name} is crossed at the start (margin {value:.3g})"
-            return finish(
-                Status.LIMIT_AT_START, limit.name, message, np.zeros(1), np.r_[q0, 0.0][None]
-            )
+            return finish(Status.LIMIT_AT_START, limit.name, message, np.zeros(1), y0[None])
 
     events, names = [], []
     for limit in limits:
-        events.append(_terminal(lambda t, y, f=limit.margin: float(f(y[:n_q]))))
+        events.append(_terminal(lambda s, y, f=limit.margin: float(f(y[:n_q]))))
         names.append(limit.name)
     if goal_angle is not None:
-        events.append(_terminal(lambda t, y: goal_angle - y[n_q]))
+        events.append(_terminal(lambda s, y: goal_angle - y[n_q]))
         names.append("goal_angle")
 
-    def achievable_margin(t: float, y: np.ndarray) -> float:
-        result = control(t, y[:n_q])
+    def achievable_margin(s: float, y: np.ndarray) -> float:
+        result = control(s, y[:n_q])
         return 1.0 - result.residual / result.tolerance if not result.full_rank else 1.0
 
     events.append(_terminal(achievable_margin))
@@ -667,8 +739,8 @@ def integrate(
 
     sol = scipy.integrate.solve_ivp(
         rhs,
-        (0.0, float(t_max)),
-        np.r_[q0, 0.0],
+        (0.0, float(s_end)),
+        y0,
         method=INTEGRATION_METHOD,
         rtol=rtol,
         atol=atol,
@@ -687,21 +759,22 @@ def integrate(
         status = {"goal_angle": Status.GOAL_ANGLE, "achievable": Status.NOT_ACHIEVABLE}.get(
             event, Status.LIMIT
         )
-    t_end = float(sol.t[-1])
+    s_last = float(sol.t[-1])
     if samples is None:
-        t = sol.t
+        s_samples = sol.t
         Y = sol.y.T
     else:
         if isinstance(samples, int | np.integer):
             if samples < 2:
                 raise ValueError(f"samples: expected at least 2, got {samples}")
-            t = np.linspace(0.0, t_end, int(samples))
+            s_samples = np.linspace(0.0, s_last, int(samples))
         else:
-            t = np.asarray(samples, dtype=float).ravel()
-            t = np.r_[t[(t >= 0) & (t < t_end)], t_end]
-        Y = sol.sol(t).T
+            s_samples = np.asarray(samples, dtype=float).ravel()
+            s_samples = np.r_[s_samples[(s_samples >= 0) & (s_samples < s_last)], s_last]
+        Y = sol.sol(s_samples).T
+        Y[0] = y0  # the start exactly as given
         Y[-1] = sol.y[:, -1]  # the end state exactly as the solver (and the event) left it
-    return finish(status, event, sol.message, t, Y, n_steps, nfev)
+    return finish(status, event, sol.message, s_samples, Y, n_steps, nfev)
 
 
 def _terminal(fn: Callable[[float, np.ndarray], float]) -> Callable[[float, np.ndarray], float]:
@@ -733,7 +806,9 @@ def project_to_closure(system: GraspedSystem, q: np.ndarray) -> tuple[np.ndarray
     return q, float(np.abs(r).max()), PROJECTION_ITERATIONS
 
 
-def _trajectory(kin, status, event, message, t, Y, n_steps, nfev, control, project):
+def _trajectory(
+    kin, status, event, event_limit, message, s, Y, n_steps, nfev, control, project, speed, rate
+):
     system = kin.system
     n_q = system.n_q
     Q = np.array(Y[:, :n_q])
@@ -745,12 +820,16 @@ def _trajectory(kin, status, event, message, t, Y, n_steps, nfev, control, proje
         if project == "always" or (project == "auto" and before[k] > DRIFT_TOL):
             Q[k], after[k], _ = project_to_closure(system, q)
             projected = True
-    results = [control(float(tk), q) for tk, q in zip(t, Q, strict=True)]
+    s = np.asarray(s, dtype=float)
+    results = [control(float(sk), q) for sk, q in zip(s, Q, strict=True)]
+    speeds = np.array([rate(r) for r in results])
     return Trajectory(
-        t=np.asarray(t, dtype=float),
+        t=s / speed + np.asarray(Y[:, n_q + 1], dtype=float),
+        s=s,
+        speed=speeds,
         q=Q,
-        theta_dot=np.array([r.theta_dot for r in results]),
-        q_dot=np.array([r.q_dot for r in results]),
+        theta_dot=np.array([r.theta_dot for r in results]) * speeds[:, None],
+        q_dot=np.array([r.q_dot for r in results]) * speeds[:, None],
         T_PO=np.array([kin.object_pose(q)[0] for q in Q]),
         rotation_angle=np.asarray(Y[:, n_q], dtype=float),
         closure_before=before,
@@ -758,6 +837,7 @@ def _trajectory(kin, status, event, message, t, Y, n_steps, nfev, control, proje
         projected=projected,
         status=status,
         event=event,
+        event_limit=event_limit,
         n_steps=n_steps,
         nfev=nfev,
         max_twist_residual=max(r.residual for r in results),

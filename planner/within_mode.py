@@ -31,13 +31,13 @@ from hyperjump.models import se3
 from hyperjump.models.compiled import compile_function
 from hyperjump.models.contact import contact_transform
 from hyperjump.models.contact_types import ContactType
-from hyperjump.models.limits import LimitEvaluator
+from hyperjump.models.motion import pose_error
 from hyperjump.models.tolerances import CLOSURE_TOL, PROJECTION_TOL, RANK_RTOL
-from hyperjump.planner import jumps
 from hyperjump.planner.manifold import PROJECTION_ITERATIONS, KernelConstraint, seed_ompl
-from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
+from hyperjump.planner.plan import Plan, PlanStatus, Segment
+from hyperjump.planner.segments import SegmentBuilder
+from hyperjump.planner.timing import at_velocity_limits
 from hyperjump.problems import Problem
-from hyperjump.problems.problem import PoseGoal
 
 log = logging.getLogger(__name__)
 
@@ -53,22 +53,43 @@ class _StraightProjectedMotion(ob.MotionValidator):
     projected onto the manifold, is valid (``check``): the same curve the returned path
     follows, so that what OMPL accepted is what is written."""
 
-    def __init__(self, info: ob.SpaceInformation, check: Callable) -> None:
+    def __init__(self, info: ob.SpaceInformation, check: Callable, n: int) -> None:
         super().__init__(info)
         self._check = check
+        self._n = n
 
     def checkMotion(self, s1, s2, *last) -> bool:
-        n = self._check.n
+        n = self._n
         return bool(
             self._check(np.array([s1[k] for k in range(n)]), np.array([s2[k] for k in range(n)]))
             is not None
         )
 
 
-def applies(problem: Problem) -> bool:
-    """True when the task is a parallel mechanism with a pose goal (this module plans it)."""
-    fixed = all(c in FIXED_CONTACTS for c in problem.system.contact_types)
-    return fixed and isinstance(problem.goal, PoseGoal)
+class WithinModePlanner:
+    """A parallel mechanism's search on its closure manifold (every contact fixed)."""
+
+    name = "within_mode"
+    description = "adhesive or rigid contacts: OMPL on the parallel mechanism's closure manifold"
+
+    def applies(self, problem: Problem) -> str | None:
+        """None when every contact is adhesive or rigid conforming (else why not)."""
+        moving = [c.value for c in problem.system.contact_types if c not in FIXED_CONTACTS]
+        if moving:
+            return f"contacts that roll or slide ({', '.join(sorted(set(moving)))})"
+        return None
+
+    def plan(
+        self,
+        problem: Problem,
+        *,
+        seed: int,
+        time_limit: float,
+        progress: Callable[[str], None] | None = None,
+    ) -> Plan:
+        """Move the object through the goal's poses (the ends of its path's pieces) with the
+        contacts fixed, around the obstacles."""
+        return plan_within_mode(problem, seed=seed, time_limit=time_limit, progress=progress)
 
 
 def plan_within_mode(
@@ -78,7 +99,8 @@ def plan_within_mode(
     time_limit: float | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> Plan:
-    """Move the object to the goal pose with the contacts fixed, around the obstacles."""
+    """Move the object through the goal's poses with the contacts fixed, around the
+    obstacles: one segment per pose (OMPL RRTConnect on the closure manifold)."""
     started = time.perf_counter()
     report = progress or (lambda message: None)
     seed = problem.seed if seed is None else int(seed)
@@ -87,180 +109,194 @@ def plan_within_mode(
     system = problem.system
     names = tuple(f.name for f in system.fingers)
     joints = tuple(tuple(j.name for j in f.chain.joints) for f in system.fingers)
-    q0 = np.array(problem.q0)
-    theta_index = system.theta_index
+    path = problem.goal.path(problem.T_PO0, problem.length_scale)
+    segments: list[Segment] = []
 
-    def finish(status: PlanStatus, reason: str, segments: tuple[Segment, ...] = ()) -> Plan:
+    def finish(status: PlanStatus, reason: str) -> Plan:
+        error = None
+        if segments:
+            error = pose_error(path.T_end, segments[-1].T_PO[-1])
+        done = len(segments) == len(path.pieces)
         return Plan(
-            status, reason, names, joints, segments, seed, time.perf_counter() - started, 0.0
+            status,
+            reason,
+            names,
+            joints,
+            tuple(segments),
+            seed,
+            time.perf_counter() - started,
+            0.0,
+            progress=path.length if done else float(path.boundaries[len(segments)]),
+            goal_length=path.length,
+            goal_error=error,
         )
 
-    # the closure residual of θ with φ fixed, on independent rows
-    theta = ca.SX.sym("theta", theta_index.size)
-    q = ca.SX(ca.DM(q0))
-    for k, index in enumerate(theta_index):
-        q[int(index)] = theta[k]
-    residual = system.closure_residual(q)
-    full = ca.Function("closure_theta", [theta], [residual, ca.jacobian(residual, theta)])
-    J0 = np.asarray(full(q0[theta_index])[1])
-    _, R, pivots = scipy.linalg.qr(J0.T, pivoting=True)
-    diagonal = np.abs(np.diag(R))
-    rank = int(np.sum(diagonal > RANK_RTOL * max(diagonal.max(initial=0.0), 1e-300)))
-    rows = np.sort(pivots[:rank])
-    reduced = compile_function(
-        ca.Function(
-            "closure_theta_rows",
-            [theta],
-            [residual[rows.tolist()], ca.jacobian(residual, theta)[rows.tolist(), :]],
-        )
-    )
-    n = theta_index.size
+    mechanism = _Mechanism(problem)
     report(
-        f"parallel mechanism: {n} joints, {rank} independent closure rows, "
-        f"{n - rank} degrees of freedom"
+        f"parallel mechanism: {mechanism.n} joints, {mechanism.rank} independent closure rows, "
+        f"{mechanism.n - mechanism.rank} degrees of freedom"
     )
+    theta, t = np.array(problem.q0)[system.theta_index], 0.0
+    for k, piece in enumerate(path.pieces):
+        remaining = max(limit - (time.perf_counter() - started), 0.1)
+        found = mechanism.connect(theta, piece.T_end, remaining)
+        if isinstance(found, str):
+            return finish(PlanStatus.INFEASIBLE, found)
+        segment = mechanism.segment(found, t, float(path.boundaries[k + 1]))
+        segments.append(segment)
+        theta, t = found[-1], float(segment.t[-1])
+        report(f"segment {k + 1}: within the mode, {len(found)} states, {segment.t[-1]:.3g} s")
+    return finish(PlanStatus.PLANNED, "")
 
-    # the goal configuration: each finger onto the goal pose
-    T_goal = np.asarray(problem.goal.T_PO)
-    theta_goal = []
-    for i, finger in enumerate(system.fingers):
-        T_FO = np.asarray(
-            contact_transform(system.object_surface, finger.tip, q0[system.phi_slice(i)])
-        )
-        found, error = finger.chain.inverse_kinematics(
-            T_goal @ se3.inverse(T_FO), q0[system.theta_slice(i)]
-        )
-        if error > CLOSURE_TOL:
-            return finish(
-                PlanStatus.INFEASIBLE,
-                f"the goal pose is out of reach of {finger.name} "
-                f"(inverse kinematics stops {error:.3g} m or rad short)",
+
+class _Mechanism:
+    """The parallel mechanism of a task: θ with φ fixed, its independent closure rows."""
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        system = problem.system
+        self.q0 = np.array(problem.q0)
+        self.theta_index = system.theta_index
+        n = self.n = self.theta_index.size
+        # the closure residual of θ with φ fixed, on independent rows
+        theta = ca.SX.sym("theta", n)
+        q = ca.SX(ca.DM(self.q0))
+        for k, index in enumerate(self.theta_index):
+            q[int(index)] = theta[k]
+        residual = system.closure_residual(q)
+        full = ca.Function("closure_theta", [theta], [residual, ca.jacobian(residual, theta)])
+        J0 = np.asarray(full(self.q0[self.theta_index])[1])
+        _, R, pivots = scipy.linalg.qr(J0.T, pivoting=True)
+        diagonal = np.abs(np.diag(R))
+        self.rank = int(np.sum(diagonal > RANK_RTOL * max(diagonal.max(initial=0.0), 1e-300)))
+        rows = np.sort(pivots[: self.rank]).tolist()
+        self.reduced = compile_function(
+            ca.Function(
+                "closure_theta_rows",
+                [theta],
+                [residual[rows], ca.jacobian(residual, theta)[rows, :]],
             )
-        theta_goal.append(found)
-    theta_goal = np.concatenate(theta_goal)
-    lower = np.concatenate([f.chain.lower for f in system.fingers])
-    upper = np.concatenate([f.chain.upper for f in system.fingers])
-    if np.any(theta_goal < lower) or np.any(theta_goal > upper):
-        return finish(PlanStatus.INFEASIBLE, "the goal pose needs joint values beyond their limits")
+        )
+        self.lower = np.concatenate([f.chain.lower for f in system.fingers])
+        self.upper = np.concatenate([f.chain.upper for f in system.fingers])
+        self.builder = SegmentBuilder(problem)
+        self.scene = self.builder.scene
+        self.constraint = KernelConstraint(self.reduced, n, self.rank)
+        self.constraint.setTolerance(PROJECTION_TOL)
+        self.constraint.setMaxIterations(PROJECTION_ITERATIONS)
+        self.step = MAX_STEP_FRACTION * float(np.max(self.upper - self.lower))
 
-    scene = problem.collision_scene()
-    evaluator = LimitEvaluator(
-        system,
-        problem.mu,
-        problem.torsional_mu,
-        problem.characteristic_length,
-        problem.fingertip_patches,
-        problem.object_patch,
-    )
-
-    def configuration(th: np.ndarray) -> np.ndarray:
-        out = q0.copy()
-        out[theta_index] = th
+    def configuration(self, th: np.ndarray) -> np.ndarray:
+        out = self.q0.copy()
+        out[self.theta_index] = th
         return out
 
-    def valid(th: np.ndarray) -> bool:
-        if np.any(th < lower) or np.any(th > upper):
+    def valid(self, th: np.ndarray) -> bool:
+        if np.any(th < self.lower) or np.any(th > self.upper):
             return False
-        q_th = configuration(th)
-        T_PO = system.extended_compiled(q_th)[0][:, :4]
-        scene.set_poses(problem.body_poses(q_th, T_PO))
-        return scene.solidity().ok
+        q_th = self.configuration(th)
+        T_PO = self.problem.system.extended_compiled(q_th)[0][:, :4]
+        self.scene.set_poses(self.problem.body_poses(q_th, T_PO))
+        return self.scene.solidity().ok
 
-    constraint = KernelConstraint(reduced, n, rank)
-    constraint.setTolerance(PROJECTION_TOL)
-    constraint.setMaxIterations(PROJECTION_ITERATIONS)
-    step = MAX_STEP_FRACTION * float(np.max(upper - lower))
-
-    def densify(xa: np.ndarray, xb: np.ndarray) -> list[np.ndarray] | None:
+    def densify(self, xa: np.ndarray, xb: np.ndarray) -> list[np.ndarray] | None:
         """Points of the straight piece xa -> xb (xb included), each projected onto the
         manifold and valid; None when one is not."""
-        pieces = max(int(np.ceil(np.abs(xb - xa).max() / step)), 1)
+        pieces = max(int(np.ceil(np.abs(xb - xa).max() / self.step)), 1)
         out = []
         for j in range(1, pieces + 1):
             x = (1 - j / pieces) * xa + (j / pieces) * xb
-            if not constraint.project(x) or not valid(x):
+            if not self.constraint.project(x) or not self.valid(x):
                 return None
             out.append(x)
         return out
 
-    densify.n = n
-    for label, th in (("start", q0[theta_index]), ("goal", theta_goal)):
-        if not valid(th):
-            return finish(PlanStatus.INFEASIBLE, f"the {label} configuration collides")
+    def goal_joints(self, T_goal: np.ndarray) -> np.ndarray | str:
+        """θ with every finger on the object at T_goal (inverse kinematics), or why not."""
+        system = self.problem.system
+        found = []
+        for i, finger in enumerate(system.fingers):
+            T_FO = np.asarray(
+                contact_transform(system.object_surface, finger.tip, self.q0[system.phi_slice(i)])
+            )
+            theta, error = finger.chain.inverse_kinematics(
+                T_goal @ se3.inverse(T_FO), self.q0[system.theta_slice(i)]
+            )
+            if error > CLOSURE_TOL:
+                return (
+                    f"the goal pose is out of reach of {finger.name} "
+                    f"(inverse kinematics stops {error:.3g} m or rad short)"
+                )
+            found.append(theta)
+        theta = np.concatenate(found)
+        if np.any(theta < self.lower) or np.any(theta > self.upper):
+            return "the goal pose needs joint values beyond their limits"
+        return theta
 
-    ambient = ob.RealVectorStateSpace(n)
-    bounds = ob.RealVectorBounds(n)
-    for k in range(n):
-        bounds.setLow(k, float(lower[k]))
-        bounds.setHigh(k, float(upper[k]))
-    ambient.setBounds(bounds)
-    space = ob.ProjectedStateSpace(ambient, constraint)
-    info = ob.ConstrainedSpaceInformation(space)
-    setup = og.SimpleSetup(info)
-    setup.setStateValidityChecker(lambda s: bool(valid(np.array([s[k] for k in range(n)]))))
-    info.setMotionValidator(_StraightProjectedMotion(info, densify))
-    start, goal = space.allocState(), space.allocState()
-    start.copy([float(v) for v in q0[theta_index]])
-    goal.copy([float(v) for v in theta_goal])
-    setup.setStartAndGoalStates(start, goal)
-    planner = og.RRTConnect(info)
-    setup.setPlanner(planner)
-    remaining = max(limit - (time.perf_counter() - started), 0.1)
-    if not setup.solve(remaining) or not setup.haveExactSolutionPath():
-        return finish(
-            PlanStatus.INFEASIBLE,
-            f"no collision-free path on the closure manifold within {limit:g} s",
+    def connect(
+        self, theta_start: np.ndarray, T_goal: np.ndarray, time_limit: float
+    ) -> np.ndarray | str:
+        """Joint values (k, n) from theta_start to the object at T_goal on the manifold, each
+        valid, or why not."""
+        n = self.n
+        theta_goal = self.goal_joints(T_goal)
+        if isinstance(theta_goal, str):
+            return theta_goal
+        for label, th in (("start", theta_start), ("goal", theta_goal)):
+            if not self.valid(th):
+                return f"the {label} configuration collides"
+        ambient = ob.RealVectorStateSpace(n)
+        bounds = ob.RealVectorBounds(n)
+        for k in range(n):
+            bounds.setLow(k, float(self.lower[k]))
+            bounds.setHigh(k, float(self.upper[k]))
+        ambient.setBounds(bounds)
+        space = ob.ProjectedStateSpace(ambient, self.constraint)
+        info = ob.ConstrainedSpaceInformation(space)
+        setup = og.SimpleSetup(info)
+        setup.setStateValidityChecker(
+            lambda s: bool(self.valid(np.array([s[k] for k in range(n)])))
         )
-    setup.simplifySolution()
-    path = setup.getSolutionPath()
-    corners = [np.array([v[k] for k in range(n)]) for v in path.getStates()]
-    thetas = [corners[0]]
-    for xa, xb in itertools.pairwise(corners):
-        piece = densify(xa, xb)
-        if piece is None:
-            return finish(
-                PlanStatus.INFEASIBLE,
-                "a path edge does not project onto the closure manifold or collides",
-            )
-        thetas.extend(piece)
-    thetas = np.array(thetas)
-    for th in thetas:
-        if np.abs(reduced(th)[0]).max() > CLOSURE_TOL:
-            return finish(PlanStatus.INFEASIBLE, "the interpolated path leaves the manifold")
-        if not valid(th):
-            return finish(
-                PlanStatus.INFEASIBLE,
-                "the interpolated path leaves the manifold or "
-                "collides (OMPL's motion check missed it)",
-            )
-    thetas[-1] = theta_goal
-    keep = np.r_[True, np.abs(np.diff(thetas, axis=0)).max(axis=1) > 0]  # no zero-length steps
-    thetas = thetas[keep]
-    times = jumps.timed(thetas, np.asarray(problem.joint_velocity_limits))
-    qs = np.array([configuration(th) for th in thetas])
-    T_PO = np.array([system.extended_compiled(qk)[0][:, :4] for qk in qs])
-    closure = np.array([np.abs(system.closure_compiled(qk)[0]).max(initial=0.0) for qk in qs])
-    theta_dot = np.gradient(thetas, times, axis=0)
-    theta_dot[0] = theta_dot[-1] = 0.0
-    margins, where = [], []
-    for qk in qs:
-        scene.set_poses(problem.body_poses(qk, system.extended_compiled(qk)[0][:, :4]))
-        tight = evaluator(qk, scene).tightest
-        margins.append(tight.value)
-        where.append(f"{tight.kind}:{tight.where}")
-    segment = Segment(
-        SegmentKind.VELOCITY,
-        times,
-        qs,
-        theta_dot,
-        T_PO,
-        np.ones(system.m, dtype=bool),
-        closure,
-        np.zeros(len(times)),
-        np.array(margins),
-        tuple(where),
-        None,
-        "goal",
-    )
-    report(f"segment 1: within the mode, {len(times)} states, {times[-1]:.3g} s")
-    return finish(PlanStatus.PLANNED, "", (segment,))
+        info.setMotionValidator(_StraightProjectedMotion(info, self.densify, n))
+        start, goal = space.allocState(), space.allocState()
+        start.copy([float(v) for v in theta_start])
+        goal.copy([float(v) for v in theta_goal])
+        setup.setStartAndGoalStates(start, goal)
+        setup.setPlanner(og.RRTConnect(info))
+        if not setup.solve(time_limit) or not setup.haveExactSolutionPath():
+            return f"no collision-free path on the closure manifold within {time_limit:.3g} s"
+        setup.simplifySolution()
+        corners = [np.array([v[k] for k in range(n)]) for v in setup.getSolutionPath().getStates()]
+        thetas = [corners[0]]
+        for xa, xb in itertools.pairwise(corners):
+            piece = self.densify(xa, xb)
+            if piece is None:
+                return "a path edge does not project onto the closure manifold or collides"
+            thetas.extend(piece)
+        thetas = np.array(thetas)
+        for th in thetas:
+            if np.abs(self.reduced(th)[0]).max() > CLOSURE_TOL or not self.valid(th):
+                return (
+                    "the interpolated path leaves the manifold or collides "
+                    "(OMPL's motion check missed it)"
+                )
+        thetas[0], thetas[-1] = theta_start, theta_goal
+        keep = np.r_[True, np.abs(np.diff(thetas, axis=0)).max(axis=1) > 0]  # no zero steps
+        return thetas[keep]
+
+    def segment(self, thetas: np.ndarray, t0: float, progress: float) -> Segment:
+        """The segment along joint values (k, n), timed at the joint velocity limits."""
+        times = at_velocity_limits(thetas, np.asarray(self.problem.joint_velocity_limits))
+        qs = np.array([self.configuration(th) for th in thetas])
+        theta_dot = np.gradient(thetas, times, axis=0)
+        theta_dot[0] = theta_dot[-1] = 0.0
+        q_dot = np.zeros_like(qs)
+        q_dot[:, self.theta_index] = theta_dot
+        return self.builder.velocity(
+            t=t0 + times,
+            q=qs,
+            q_dot=q_dot,
+            theta_dot=theta_dot,
+            event="goal",
+            progress=np.full(len(times), progress),
+        )

@@ -89,4 +89,4 @@ goal:
 
 joint_velocity_limits: 1.0   # m/s, every joint (our choice)
 
-planner: {seed: 0, time_limit: 10}
+planner: {seed: 0, time_limit: 60 * half_turns}   # a safety net (s): budgets are counts

@@ -84,7 +84,8 @@ friction:
 
 goal:
   # The same orientation, carried by `travel` along palm +y.
-  pose: {position: [0, travel, 0], quaternion: [sqrt(1/2), 0, sqrt(1/2), 0]}
+  pose: {position: [0, travel, 0], quaternion: [sqrt(1/2), 0, sqrt(1/2), 0],
+         linear_rate: 0.05}      # m/s
 
 obstacles:
   # A bar across the straight path, halfway: 2 cm wide in z, longer than the baton; the hand
@@ -93,4 +94,4 @@ obstacles:
 
 joint_velocity_limits: 1.0   # m/s, every joint (our choice)
 
-planner: {seed: 0, time_limit: 30}
+planner: {seed: 0, time_limit: 60}   # a safety net (s)

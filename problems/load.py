@@ -44,7 +44,11 @@ from hyperjump.models.system import Finger, GraspedSystem
 from hyperjump.models.tolerances import CLOSURE_TOL
 from hyperjump.problems import schema
 from hyperjump.problems.errors import InfeasibleTaskError, TaskFileError
-from hyperjump.problems.problem import OBJECT_BODY, CollisionBody, PoseGoal, Problem, RotateGoal
+from hyperjump.problems.goals import Goal, OrientGoal, PoseGoal, RotateGoal, WaypointsGoal
+from hyperjump.problems.problem import OBJECT_BODY, CollisionBody, PlannerSettings, Problem
+
+#: Without ``joint_acceleration_limits`` a joint may reach its velocity limit in this time (s).
+DEFAULT_ACCELERATION_TIME = 0.1
 
 #: Longest rendering of a value in an error message (characters).
 _MAX_SHOWN = 80
@@ -408,19 +412,21 @@ def _cross_check(spec: schema.TaskFile, file: str) -> list[str]:
                 f"{file}: grasp.fingers.{name}: missing; expected the initial contact or joints "
                 f"of finger {name}"
             )
-    limits = spec.joint_velocity_limits
-    if schema.ALL_JOINTS not in limits:
+    for key in ("joint_velocity_limits", "joint_acceleration_limits"):
+        limits = getattr(spec, key) or {schema.ALL_JOINTS: 1.0}
+        if schema.ALL_JOINTS in limits:
+            continue
         for name in limits:
             if name not in joint_names:
                 lines.append(
-                    f"{file}: joint_velocity_limits.{name}: unknown joint; expected one of: "
+                    f"{file}: {key}.{name}: unknown joint; expected one of: "
                     f"{', '.join(joint_names)}"
                 )
         for name in joint_names:
             if name not in limits:
                 lines.append(
-                    f"{file}: joint_velocity_limits.{name}: missing; expected the velocity "
-                    "limit of every joint (or one number for all)"
+                    f"{file}: {key}.{name}: missing; expected the limit of every joint (or one "
+                    "number for all)"
                 )
     return lines
 
@@ -608,6 +614,35 @@ class _Builder:
         if lines:
             raise InfeasibleTaskError(self.path, offsets, lines)
 
+    # -- the goal
+    def goal(self) -> Goal:
+        spec = self.spec.goal
+        if spec.rotate is not None:
+            r = spec.rotate
+            centre = None if r.centre is None else np.array(r.centre)
+            return RotateGoal(np.array(r.axis), r.angle, r.rate, centre)
+        if spec.orient is not None:
+            o = spec.orient
+            if o.quaternion is not None:
+                R = np.asarray(se3.quaternion_rotation(o.quaternion))
+            else:
+                R = np.asarray(se3.rotation_about(o.axis, o.angle))
+            return OrientGoal(R, o.rate)
+        if spec.pose is not None:
+            p = spec.pose
+            return PoseGoal(_pose(p), p.linear_rate, p.angular_rate)
+        w = spec.waypoints
+        return WaypointsGoal(tuple(_pose(k) for k in w.poses), w.linear_rate, w.angular_rate)
+
+    def check_goal(self, problem: Problem) -> None:
+        """The goal's path from the start pose must exist (rates for the motions it makes, a
+        motion at all); the message names the goal's key."""
+        kind = self.spec.goal.kind
+        try:
+            problem.goal.path(problem.T_PO0, problem.length_scale)
+        except ValueError as error:
+            raise TaskFileError(self.path, [f"{self.file}: goal.{kind}: {error}"]) from None
+
     # -- all of it
     def build(self) -> Problem:
         spec = self.spec
@@ -638,12 +673,18 @@ class _Builder:
             [limits.get(schema.ALL_JOINTS, limits.get(name)) for name in joint_names], dtype=float
         )
         velocity.setflags(write=False)
-        if spec.goal.rotate is not None:
-            rotate = spec.goal.rotate
-            goal = RotateGoal(np.array(rotate.axis), rotate.angle, rotate.rate)
+        given = spec.joint_acceleration_limits
+        if given is None:
+            acceleration = velocity / DEFAULT_ACCELERATION_TIME
         else:
-            goal = PoseGoal(_pose(spec.goal.pose))
-        return Problem(
+            acceleration = np.array(
+                [given.get(schema.ALL_JOINTS, given.get(name)) for name in joint_names],
+                dtype=float,
+            )
+        acceleration.setflags(write=False)
+        settings = PlannerSettings(**spec.planner.model_dump())
+        goal = self.goal()
+        problem = Problem(
             name=spec.name or self.path.stem,
             path=self.path,
             parameters=MappingProxyType(dict(self.parameters)),
@@ -658,7 +699,9 @@ class _Builder:
             characteristic_length=spec.friction.characteristic_length,
             goal=goal,
             joint_velocity_limits=velocity,
-            seed=spec.planner.seed,
-            time_limit=spec.planner.time_limit,
+            joint_acceleration_limits=acceleration,
+            settings=settings,
             bodies=bodies,
         )
+        self.check_goal(problem)
+        return problem

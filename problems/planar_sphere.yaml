@@ -76,8 +76,9 @@ friction:
 
 goal:
   # Our choice (Example 3 has no task): lift the sphere by 0.5 without turning it.
-  pose: {position: [0, 0, height + 0.5], quaternion: [sqrt(1/2), 0, 0, sqrt(1/2)]}
+  pose: {position: [0, 0, height + 0.5], quaternion: [sqrt(1/2), 0, 0, sqrt(1/2)],
+         linear_rate: 0.25}      # paper length units per second
 
 joint_velocity_limits: 1.0   # rad/s, every joint (our choice)
 
-planner: {seed: 0, time_limit: 10}
+planner: {seed: 0, time_limit: 60}   # a safety net (s)

@@ -8,61 +8,77 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from hyperjump.models import se3
 from hyperjump.models.chain import Chain
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.geometry import CollisionScene, Shape
-from hyperjump.models.limits import Patch
+from hyperjump.models.limits import LimitEvaluator, Patch
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import CLEARANCE, PENETRATION_TOL
+from hyperjump.problems.goals import Goal
 
 #: Name of the object's body in a collision scene.
 OBJECT_BODY = "object"
 
 
-@dataclass(frozen=True, eq=False)
-class RotateGoal:
-    """Turn the object by ``angle`` (rad, right-hand rule) about the unit ``axis`` (palm frame),
-    through the object-frame origin, at angular speed ``rate`` (rad/s)."""
+@dataclass(frozen=True)
+class PlannerSettings:
+    """What the planner may do, from the task's ``planner:`` section (defaults here, checked by
+    ``problems.schema.PlannerSpec``). Budgets are counts, never seconds; ``time_limit`` is a
+    safety net that ends a plan infeasible.
 
-    axis: np.ndarray
-    angle: float
-    rate: float
+    Attributes
+    ----------
+    name
+        The planner (``planner.registry``); None: the first that applies to the task.
+    seed
+        The random seed (an integer >= 0).
+    time_limit
+        Wall time (s) after which planning stops, infeasible.
+    samples_per_rad, min_samples
+        Samples of a velocity segment: this many per radian-equivalent of progress still to
+        go, counted up to half a turn, spread over the motion to its event; at least
+        ``min_samples``.
+    candidates, candidate_attempts, rounds
+        A jump's re-engagement: valid samples drawn per round, draws allowed per round, and
+        rounds before the finger is given up (counts).
+    refined
+        Candidates verified by a look-ahead and refined per round (count).
+    lookahead_samples
+        Samples of the look-ahead integration that scores a candidate (count).
+    space
+        OMPL's constrained state space for sampling re-engagements (``planner.manifold``).
+    smooth_nodes
+        Collocation nodes per smoothed velocity segment (count).
+    max_segments
+        Most segments a plan may have (count).
+    max_stalls
+        Segment-and-jump cycles without progress (ending at the same limit with no more object
+        motion) after which the plan ends infeasible (count).
+    length_scale
+        The length (m) that turns translation into progress (radian-equivalents) and scales
+        the object path's search; None: the object's size (``Problem.length_scale``).
+    """
 
-    @property
-    def angular_velocity(self) -> np.ndarray:
-        """ω in the palm frame (rad/s), shape (3,): rate · sign(angle) · axis."""
-        return self.rate * np.sign(self.angle) * self.axis
-
-    @property
-    def duration(self) -> float:
-        """|angle| / rate (s)."""
-        return abs(self.angle) / self.rate
-
-    def target_pose(self, T_PO: np.ndarray) -> np.ndarray:
-        """T_PO at the goal from T_PO at the start, (4, 4): the rotation acts in the palm frame
-        about the axis through the object origin (the position stays)."""
-        T = np.array(T_PO, dtype=float)
-        T[:3, :3] = np.asarray(se3.rotation_about(self.axis, self.angle)) @ T[:3, :3]
-        return T
-
-
-@dataclass(frozen=True, eq=False)
-class PoseGoal:
-    """Bring the object to the pose ``T_PO`` (4, 4) in the palm."""
-
-    T_PO: np.ndarray
-
-    def target_pose(self, T_PO: np.ndarray) -> np.ndarray:
-        """The goal pose, (4, 4)."""
-        return np.array(self.T_PO)
-
-
-Goal = RotateGoal | PoseGoal
+    name: str | None = None
+    seed: int = 0
+    time_limit: float = 60.0
+    samples_per_rad: int = 30
+    min_samples: int = 8
+    candidates: int = 16
+    candidate_attempts: int = 2000
+    rounds: int = 3
+    refined: int = 2
+    lookahead_samples: int = 16
+    space: str = "projected"
+    smooth_nodes: int = 20
+    max_segments: int = 400
+    max_stalls: int = 3
+    length_scale: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,11 +129,13 @@ class Problem:
     mu, torsional_mu, characteristic_length
         Friction (torsional_mu in m) and the form-closure length (m; None: the default).
     goal
-        ``RotateGoal`` or ``PoseGoal``.
+        What the object must do (``problems.goals``).
     joint_velocity_limits : shape (Σ n_i,)
         Per joint (rad/s or m/s), in the order of the fingers and their joints (θ_1, θ_2, …).
-    seed, time_limit
-        Planner settings (time_limit in s).
+    joint_acceleration_limits : shape (Σ n_i,)
+        Per joint (rad/s² or m/s²), same order.
+    settings
+        The planner's settings (``PlannerSettings``).
     bodies
         The collision bodies (see ``collision_scene``).
     """
@@ -136,9 +154,67 @@ class Problem:
     characteristic_length: float | None
     goal: Goal
     joint_velocity_limits: np.ndarray
-    seed: int
-    time_limit: float
+    joint_acceleration_limits: np.ndarray
+    settings: PlannerSettings
     bodies: tuple[CollisionBody, ...]
+
+    @property
+    def seed(self) -> int:
+        """The task's random seed (``settings.seed``)."""
+        return self.settings.seed
+
+    @property
+    def time_limit(self) -> float:
+        """The task's planning time limit (s) (``settings.time_limit``)."""
+        return self.settings.time_limit
+
+    @cached_property
+    def length_scale(self) -> float:
+        """The length (m) that turns translation into progress: ``settings.length_scale``, or
+        the radius of the sphere about the object origin that holds the object's surface over
+        its legal patch (sampled on a grid)."""
+        if self.settings.length_scale is not None:
+            return self.settings.length_scale
+        return _surface_radius(self.system.object_surface, self.object_patch)
+
+    @property
+    def body_fingers(self) -> dict[str, int]:
+        """The finger (index) each collision body belongs to; the object and obstacles are in
+        none."""
+        return {b.name: b.finger for b in self.bodies if b.finger is not None}
+
+    def holding_subsystem(self, fingers: Sequence[int]) -> GraspedSystem:
+        """The subsystem of ``fingers`` with their holding contact types (while another finger
+        jumps), built once (``GraspedSystem.subsystem``)."""
+        fingers = tuple(fingers)
+        return self.system.subsystem(fingers, [self.holding_contact_types[i] for i in fingers])
+
+    def limit_evaluator(self, fingers: Sequence[int] | None = None) -> LimitEvaluator:
+        """A new evaluator of every generalized joint limit of the task (§3.2).
+
+        Parameters
+        ----------
+        fingers
+            None: the whole grasp with its contact types (velocity segments). A subset of the
+            fingers: the subsystem that holds the object during a jump, with the holding
+            contact types; evaluate it on ``system.restrict(q, fingers)``. Its limits name
+            the fingers by their index in the whole system.
+        """
+        if fingers is None:
+            system, index = self.system, None
+        else:
+            index = tuple(fingers)
+            system = self.holding_subsystem(index)
+        return LimitEvaluator(
+            system,
+            self.mu,
+            self.torsional_mu,
+            self.characteristic_length,
+            self.fingertip_patches,
+            self.object_patch,
+            fingers=index,
+            body_fingers=self.body_fingers,
+        )
 
     def collision_scene(
         self, penetration_tol: float = PENETRATION_TOL, clearance: float = CLEARANCE
@@ -186,7 +262,7 @@ class Problem:
                 continue
             if body.finger is None:
                 poses[body.name] = (
-                    np.asarray(self.system.object_pose(q)) if T_PO is None else np.asarray(T_PO)
+                    self.system.extended_compiled(q)[0][:, :4] if T_PO is None else np.asarray(T_PO)
                 )
                 continue
             theta = q[self.system.theta_slice(body.finger)]
@@ -206,3 +282,18 @@ class Problem:
         through its chain."""
         present = set(scene.bodies)
         scene.set_poses({k: T for k, T in self.body_poses(q, T_PO).items() if k in present})
+
+
+#: Grid points per coordinate when the object's size is sampled (count).
+_SIZE_GRID = 21
+
+
+def _surface_radius(surface, patch) -> float:
+    """Largest |f(u, v)| (m) over a grid of the legal patch (clipped to the surface's box)."""
+    ranges = []
+    for (lo, hi), (own_lo, own_hi) in zip(patch, (surface.u_range, surface.v_range), strict=True):
+        ranges.append(np.linspace(max(lo, own_lo), min(hi, own_hi), _SIZE_GRID))
+    radius = max(float(np.linalg.norm(surface.point([u, v]))) for u in ranges[0] for v in ranges[1])
+    if not radius > 0:
+        raise ValueError("the object's surface has no extent: give planner.length_scale")
+    return radius

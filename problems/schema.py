@@ -405,42 +405,155 @@ class FrictionSpec(_Strict):
 
 
 class RotateGoal(_Strict):
-    """Turn the object by ``angle`` about ``axis`` (palm frame, through the object origin)."""
+    """Turn the object by ``angle`` about ``axis`` (palm frame) through ``centre``."""
 
     axis: UnitVector3 = Field(description="the unit axis [x, y, z] in the palm frame")
-    angle: Num = Field(description="the angle (rad), signed by the right-hand rule")
+    angle: Num = Field(description="the angle (rad), signed by the right-hand rule, not 0")
     rate: Positive = Field(description="the angular speed (rad/s), > 0")
+    centre: Vector3 | None = Field(
+        None,
+        description="a point on the axis [x, y, z] in the palm frame (m); default: the "
+        "object-frame origin at the start",
+    )
+
+
+class OrientGoal(_Strict):
+    """Reach an orientation along the geodesic, turning about the object origin."""
+
+    quaternion: Quaternion | None = Field(
+        None, description="the target orientation as a unit quaternion [w, x, y, z]"
+    )
+    axis: UnitVector3 | None = Field(
+        None, description="the target orientation as a rotation about this unit axis"
+    )
+    angle: Num | None = Field(None, description="the rotation angle about 'axis' (rad)")
+    rate: Positive = Field(description="the angular speed (rad/s), > 0")
+
+    @model_validator(mode="after")
+    def _one_form(self) -> OrientGoal:
+        if (self.quaternion is None) == (self.axis is None):
+            raise ValueError("expected either 'quaternion' or 'axis' and 'angle'")
+        if (self.axis is None) != (self.angle is None):
+            raise ValueError("expected 'axis' and 'angle' together")
+        return self
+
+
+class PoseGoal(_Strict):
+    """Reach a pose: the origin on the straight line, the orientation on the geodesic."""
+
+    position: Vector3 = Field(description="the target position [x, y, z] in the palm frame (m)")
+    quaternion: Quaternion = Field(description="the target orientation, a unit quaternion")
+    linear_rate: Positive | None = Field(
+        None, description="the object origin's speed (m/s), > 0; needed when it moves"
+    )
+    angular_rate: Positive | None = Field(
+        None, description="the angular speed (rad/s), > 0; needed when the object turns"
+    )
+
+
+class WaypointsGoal(_Strict):
+    """Pass poses in order, each reached as a 'pose' goal."""
+
+    poses: list[FullPose] = Field(min_length=1, description="the poses, in the palm frame")
+    linear_rate: Positive | None = Field(
+        None, description="the object origin's speed (m/s), > 0; needed when it moves"
+    )
+    angular_rate: Positive | None = Field(
+        None, description="the angular speed (rad/s), > 0; needed when the object turns"
+    )
+
+
+#: The goal types, by their key in the task file.
+GOAL_KINDS = ("rotate", "orient", "pose", "waypoints")
 
 
 class GoalSpec(_Strict):
     rotate: RotateGoal | None = None
-    pose: FullPose | None = None
+    orient: OrientGoal | None = None
+    pose: PoseGoal | None = None
+    waypoints: WaypointsGoal | None = None
 
     @model_validator(mode="after")
     def _one_goal(self) -> GoalSpec:
-        if (self.rotate is None) == (self.pose is None):
-            raise ValueError("expected exactly one of 'rotate' and 'pose'")
+        given = [k for k in GOAL_KINDS if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"expected exactly one of {', '.join(GOAL_KINDS)}")
         return self
+
+    @property
+    def kind(self) -> str:
+        """The goal's key: one of ``GOAL_KINDS``."""
+        return next(k for k in GOAL_KINDS if getattr(self, k) is not None)
 
 
 #: Key of ``joint_velocity_limits`` when one number is given for every joint.
 ALL_JOINTS = "*"
 
 
-def _velocity_limits(value: Any, info: ValidationInfo) -> Any:
+def _per_joint(value: Any, info: ValidationInfo) -> Any:
+    """One number for every joint, or a mapping joint name -> number (``ALL_JOINTS``)."""
     if isinstance(value, dict):
         if ALL_JOINTS in value:
             raise ValueError(f"expected joint names as keys, got {ALL_JOINTS!r}")
         return value
     number = evaluate_number(value, _parameters(info))
     if isinstance(number, float) and not number > 0:
-        raise ValueError("expected a number > 0 (rad/s or m/s)")
+        raise ValueError("expected a number > 0")
     return {ALL_JOINTS: number}
 
 
+#: The constrained state spaces OMPL may sample re-engagements in.
+SPACES = ("projected", "atlas", "tangent_bundle")
+
+
 class PlannerSpec(_Strict):
+    """The planner's settings (``problems.problem.PlannerSettings`` says what each means)."""
+
+    name: Name | None = Field(
+        None, description="the planner by name; default: the first that applies to the task"
+    )
     seed: NonNegativeInt = Field(0, description="the random seed, an integer >= 0")
-    time_limit: Positive = Field(10.0, description="the planning time limit (s), > 0")
+    time_limit: Annotated[Positive, Field(le=1e6)] = Field(
+        60.0, description="a safety net (s), > 0: planning stops there, infeasible"
+    )
+    samples_per_rad: Annotated[NonNegativeInt, Field(ge=1, le=10_000)] = Field(
+        30, description="velocity-segment samples per radian of progress (count)"
+    )
+    min_samples: Annotated[NonNegativeInt, Field(ge=2, le=100_000)] = Field(
+        8, description="the fewest samples of a velocity segment (count)"
+    )
+    candidates: Annotated[NonNegativeInt, Field(ge=1, le=10_000)] = Field(
+        16, description="re-engagement samples drawn per round of a jump (count)"
+    )
+    candidate_attempts: Annotated[NonNegativeInt, Field(ge=1, le=10_000_000)] = Field(
+        2000, description="manifold draws allowed per round of a jump (count)"
+    )
+    rounds: Annotated[NonNegativeInt, Field(ge=1, le=100)] = Field(
+        3, description="sampling rounds before a finger's re-engagement is given up (count)"
+    )
+    refined: Annotated[NonNegativeInt, Field(ge=1, le=1000)] = Field(
+        2, description="candidates verified and refined per round (count)"
+    )
+    lookahead_samples: Annotated[NonNegativeInt, Field(ge=2, le=10_000)] = Field(
+        16, description="samples of the look-ahead that scores a candidate (count)"
+    )
+    space: Literal["projected", "atlas", "tangent_bundle"] = Field(
+        "projected", description="OMPL's constrained space for re-engagement sampling"
+    )
+    smooth_nodes: Annotated[NonNegativeInt, Field(ge=2, le=10_000)] = Field(
+        20, description="collocation nodes per smoothed velocity segment (count)"
+    )
+    max_segments: Annotated[NonNegativeInt, Field(ge=1, le=100_000)] = Field(
+        400, description="the most segments a plan may have (count)"
+    )
+    max_stalls: Annotated[NonNegativeInt, Field(ge=1, le=100)] = Field(
+        3, description="cycles without progress before the plan ends infeasible (count)"
+    )
+    length_scale: Annotated[Positive, Field(le=1e3)] | None = Field(
+        None,
+        description="the length (m) that turns translation into progress; default: the "
+        "object's size",
+    )
 
 
 class TaskFile(_Strict):
@@ -453,9 +566,16 @@ class TaskFile(_Strict):
     hand: HandSpec = Field(description="the hand: fingers")
     grasp: GraspSpec = Field(description="the initial grasp")
     friction: FrictionSpec = Field(description="friction: mu, torsional_mu")
-    goal: GoalSpec = Field(description="the goal: rotate or pose")
-    joint_velocity_limits: Annotated[dict[str, Positive], BeforeValidator(_velocity_limits)] = (
-        Field(description="one number (rad/s or m/s) or a mapping joint name -> number")
+    goal: GoalSpec = Field(description="the goal: rotate, orient, pose or waypoints")
+    joint_velocity_limits: Annotated[dict[str, Positive], BeforeValidator(_per_joint)] = Field(
+        description="one number (rad/s or m/s) or a mapping joint name -> number"
+    )
+    joint_acceleration_limits: (
+        Annotated[dict[str, Positive], BeforeValidator(_per_joint)] | None
+    ) = Field(
+        None,
+        description="one number (rad/s² or m/s²) or a mapping joint name -> number; default: "
+        "each joint reaches its velocity limit in 0.1 s",
     )
     planner: PlannerSpec = Field(default_factory=PlannerSpec)
     obstacles: list[Shape] = Field(

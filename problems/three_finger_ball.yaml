@@ -152,4 +152,4 @@ goal:
 
 joint_velocity_limits: 2.0   # rad/s, every joint
 
-planner: {seed: 0, time_limit: 600}
+planner: {seed: 0, time_limit: 1200 * turns}   # a safety net (s)

@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 from hyperjump import problems  # noqa: E402
 from hyperjump.planner.plan import SegmentKind  # noqa: E402
-from hyperjump.planner.search import plan as search_plan  # noqa: E402
+from hyperjump.planner.registry import plan as search_plan  # noqa: E402
 from hyperjump.planner.trajectory import read_csv, write_csv  # noqa: E402
 
 S3 = math.sqrt(3)

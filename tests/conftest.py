@@ -13,7 +13,7 @@ def baton_problem():
 
 @pytest.fixture(scope="session")
 def baton_plan(baton_problem):
-    """``planner.search.plan`` on the baton: a->b, jump f3, c->d, jump f1, e->f, jump f2."""
-    from hyperjump.planner.search import plan
+    """``planner.plan`` on the baton: a->b, jump f3, c->d, jump f1, e->f, jump f2."""
+    from hyperjump.planner.registry import plan
 
     return plan(baton_problem)

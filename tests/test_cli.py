@@ -1,17 +1,15 @@
 """The command line: exit codes through cli.main and once as a real subprocess.
 
-``plan``'s outputs and exit codes are tested with a stand-in for ``planner.search.plan`` that
+``plan``'s outputs and exit codes are tested with a stand-in for ``planner.registry.plan`` that
 returns the planner's baton plan (computed once per session) or raises; one test runs the real
 search through the command line.
 """
 
 import copy
 import dataclasses
-import importlib.util
 import json
 import subprocess
 import sys
-import types
 
 import numpy as np
 import pytest
@@ -158,10 +156,12 @@ def test_check_as_a_subprocess():
 
 @pytest.fixture
 def fake_search(monkeypatch, baton_plan):
-    """Replace planner.search with a module whose plan() returns ``calls['result']``."""
+    """Replace planner.registry.plan with one that returns ``calls['result']``."""
+    from hyperjump.planner import registry
+
     calls = {"result": baton_plan, "kwargs": None}
 
-    def plan(problem, *, seed=None, time_limit=None, progress=None):
+    def plan(problem, *, planner=None, seed=None, time_limit=None, progress=None):
         calls["kwargs"] = {"seed": seed, "time_limit": time_limit, "problem": problem}
         if progress is not None:
             progress("segment 1: velocity (stand-in)")
@@ -170,9 +170,7 @@ def fake_search(monkeypatch, baton_plan):
             raise result
         return result
 
-    module = types.ModuleType("hyperjump.planner.search")
-    module.plan = plan
-    monkeypatch.setitem(sys.modules, "hyperjump.planner.search", module)
+    monkeypatch.setattr(registry, "plan", plan)
     return calls
 
 
@@ -275,28 +273,11 @@ def test_plan_infeasible_task_at_load(fake_search, tmp_path, capsys):
     assert "finger f2 is off by" in capsys.readouterr().err
 
 
-def test_plan_without_the_search_module_is_an_internal_error(monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "hyperjump.planner.search", None)  # import raises ImportError
-    assert cli.main(["plan", str(BATON)]) == 3
-    err = capsys.readouterr().err
-    assert "internal error" in err
-    assert "hyperjump.planner.search" in err
-
-
-def _search_importable() -> bool:
-    try:
-        return importlib.util.find_spec("hyperjump.planner.search") is not None
-    except ImportError:
-        return False
-
-
-@pytest.mark.skipif(
-    not _search_importable(), reason="planner.search does not exist yet (issue: the search)"
-)
-def test_plan_with_the_real_search(tmp_path):
-    """End to end with the real planner, in a subprocess (OMPL seeds once per process)."""
+def test_plan_with_the_real_search_stops_at_its_time_limit(tmp_path):
+    """End to end with the real planner, in a subprocess: a time limit too short for any plan
+    ends infeasible with that reason, and nothing is written."""
     out = tmp_path / "baton.csv"
-    argv = ["plan", str(BATON), "--out", str(out), "--time-limit", "0.5", "--quiet"]
+    argv = ["plan", str(BATON), "--out", str(out), "--time-limit", "0.01", "--quiet"]
     result = subprocess.run(
         [sys.executable, "-m", "hyperjump", *argv],
         capture_output=True,
@@ -304,12 +285,10 @@ def test_plan_with_the_real_search(tmp_path):
         check=False,
         timeout=120,
     )
-    assert result.returncode in (0, 2), result.stderr
+    assert result.returncode == 2, result.stderr
+    assert "time limit" in result.stderr
     assert "closure residual" in result.stdout
-    if result.returncode == 0:
-        assert read_csv(out).status is PlanStatus.PLANNED
-    else:
-        assert not out.exists()
+    assert not out.exists()
 
 
 # ---------------------------------------------------------------- plot

@@ -104,7 +104,7 @@ def test_baton_yaml_equals_the_baton_built_in_code(params):
     assert problem.goal.rate == omega
     assert (problem.mu, problem.torsional_mu, problem.characteristic_length) == (0.5, 1e-3, r_o)
     np.testing.assert_array_equal(problem.joint_velocity_limits, np.ones(9))
-    assert (problem.seed, problem.time_limit, problem.name) == (0, 10.0, "baton")
+    assert (problem.seed, problem.time_limit, problem.name) == (0, 60.0, "baton")
 
 
 def test_baton_overrides_reach_derived_values():

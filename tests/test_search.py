@@ -14,7 +14,7 @@ import pytest
 
 from hyperjump import problems
 from hyperjump.planner.plan import PlanStatus, SegmentKind
-from hyperjump.planner.search import plan
+from hyperjump.planner.registry import plan
 from tests.paths import BATON
 
 PI = math.pi
@@ -198,8 +198,7 @@ def test_five_half_turns_in_a_fresh_process(tmp_path):
 def test_smoothing_every_velocity_segment_keeps_ends_and_residuals(baton_problem, baton_plan):
     """The planner hands each velocity segment to the CasADi smoother (issue 6): same ends
     and durations, lower joint-acceleration cost, residuals still below tolerance."""
-    from hyperjump.planner.search import smooth_plan
-    from hyperjump.planner.smooth import acceleration_cost
+    from hyperjump.planner.smooth import acceleration_cost, smooth_plan
 
     messages = []
     smoothed = smooth_plan(baton_problem, baton_plan, messages.append)
@@ -237,17 +236,17 @@ def test_a_turn_the_fingertips_cannot_roll_is_infeasible_with_the_reason(tmp_pat
 def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypatch):
     """If the jump at the end of a segment fails, the planner ends the segment earlier and
     jumps there (the issue's back-off); the plan still turns the baton by exactly π."""
-    from hyperjump.planner import search
+    from hyperjump.planner import gaiting
 
-    original = search._Search.jump
+    original = gaiting._Search.jump
     first_end = PI / 3  # the first segment ends at t = π/(3 ω0), ω0 = 1
 
-    def jump(self, q, t0, event, remaining):
+    def jump(self, q, t0, event, remaining, s=None):
         if abs(t0 - first_end) < 1e-9:
-            raise search._Infeasible("refused for the test")
-        return original(self, q, t0, event, remaining)
+            raise gaiting.Infeasible("refused for the test")
+        return original(self, q, t0, event, remaining, s)
 
-    monkeypatch.setattr(search._Search, "jump", jump)
+    monkeypatch.setattr(gaiting._Search, "jump", jump)
     result = plan(problems.load(BATON), time_limit=60)
     assert result.status is PlanStatus.PLANNED, result.reason
     first = result.segments[0]

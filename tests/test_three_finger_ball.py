@@ -15,7 +15,7 @@ import pytest
 from hyperjump import cli, problems
 from hyperjump.models import se3
 from hyperjump.planner.plan import PlanStatus, SegmentKind
-from hyperjump.planner.search import plan
+from hyperjump.planner.registry import plan
 from tests.paths import TASKS
 
 BALL = TASKS / "three_finger_ball.yaml"

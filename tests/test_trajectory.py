@@ -14,7 +14,6 @@ from hyperjump.planner import trajectory
 from hyperjump.planner.plan import Plan, PlanStatus, SegmentKind
 from hyperjump.planner.trajectory import (
     csv_header,
-    quaternion_from_rotation,
     read_csv,
     read_json,
     summary,
@@ -36,7 +35,7 @@ def test_quaternion_round_trip_with_se3():
         q /= np.linalg.norm(q)
         q = q if q[0] > 0 else -q
         R = se3.quaternion_rotation(q)
-        back = quaternion_from_rotation(R)
+        back = se3.quaternion_from_rotation(R)
         np.testing.assert_allclose(back, q, atol=1e-15)
         np.testing.assert_allclose(se3.quaternion_rotation(back), R, atol=1e-15)
 
@@ -48,14 +47,14 @@ def test_quaternion_round_trip_with_se3():
 def test_quaternion_sign_of_a_half_turn(axis, expected):
     """w = 0: the first non-zero of x, y, z is made positive (R = 2 n n^T - I exactly)."""
     n = np.array(axis, dtype=float)
-    q = quaternion_from_rotation(2 * np.outer(n, n) - np.eye(3))
+    q = se3.quaternion_from_rotation(2 * np.outer(n, n) - np.eye(3))
     np.testing.assert_allclose(q, expected, atol=1e-16)
 
 
 def test_quaternion_of_the_identity_and_bad_shape():
-    np.testing.assert_array_equal(quaternion_from_rotation(np.eye(3)), [1, 0, 0, 0])
+    np.testing.assert_array_equal(se3.quaternion_from_rotation(np.eye(3)), [1, 0, 0, 0])
     with pytest.raises(ValueError, match=r"expected shape \(3, 3\)"):
-        quaternion_from_rotation(np.eye(4))
+        se3.quaternion_from_rotation(np.eye(4))
 
 
 # ---------------------------------------------------------------- the plan's segments
@@ -95,8 +94,13 @@ def test_csv_round_trip_is_exact(baton_plan, tmp_path):
         assert getattr(back, field) == getattr(baton_plan, field), field
     assert back.object_angle == baton_plan.object_angle
     assert len(back.segments) == len(baton_plan.segments)
+    for field in ("progress", "goal_length", "goal_error"):
+        assert getattr(back, field) == getattr(baton_plan, field), field
+    not_in_files = {"event_limit", "progress"}  # the search's bookkeeping (read_csv says so)
     for a, b in zip(baton_plan.segments, back.segments, strict=True):
         for f in dataclasses.fields(a):
+            if f.name in not_in_files:
+                continue
             x, y = getattr(a, f.name), getattr(b, f.name)
             if f.name == "T_PO":
                 np.testing.assert_array_equal(x[:, :, 3], y[:, :, 3])

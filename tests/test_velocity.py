@@ -24,6 +24,7 @@ from hyperjump.models.examples import (
     baton_finger,
     baton_system,
 )
+from hyperjump.models.motion import rotation_twist
 from hyperjump.models.surface import Ellipsoid, Sphere, Torus
 from hyperjump.models.system import Finger, GraspedSystem
 from hyperjump.models.tolerances import PROJECTION_TOL
@@ -37,7 +38,6 @@ from hyperjump.planner.velocity import (
     object_velocity_control,
     patch_limits,
     project_to_closure,
-    rotation_twist,
 )
 from tests.systems import helicoid, random_closed_system
 

@@ -7,7 +7,7 @@ import pytest
 from hyperjump import problems
 from hyperjump.models import se3
 from hyperjump.planner.plan import PlanStatus
-from hyperjump.planner.search import plan
+from hyperjump.planner.registry import plan
 from tests.paths import TASKS
 
 TASK = TASKS / "baton_adhesive.yaml"

@@ -1,0 +1,478 @@
+"""The rolling and gaiting search (paper §3.3-3.5): velocity segments along the goal's path and
+hyperspace jumps.
+
+``GaitingPlanner.plan(problem)`` checks the start, takes the goal's path
+(``problems.goals``; around the task's obstacles when the straight motion collides,
+``planner.object_path``), then alternates:
+
+* a **velocity segment** (``planner.velocity.follow``): all fingers in contact, the object
+  moved along the path, time-scaled so that no joint exceeds its velocity limit, until the end
+  of the current piece of the path (a waypoint, the goal) or the first generalized-joint-limit
+  event (contact patches, joint limits, form closure, solidity);
+* a **hyperspace jump** (``planner.jumps``): release a finger (the one whose limit ended the
+  segment first, when the others can hold the object), re-engage it where the next segments
+  have the most room, and plan its transit.
+
+When a rotation goal is reached with a contact on the edge of its patch, one more jump leaves
+the hand ready to continue (the paper's f -> a', "in a position to continue repeating this
+procedure indefinitely"). When no finger can be released, or no re-engagement or transit is
+found, or the search makes no progress (a segment and a jump that end at the same limit with
+no more object motion, ``PlannerSettings.max_stalls`` times), the plan ends infeasible with
+the reason and how far the object got.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from hyperjump.models.limits import LimitId, LimitKind
+from hyperjump.models.motion import ObjectPath
+from hyperjump.models.tolerances import (
+    CLOSURE_TOL,
+    EDGE_TOL,
+    GOAL_TOL,
+    PLAN_MARGIN_TOL,
+    PROGRESS_TOL,
+    START_MARGIN_TOL,
+)
+from hyperjump.planner import jumps
+from hyperjump.planner.manifold import seed_ompl
+from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
+from hyperjump.planner.segments import SegmentBuilder
+from hyperjump.planner.timing import rest_to_rest
+from hyperjump.planner.velocity import Limit, Status, follow, patch_limits
+from hyperjump.problems import Problem
+from hyperjump.problems.goals import RotateGoal
+
+log = logging.getLogger(__name__)
+
+#: Fractions of a velocity segment to back off to when no finger can jump at its end.
+BACK_OFF = (0.75, 0.5, 0.25)
+
+
+class Infeasible(Exception):
+    """The search cannot go on (the message is the reason)."""
+
+
+class _NoRoom(Exception):
+    """A velocity segment cannot start: ``limit`` is on its boundary and the motion would
+    cross it at once."""
+
+    def __init__(self, limit: LimitId | None, name: str) -> None:
+        super().__init__(name)
+        self.limit = limit
+
+
+class GaitingPlanner:
+    """Velocity segments and hyperspace jumps with rolling contacts (paper §3.3-3.5)."""
+
+    name = "gaiting"
+    description = "rolling contacts and finger gaiting: velocity segments and hyperspace jumps"
+
+    def applies(self, problem: Problem) -> str | None:
+        """None: it plans any goal with any contacts (a reason string when it cannot)."""
+        return None
+
+    def plan(
+        self,
+        problem: Problem,
+        *,
+        seed: int,
+        time_limit: float,
+        progress: Callable[[str], None] | None = None,
+    ) -> Plan:
+        """Plan the task (see the module docstring); never raises for an infeasible task."""
+        return _Search(problem, seed, time_limit, progress or (lambda message: None)).run()
+
+
+@dataclasses.dataclass
+class _Stall:
+    """The last cycles' ends, to find a search that makes no progress."""
+
+    limit: LimitId | None = None
+    progress: float = -math.inf
+    count: int = 0
+    released: set[int] = dataclasses.field(default_factory=set)
+
+
+class _Search:
+    """The state one plan's search shares between its segments."""
+
+    def __init__(
+        self, problem: Problem, seed: int, time_limit: float, report: Callable[[str], None]
+    ) -> None:
+        self.started = time.perf_counter()
+        self.problem, self.seed, self.time_limit, self.report = problem, seed, time_limit, report
+        self.deadline = self.started + time_limit
+        self.settings = problem.settings
+        system = problem.system
+        self.builder = SegmentBuilder(problem)
+        self.scene = self.builder.scene
+        self.limits = self.builder.evaluator
+        self.segments: list[Segment] = []
+        self.s = 0.0  # the goal's progress so far
+        self.path: ObjectPath = problem.goal.path(problem.T_PO0, problem.length_scale)
+        self.stall = _Stall()
+        self.events = [
+            *patch_limits(system, problem.fingertip_patches, problem.object_patch),
+            *self._joint_limits(),
+            Limit("form_closure", self._closure_margin, self._closure_id()),
+        ]
+        if len(self.scene.bodies) > 1:
+            solidity = LimitId(LimitKind.SOLIDITY, "scene")
+            self.events.append(Limit(str(solidity), self._solidity_margin, solidity))
+
+    # ---------------------------------------------------------------- the loop
+    def run(self) -> Plan:
+        seed_ompl(self.seed)
+        try:
+            self.check_start()
+            self.path = self._planned_path()
+            self._loop()
+        except Infeasible as stop:
+            return self.finish(PlanStatus.INFEASIBLE, f"{stop}; {self._how_far()}")
+        return self.finish(PlanStatus.PLANNED, "")
+
+    def _loop(self) -> None:
+        q, t = np.array(self.problem.q0), 0.0
+        total = self.path.length
+        periodic = isinstance(self.problem.goal, RotateGoal)
+        while True:
+            self._guard()
+            s_stop = self.path.piece_end(self.s)
+            try:
+                segment = self.velocity_segment(q, t, s_stop)
+            except _NoRoom as blocked:
+                # a contact on its edge at the start of a segment: jump first (once)
+                if self.segments and self.segments[-1].kind is SegmentKind.JUMP:
+                    raise Infeasible(f"no room to move: {blocked} is on its boundary") from None
+                jump = self.jump(q, t, blocked.limit, total - self.s)
+                q, t = self._append(jump, f"jump of {jump.released} (no room)")
+                continue
+            moved = float(segment.progress[-1] - segment.progress[0])
+            self.s += moved
+            q, t = self._append(
+                segment,
+                f"velocity, progress {self.s:.6g} of {total:.6g}, ended by {segment.event}",
+            )
+            done = self.s >= total - GOAL_TOL
+            if segment.event == "waypoint":
+                continue  # a waypoint passed: on along the next piece
+            if done and not (periodic and self.on_edge(q)):
+                break
+            self._check_progress(segment)
+            try:
+                jump = self.jump(q, t, segment.event_limit, total if done else total - self.s)
+            except Infeasible as no_jump:
+                if done or time.perf_counter() > self.deadline:
+                    raise
+                # back off: end the segment earlier, where a jump may still be possible
+                jump, shorter = self.back_off(segment, no_jump)
+                self.segments[-1] = shorter
+                self.s -= moved - float(shorter.progress[-1] - shorter.progress[0])
+            q, t = self._append(jump, f"jump of {jump.released}")
+            if done:
+                break
+
+    def _append(self, segment: Segment, what: str) -> tuple[np.ndarray, float]:
+        self.segments.append(segment)
+        self.report(f"segment {len(self.segments)}: {what}")
+        return segment.q[-1], float(segment.t[-1])
+
+    def _guard(self) -> None:
+        if time.perf_counter() > self.deadline:
+            raise Infeasible(f"time limit of {self.time_limit:g} s reached")
+        if len(self.segments) >= self.settings.max_segments:
+            raise Infeasible(f"more than {self.settings.max_segments} segments")
+
+    def _check_progress(self, segment: Segment) -> None:
+        """Count cycles that end at the same limit with no more object motion (``_Stall``);
+        after ``max_stalls`` of them the search ends infeasible, naming the limit."""
+        limit, stall = segment.event_limit, self.stall
+        if limit == stall.limit and self.s <= stall.progress + PROGRESS_TOL:
+            stall.count += 1
+        else:
+            self.stall = stall = _Stall(limit, self.s)
+        if stall.count >= self.settings.max_stalls:
+            raise Infeasible(
+                f"no progress: {limit} ends every segment at progress {self.s:.6g} "
+                f"({stall.count} cycles of a segment and a jump without more object motion)"
+            )
+
+    def _how_far(self) -> str:
+        goal = self.problem.goal
+        if isinstance(goal, RotateGoal):
+            return f"the object turned by {self.s:.6g} rad"
+        return f"the object made {self.s:.6g} of {self.path.length:.6g} of its path"
+
+    def finish(self, status: PlanStatus, reason: str) -> Plan:
+        problem = self.problem
+        system = problem.system
+        goal = problem.goal
+        angle = math.copysign(self.s, goal.angle) if isinstance(goal, RotateGoal) else 0.0
+        error = None
+        if self.segments:
+            from hyperjump.models.motion import pose_error
+
+            error = pose_error(self.path.T_end, self.segments[-1].T_PO[-1])
+        return Plan(
+            status=status,
+            reason=reason,
+            finger_names=tuple(f.name for f in system.fingers),
+            joint_names=tuple(tuple(j.name for j in f.chain.joints) for f in system.fingers),
+            segments=tuple(self.segments),
+            seed=self.seed,
+            planning_time_s=time.perf_counter() - self.started,
+            object_angle=angle,
+            progress=self.s,
+            goal_length=self.path.length,
+            goal_error=error,
+        )
+
+    # ---------------------------------------------------------------- the goal's path
+    def _planned_path(self) -> ObjectPath:
+        """The goal's path, or a path around the obstacles when it collides
+        (``planner.object_path``)."""
+        from hyperjump.planner import object_path
+
+        return object_path.around_obstacles(self.problem, self.path, self.report)
+
+    # ---------------------------------------------------------------- limits
+    def _joint_limits(self) -> list[Limit]:
+        system = self.problem.system
+        limits = []
+        for i, finger in enumerate(system.fingers):
+            s = system.theta_slice(i)
+            for j, joint in enumerate(finger.chain.joints):
+                if math.isinf(joint.lower) and math.isinf(joint.upper):
+                    continue
+                k = s.start + j
+                limit = LimitId(LimitKind.JOINT, joint.name, (i,))
+                limits.append(
+                    Limit(
+                        str(limit),
+                        lambda q, k=k, lo=joint.lower, hi=joint.upper: min(q[k] - lo, hi - q[k]),
+                        limit,
+                    )
+                )
+        return limits
+
+    def _closure_id(self) -> LimitId:
+        names = "+".join(f.name for f in self.problem.system.fingers)
+        return LimitId(LimitKind.FORM_CLOSURE, names, tuple(range(self.problem.system.m)))
+
+    def _closure_margin(self, q: np.ndarray) -> float:
+        margins = self.limits(q).margins
+        return next(m for m in margins if m.limit.kind is LimitKind.FORM_CLOSURE).value
+
+    def _solidity_margin(self, q: np.ndarray) -> float:
+        self.problem.pose_scene(self.scene, q)
+        return self.limits.solidity(self.scene).value
+
+    def check_start(self) -> None:
+        problem = self.problem
+        system, q0 = problem.system, np.asarray(problem.q0)
+        residual = float(np.abs(system.closure_compiled(q0)[0]).max(initial=0.0))
+        if residual > CLOSURE_TOL:
+            raise Infeasible(f"the start does not close the chain (residual {residual:.3g})")
+        problem.pose_scene(self.scene, q0)
+        report = self.limits(q0, self.scene)
+        if report.tightest.value < -START_MARGIN_TOL:
+            m = report.tightest
+            raise Infeasible(f"the start crosses the limit {m.limit} ({m.value:.3g})")
+        rank = system.kinematic_determination(q0)
+        if not rank.determined:
+            raise Infeasible(
+                f"the contact velocities at the start are kinematically underdetermined "
+                f"(eq. 45 rank {rank.rank} of {rank.n_contact_velocities})"
+            )
+
+    def on_edge(self, q: np.ndarray) -> bool:
+        """True when a contact sits on the edge of its patch (no room to go on)."""
+        return any(
+            limit.margin(q) <= EDGE_TOL
+            for limit in self.events
+            if limit.id is not None
+            and limit.id.kind in (LimitKind.FINGERTIP_PATCH, LimitKind.OBJECT_PATCH)
+        )
+
+    def _tightest_own(self, q: np.ndarray) -> LimitId | None:
+        """The tightest per-finger limit (patches, joints) at q."""
+        own = [
+            limit for limit in self.events if limit.id is not None and limit.id.finger is not None
+        ]
+        return min(own, key=lambda limit: limit.margin(q)).id if own else None
+
+    # ---------------------------------------------------------------- segments
+    def velocity_segment(self, q: np.ndarray, t0: float, s_stop: float) -> Segment:
+        """Follow the path from the present progress to ``s_stop`` or the first limit."""
+        problem, path, s0 = self.problem, self.path, self.s
+        remaining = s_stop - s0
+        settings = self.settings
+        samples = max(
+            settings.min_samples, math.ceil(settings.samples_per_rad * min(remaining, math.pi))
+        )
+        speed = path.speed(s0)
+        traj = follow(
+            problem.system,
+            q,
+            lambda s, q: path.body_twist(s0 + s),
+            remaining,
+            limits=self.events,
+            speed=speed,
+            joint_velocity_limits=problem.joint_velocity_limits,
+            samples=samples,
+        )
+        if traj.status in (Status.NOT_ACHIEVABLE, Status.SOLVER_FAILED, Status.LIMIT_AT_START):
+            raise Infeasible(f"velocity control stopped: {traj.status.value}: {traj.message}")
+        if traj.s[-1] <= 0:
+            raise _NoRoom(traj.event_limit, traj.event or "")
+        reached = traj.status is Status.TIME or float(traj.s[-1]) >= remaining - GOAL_TOL
+        if reached:
+            event = "goal" if s_stop >= path.length - GOAL_TOL else "waypoint"
+            limit = None
+        else:
+            event, limit = traj.event or "", traj.event_limit
+            if limit is not None and limit.kind is LimitKind.SOLIDITY:  # which pair
+                self.problem.pose_scene(self.scene, traj.q[-1])
+                limit = self.limits.solidity(self.scene).limit
+                event = str(limit)
+        return self.builder.velocity(
+            t=t0 + traj.t,
+            q=traj.q,
+            q_dot=traj.q_dot,
+            theta_dot=traj.theta_dot,
+            event=event,
+            event_limit=limit,
+            progress=s0 + traj.s,
+            slowdown=float(traj.speed.min()) / speed,
+        )
+
+    def back_off(self, segment: Segment, failure: Infeasible) -> tuple[Segment, Segment]:
+        """Shorten a velocity segment to ``BACK_OFF`` fractions of its samples until a jump
+        is possible at its new end. Returns (the jump, the shortened segment); raises
+        ``failure`` (with a note) when no fraction works."""
+        k_end = len(segment.t) - 1
+        for fraction in BACK_OFF:
+            k = max(round(fraction * k_end), 1)
+            s_k = float(segment.progress[k])
+            remaining = self.path.length - s_k
+            try:
+                jump = self.jump(
+                    segment.q[k], float(segment.t[k]), segment.event_limit, remaining, s=s_k
+                )
+            except Infeasible:
+                continue
+            cut = slice(0, k + 1)
+            shorter = dataclasses.replace(
+                segment,
+                t=segment.t[cut],
+                q=segment.q[cut],
+                theta_dot=segment.theta_dot[cut],
+                T_PO=segment.T_PO[cut],
+                closure_residual=segment.closure_residual[cut],
+                rolling_residual=segment.rolling_residual[cut],
+                min_margin=segment.min_margin[cut],
+                min_margin_where=segment.min_margin_where[cut],
+                progress=segment.progress[cut],
+                event=f"back-off before {segment.event}",
+            )
+            self.report(f"backed off to {fraction:.0%} of the segment to jump")
+            return jump, shorter
+        raise Infeasible(f"{failure} (also after shortening the segment)") from None
+
+    def jump(
+        self,
+        q: np.ndarray,
+        t0: float,
+        event: LimitId | None,
+        remaining: float,
+        s: float | None = None,
+    ) -> Segment:
+        """Release a finger, re-engage it and plan its transit (``planner.jumps``)."""
+        problem, system = self.problem, self.problem.system
+        s = self.s if s is None else s
+        horizon = min(remaining, math.pi)
+        motion = jumps.Motion(self.path, s)
+        reasons = []
+        T_PO = np.asarray(system.object_pose(q))
+        if event is None:  # the goal and a limit met: the tightest limit says who jumps
+            event = self._tightest_own(q)
+        order = jumps.release_order(event, system.m)
+        if self.stall.count:  # the last cycles made no progress: try the others first
+            order = [i for i in order if i not in self.stall.released] + [
+                i for i in order if i in self.stall.released
+            ]
+        for release in order:
+            if time.perf_counter() > self.deadline:
+                raise Infeasible("time limit reached during a jump")
+            name = system.fingers[release].name
+            holding = jumps.holding_check(problem, q, release)
+            if not holding.ok:
+                reasons.append(f"{name}: {holding.reason}")
+                continue
+            found = jumps.reengage(
+                problem, q, release, motion, horizon, self.scene, self.limits, self.deadline
+            )
+            if found is None:
+                reasons.append(f"{name}: no valid re-engagement")
+                continue
+            path = jumps.transit(problem, q, found.q, release, T_PO, self.scene, self.deadline)
+            if path is None:
+                reasons.append(f"{name}: no collision-free transit")
+                continue
+            segment = self._jump_segment(q, found.q, path, release, t0, T_PO, s)
+            if segment.min_margin.min() < -PLAN_MARGIN_TOL:  # a sample the checks missed
+                where = segment.min_margin_where[int(np.argmin(segment.min_margin))]
+                reasons.append(f"{name}: the transit's samples cross {where}")
+                continue
+            self.stall.released.add(release)
+            return segment
+        raise Infeasible("no finger can jump: " + "; ".join(reasons))
+
+    def _jump_segment(
+        self,
+        q: np.ndarray,
+        q_new: np.ndarray,
+        path: jumps.Transit,
+        release: int,
+        t0: float,
+        T_PO: np.ndarray,
+        s: float,
+    ) -> Segment:
+        problem, system = self.problem, self.problem.system
+        index = _finger_joints(problem, release)
+        timed = rest_to_rest(
+            path.path,
+            problem.joint_velocity_limits[index],
+            problem.joint_acceleration_limits[index],
+            stops=(path.lift, path.approach),
+        )
+        k = len(timed.t)
+        qs = np.repeat(q[None, :], k, axis=0)
+        qs[:, system.theta_slice(release)] = timed.theta
+        qs[-1] = q_new  # re-engaged: its new contact coordinates
+        theta_dot = np.zeros((k, system.theta_index.size))
+        theta_dot[:, index] = timed.theta_dot
+        times = timed.t
+        return self.builder.jump(
+            t=t0 + times,
+            q=qs,
+            theta_dot=theta_dot,
+            release=release,
+            T_PO=T_PO,
+            progress=s,
+            transit=(int(timed.stops[0]), int(timed.stops[1])),
+        )
+
+
+def _finger_joints(problem: Problem, finger: int) -> slice:
+    """Where a finger's joints sit in θ (the order of ``joint_velocity_limits``)."""
+    start = sum(f.n_joints for f in problem.system.fingers[:finger])
+    return slice(start, start + problem.system.fingers[finger].n_joints)

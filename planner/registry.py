@@ -1,0 +1,120 @@
+"""The planners by name, and ``plan``: choose one, run it, check what it returns.
+
+A planner is an object with a ``name``, a one-line ``description``, ``applies(problem)``
+(None when it can plan the task, else the reason it cannot) and
+``plan(problem, *, seed, time_limit, progress) -> Plan`` (an infeasible task is a plan with
+``PlanStatus.INFEASIBLE`` and a reason, never an exception). ``PLANNERS`` lists them in the
+order ``plan`` tries them when the task does not name one:
+
+* ``within_mode``: a parallel mechanism (every contact adhesive or rigid): OMPL on its closure
+  manifold (``planner.within_mode``);
+* ``gaiting``: rolling contacts and finger gaiting (``planner.gaiting``).
+
+A new planner goes in a module of its own and one line here.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Protocol
+
+from hyperjump.planner.gaiting import GaitingPlanner
+from hyperjump.planner.plan import Plan, PlanStatus
+from hyperjump.planner.within_mode import WithinModePlanner
+from hyperjump.problems import Problem
+
+
+class Planner(Protocol):
+    """What ``plan`` needs of a planner (see the module docstring)."""
+
+    name: str
+    description: str
+
+    def applies(self, problem: Problem) -> str | None: ...
+
+    def plan(
+        self,
+        problem: Problem,
+        *,
+        seed: int,
+        time_limit: float,
+        progress: Callable[[str], None] | None = None,
+    ) -> Plan: ...
+
+
+#: The planners, in the order they are tried.
+PLANNERS: dict[str, Planner] = {p.name: p for p in (WithinModePlanner(), GaitingPlanner())}
+
+
+class UnknownPlanner(ValueError):
+    """A planner name that is not in ``PLANNERS``."""
+
+
+def choose(problem: Problem, name: str | None = None) -> tuple[Planner | None, str]:
+    """The planner for a task: ``name`` (or the task's ``planner.name``) if given, else the
+    first of ``PLANNERS`` that applies. Returns (the planner, "") or (None, why none can).
+
+    Raises
+    ------
+    UnknownPlanner
+        When the name is not a planner's.
+    """
+    name = name if name is not None else problem.settings.name
+    if name is not None:
+        if name not in PLANNERS:
+            raise UnknownPlanner(f"planner {name!r}: expected one of {', '.join(PLANNERS)}")
+        chosen = PLANNERS[name]
+        reason = chosen.applies(problem)
+        return (None, f"planner {name}: {reason}") if reason else (chosen, "")
+    reasons = []
+    for planner in PLANNERS.values():
+        reason = planner.applies(problem)
+        if reason is None:
+            return planner, ""
+        reasons.append(f"{planner.name}: {reason}")
+    return None, "no planner applies: " + "; ".join(reasons)
+
+
+def plan(
+    problem: Problem,
+    *,
+    planner: str | None = None,
+    seed: int | None = None,
+    time_limit: float | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Plan:
+    """Plan a task and check the plan (``planner.verify``): a plan whose samples break a
+    limit of the task or miss its goal is returned infeasible, with what it breaks.
+
+    Parameters
+    ----------
+    problem
+        The task (``problems.load``).
+    planner
+        A planner's name (``PLANNERS``); default the task's, else the first that applies.
+    seed
+        The random seed (default the task's).
+    time_limit
+        A safety net (s), default the task's: planning stops there, infeasible.
+    progress
+        Called with a one-line message after every segment.
+    """
+    from hyperjump.planner.verify import verify
+
+    started = time.perf_counter()
+    seed = problem.seed if seed is None else int(seed)
+    limit = problem.time_limit if time_limit is None else float(time_limit)
+    chosen, reason = choose(problem, planner)
+    if chosen is None:
+        system = problem.system
+        return Plan(
+            PlanStatus.INFEASIBLE,
+            reason,
+            tuple(f.name for f in system.fingers),
+            tuple(tuple(j.name for j in f.chain.joints) for f in system.fingers),
+            seed=seed,
+            planning_time_s=time.perf_counter() - started,
+        )
+    result = chosen.plan(problem, seed=seed, time_limit=limit, progress=progress)
+    return verify(problem, result)

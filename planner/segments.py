@@ -1,0 +1,187 @@
+"""Where every segment of a plan is built, with its per-sample diagnostics.
+
+A segment's samples carry, besides the motion, what a reader (and ``planner.verify``) needs
+to trust it: the closure residual of the fingers in contact (eq. 35), the eq. 45 residual of
+the motion (velocity segments), and the smallest margin of every generalized joint limit that
+applies (§3.2) with the limit it belongs to. The limits that apply depend on the kind:
+
+* a **velocity segment**: every limit of the whole grasp with its contact types, and
+  solidity (every body of the task, each fingertip allowed to touch the object);
+* a **jump**: the holding fingers' limits with their holding contact types (the object and
+  the holding fingers do not move, so these are evaluated once), the free finger's joint
+  limits and solidity at every sample, its fingertip kept clear of the object from the end
+  of the lift-off to the start of the approach; at the last sample (re-engaged) the whole
+  new grasp is evaluated.
+
+``SegmentBuilder`` is made once per plan (it owns the collision scene and limit evaluators);
+every planner builds its segments through it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hyperjump.models.limits import LimitEvaluator, LimitId, Margin, joint_margins
+from hyperjump.planner.plan import Segment, SegmentKind
+from hyperjump.problems import Problem
+from hyperjump.problems.problem import OBJECT_BODY
+
+
+class SegmentBuilder:
+    """Builds the segments of one plan of ``problem`` (keeps its scene and evaluators)."""
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        self.scene = problem.collision_scene()
+        self.evaluator = problem.limit_evaluator()
+        self._holding: dict[int, LimitEvaluator] = {}
+
+    # ---------------------------------------------------------------- pieces
+    def object_poses(self, q: np.ndarray) -> np.ndarray:
+        """T_PO through finger 1 at every sample, (k, 4, 4)."""
+        extended = self.problem.system.extended_compiled
+        return np.array([extended(qk)[0][:, :4] for qk in q])
+
+    def margins(self, q: np.ndarray, T_PO: np.ndarray) -> Margin:
+        """The tightest limit of the whole grasp at q (n_q,) with the object at T_PO, solidity
+        included."""
+        self.problem.pose_scene(self.scene, q, T_PO)
+        return self.evaluator(q, self.scene).tightest
+
+    def holding_evaluator(self, release: int) -> LimitEvaluator:
+        """The limits of the fingers that hold while ``release`` jumps (built once)."""
+        found = self._holding.get(release)
+        if found is None:
+            keep = [i for i in range(self.problem.system.m) if i != release]
+            found = self._holding[release] = self.problem.limit_evaluator(keep)
+        return found
+
+    # ---------------------------------------------------------------- velocity segments
+    def velocity(
+        self,
+        *,
+        t: np.ndarray,
+        q: np.ndarray,
+        q_dot: np.ndarray,
+        theta_dot: np.ndarray,
+        event: str = "",
+        event_limit: LimitId | None = None,
+        progress: np.ndarray | None = None,
+        slowdown: float = 1.0,
+        T_PO: np.ndarray | None = None,
+    ) -> Segment:
+        """A segment with every finger in contact.
+
+        Parameters
+        ----------
+        t : (k,)
+            Absolute times (s).
+        q, q_dot : (k, n_q)
+            Configurations and their time derivatives (m, rad; per s).
+        theta_dot : (k, Σ n_i)
+            Joint rates (m/s or rad/s).
+        event, event_limit
+            What ended it (text; the limit's ``LimitId`` when a limit did).
+        progress : (k,), optional
+            The goal's progress at the samples.
+        slowdown
+            The smallest fraction of the nominal speed used.
+        T_PO : (k, 4, 4), optional
+            The object poses (default: through finger 1).
+        """
+        system = self.problem.system
+        q = np.asarray(q, dtype=float)
+        T_PO = self.object_poses(q) if T_PO is None else np.asarray(T_PO, dtype=float)
+        closure = np.array([np.abs(system.closure_compiled(qk)[0]).max(initial=0.0) for qk in q])
+        rolling = np.array(
+            [
+                np.abs(system.physical_compiled(qk, qd)[0]).max(initial=0.0)
+                for qk, qd in zip(q, q_dot, strict=True)
+            ]
+        )
+        tight = [self.margins(qk, Tk) for qk, Tk in zip(q, T_PO, strict=True)]
+        return Segment(
+            kind=SegmentKind.VELOCITY,
+            t=np.asarray(t, dtype=float),
+            q=q,
+            theta_dot=np.asarray(theta_dot, dtype=float),
+            T_PO=T_PO,
+            in_contact=np.ones(system.m, dtype=bool),
+            closure_residual=closure,
+            rolling_residual=rolling,
+            min_margin=np.array([m.value for m in tight]),
+            min_margin_where=tuple(str(m.limit) for m in tight),
+            released=None,
+            event=event,
+            event_limit=event_limit,
+            progress=None if progress is None else np.asarray(progress, dtype=float),
+            slowdown=float(slowdown),
+        )
+
+    # ---------------------------------------------------------------- jumps
+    def jump(
+        self,
+        *,
+        t: np.ndarray,
+        q: np.ndarray,
+        theta_dot: np.ndarray,
+        release: int,
+        T_PO: np.ndarray,
+        transit: tuple[int, int],
+        progress: float | None = None,
+    ) -> Segment:
+        """A hyperspace jump of finger ``release`` with the object held at T_PO (4, 4).
+
+        ``q`` (k, n_q): the released finger's joints move along its transit, its contact
+        coordinates hold their last values but at the last sample (the new contact); every
+        other coordinate stays. ``transit`` (i, j): from sample i to sample j the fingertip
+        keeps the clearance from the object; before i it lifts off, after j it approaches
+        (it may touch, not penetrate).
+        """
+        problem, system = self.problem, self.problem.system
+        q = np.asarray(q, dtype=float)
+        k = len(q)
+        keep = [i for i in range(system.m) if i != release]
+        held = problem.holding_subsystem(keep)
+        T_vec = np.asarray(T_PO, dtype=float).ravel(order="F")
+        closure = np.array(
+            [np.abs(held.pose_compiled(system.restrict(qk, keep), T_vec)[0]).max() for qk in q]
+        )
+        # the held part does not move: its limits are the same at every sample
+        holding = self.holding_evaluator(release)(system.restrict(q[0], keep)).tightest
+        scene = self.scene
+        tip = system.fingers[release].name
+        touching = OBJECT_BODY in scene.bodies and tip in scene.bodies
+        tight: list[Margin] = []
+        for j, qk in enumerate(q):
+            if j == k - 1:
+                tight.append(self.margins(qk, T_PO))
+                continue
+            free = [m for m in joint_margins(system, qk) if m.limit.finger == release]
+            problem.pose_scene(scene, qk, T_PO)
+            in_transit = touching and transit[0] <= j <= transit[1]
+            if in_transit:
+                scene.disallow_contact(tip, OBJECT_BODY)
+            try:
+                solidity = self.evaluator.solidity(scene)
+            finally:
+                if in_transit:
+                    scene.allow_contact(tip, OBJECT_BODY)
+            tight.append(min([holding, solidity, *free], key=lambda m: m.value))
+        in_contact = np.ones(system.m, dtype=bool)
+        in_contact[release] = False
+        return Segment(
+            kind=SegmentKind.JUMP,
+            t=np.asarray(t, dtype=float),
+            q=q,
+            theta_dot=np.asarray(theta_dot, dtype=float),
+            T_PO=np.repeat(np.asarray(T_PO, dtype=float)[None], k, axis=0),
+            in_contact=in_contact,
+            closure_residual=closure,
+            rolling_residual=np.zeros(k),
+            min_margin=np.array([m.value for m in tight]),
+            min_margin_where=tuple(str(m.limit) for m in tight),
+            released=system.fingers[release].name,
+            event="",
+            progress=None if progress is None else np.full(k, float(progress)),
+        )
