@@ -109,3 +109,9 @@ EDGE_TOL = 1e-9
 #: A limit margin above this (negative, in the limit's own unit) counts as not crossed:
 #: IPOPT's interior point may touch a bound to within its own bound relaxation.
 SMOOTH_MARGIN_TOL = -1e-9
+
+#: A plan is drawn with a task only when, through every finger in contact, the task's
+#: kinematics T_ei(q) (eq. 30) put the object where the plan says, within this (m for the
+#: position, dimensionless for the rotation matrix's entries). A drawing, not a check of the
+#: plan: loose, yet a plan of another task misses by the size of a finger.
+VIEW_POSE_TOL = 1e-6
