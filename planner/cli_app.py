@@ -1,6 +1,7 @@
 """The command line's logic: argument parsing and exit codes (``cli.main`` calls ``run``).
 
-Commands: ``selfcheck``, ``check TASK.yaml``, ``plan TASK.yaml``, ``plot PLAN.csv``.
+Commands: ``selfcheck``, ``check TASK.yaml``, ``plan TASK.yaml``, ``plot PLAN.csv``,
+``view PLAN.csv --task TASK.yaml --html PLAN.html``.
 
 Exit codes: 0 success (planned, or every check holds), 1 bad input (a missing or unreadable
 file, the schema, a value, ``--set`` syntax, a CSV that is not a plan), 2 infeasible (the
@@ -87,6 +88,7 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--time-limit", type=_positive, metavar="S", help="planning time limit in s")
     plan.add_argument("--plot", metavar="FIG.png", help="write the figures as PNG")
     plan.add_argument("--json", metavar="SUMMARY.json", help="write the summary as JSON")
+    plan.add_argument("--html", metavar="PLAN.html", help="write the interactive 3-D view")
     plan.add_argument("--quiet", action="store_true", help="no progress on stderr")
     plan.add_argument(
         "--smooth",
@@ -100,6 +102,15 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("plan_csv", metavar="PLAN.csv")
     plot.add_argument("--out", metavar="FIG.png", help="default: PLAN.png beside the CSV")
     plot.add_argument("--task", metavar="TASK.yaml", help="the task, for shapes and units")
+
+    view = commands.add_parser(
+        "view",
+        parents=[common, overrides],
+        help="write a written plan's interactive 3-D view: one HTML file that plays offline",
+    )
+    view.add_argument("plan_csv", metavar="PLAN.csv")
+    view.add_argument("--task", metavar="TASK.yaml", required=True, help="the plan's task")
+    view.add_argument("--html", metavar="PLAN.html", help="default: PLAN.html beside the CSV")
     return parser
 
 
@@ -151,7 +162,13 @@ def run(argv: list[str]) -> int:
     )
     from hyperjump.problems import InfeasibleTaskError, TaskFileError
 
-    commands = {"selfcheck": _selfcheck, "check": _check, "plan": _plan, "plot": _plot}
+    commands = {
+        "selfcheck": _selfcheck,
+        "check": _check,
+        "plan": _plan,
+        "plot": _plot,
+        "view": _view,
+    }
     try:
         return commands[args.command](args)
     except (BadInput, TaskFileError) as error:
@@ -278,6 +295,7 @@ def _plan(args: argparse.Namespace) -> int:
     out = _output(args.out, "--out")
     figure = _output(args.plot, "--plot")
     summary_path = _output(args.json, "--json")
+    page = _output(args.html, "--html")
     problem = _load(args.task, args.overrides)
     try:
         from hyperjump.planner.search import plan as search_plan
@@ -311,6 +329,10 @@ def _plan(args: argparse.Namespace) -> int:
         from hyperjump.planner.plot import render_png
 
         texts.append((figure, render_png(result, problem), True))
+    if page is not None:
+        from hyperjump.planner.view import render_html
+
+        texts.append((page, render_html(result, problem), False))
     for path, data, binary in texts:
         trajectory.atomic_write(path, lambda stream, data=data: stream.write(data), binary)
     if texts:
@@ -373,4 +395,47 @@ def _plot(args: argparse.Namespace) -> int:
             )
     plot_plan(plan, problem, out)
     print(f"hyperjump: wrote {out}")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------- view
+
+
+def _read_plan(source: Path, problem: Any, task: str) -> Any:
+    """The plan in ``source`` (a CSV) with the joint names of ``problem``; BadInput for a file
+    that is not a plan or whose fingers are not the task's."""
+    from hyperjump.planner.trajectory import read_csv
+
+    joint_names = [[j.name for j in f.chain.joints] for f in problem.system.fingers]
+    try:
+        plan = read_csv(source, joint_names=joint_names)
+    except (ValueError, UnicodeDecodeError) as error:
+        raise BadInput(str(error)) from None
+    if not plan.segments:
+        raise BadInput(f"{source}: the plan has no samples")
+    names = tuple(f.name for f in problem.system.fingers)
+    if names != plan.finger_names:
+        raise BadInput(
+            f"{task}: its fingers {', '.join(names)} do not match the plan's "
+            f"{', '.join(plan.finger_names)}"
+        )
+    return plan
+
+
+def _view(args: argparse.Namespace) -> int:
+    from hyperjump.planner.trajectory import atomic_write
+    from hyperjump.planner.view import render_html
+
+    source = Path(args.plan_csv)
+    out = _output(args.html, "--html") or source.with_suffix(".html")
+    if not source.is_file():
+        raise BadInput(f"{source}: no such plan file")
+    problem = _load(args.task, args.overrides)
+    plan = _read_plan(source, problem, args.task)
+    try:
+        page = render_html(plan, problem)
+    except ValueError as error:  # the plan and the task do not fit together
+        raise BadInput(f"{source} with {args.task}: {error}") from None
+    atomic_write(out, lambda stream: stream.write(page))
+    print(f"hyperjump: wrote {out} ({len(page.encode()) / 1e6:.2f} MB)")
     return EXIT_OK

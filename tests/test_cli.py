@@ -20,7 +20,8 @@ import yaml
 from hyperjump import cli
 from hyperjump.planner.plan import PlanStatus
 from hyperjump.planner.trajectory import read_csv, write_csv
-from tests.paths import BATON, PLANAR
+from hyperjump.planner.view import read_page_data
+from tests.paths import BATON, PLANAR, TASKS
 
 
 def test_selfcheck_through_main(capsys):
@@ -178,8 +179,9 @@ def fake_search(monkeypatch, baton_plan):
 
 def test_plan_writes_every_output(fake_search, baton_plan, tmp_path, capsys):
     out, fig, info = tmp_path / "p.csv", tmp_path / "p.png", tmp_path / "p.json"
+    page = tmp_path / "p.html"
     argv = ["plan", str(BATON), "--out", str(out), "--plot", str(fig), "--json", str(info)]
-    argv += ["--seed", "7", "--time-limit", "3", "--set", "r_o=0.01"]
+    argv += ["--html", str(page), "--seed", "7", "--time-limit", "3", "--set", "r_o=0.01"]
     assert cli.main(argv) == 0
     captured = capsys.readouterr()
     assert fake_search["kwargs"]["seed"] == 7
@@ -192,6 +194,8 @@ def test_plan_writes_every_output(fake_search, baton_plan, tmp_path, capsys):
     np.testing.assert_array_equal(back.segments[0].q, baton_plan.segments[0].q)
     assert json.loads(info.read_text())["outcome"] == "planned"
     assert fig.read_bytes().startswith(b"\x89PNG")
+    samples = read_page_data(page.read_text(encoding="utf-8"))["samples"]
+    assert samples["q"] == [list(q) for s in back.segments for q in s.q]
 
 
 def test_plan_quiet_prints_no_progress(fake_search, capsys):
@@ -225,7 +229,8 @@ def test_an_infeasible_plan_writes_nothing(fake_search, baton_plan, tmp_path, ca
 def test_a_failing_run_leaves_the_output_untouched(fake_search, tmp_path, capsys, failure):
     fake_search["result"] = failure
     out, before = _good_file(tmp_path)
-    code = cli.main(["plan", str(BATON), "--out", str(out), "--plot", str(tmp_path / "f.png")])
+    argv = ["plan", str(BATON), "--out", str(out), "--plot", str(tmp_path / "f.png")]
+    code = cli.main([*argv, "--html", str(tmp_path / "f.html")])
     assert code == (3 if isinstance(failure, RuntimeError) else 130)
     err = capsys.readouterr().err
     assert "Traceback" not in err
@@ -335,6 +340,44 @@ def test_plot_bad_inputs(baton_plan, tmp_path, capsys):
     assert "no such plan file" in err
     assert "not a hyperjump plan CSV" in err
     assert "do not match" in err
+
+
+# ---------------------------------------------------------------- view
+
+
+def test_view_a_written_plan(baton_plan, tmp_path, capsys):
+    csv = tmp_path / "baton.csv"
+    write_csv(baton_plan, csv)
+    assert cli.main(["view", str(csv), "--task", str(BATON)]) == 0
+    page = (tmp_path / "baton.html").read_text(encoding="utf-8")
+    assert read_page_data(page)["samples"]["t"] == [t for s in read_csv(csv).segments for t in s.t]
+    other = tmp_path / "other.html"
+    assert cli.main(["view", str(csv), "--task", str(BATON), "--html", str(other)]) == 0
+    assert other.read_text(encoding="utf-8") == page
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_view_bad_inputs(baton_plan, tmp_path, capsys):
+    csv = tmp_path / "baton.csv"
+    write_csv(baton_plan, csv)
+    page, before = tmp_path / "baton.html", b"an earlier page\n"
+    page.write_bytes(before)
+    assert cli.main(["view", str(tmp_path / "absent.csv"), "--task", str(BATON)]) == 1
+    assert cli.main(["view", str(csv)]) == 1  # --task is required
+    assert cli.main(["view", str(csv), "--task", str(PLANAR)]) == 1
+    ball = TASKS / "three_finger_ball.yaml"  # same fingers and joint counts, other kinematics
+    assert cli.main(["view", str(csv), "--task", str(ball)]) == 1
+    assert cli.main(["view", str(csv), "--task", str(BATON), "--set", "r_o=0.011"]) == 1
+    no_dir = tmp_path / "no" / "p.html"
+    assert cli.main(["view", str(csv), "--task", str(BATON), "--html", str(no_dir)]) == 1
+    err = capsys.readouterr().err
+    assert "no such plan file" in err
+    assert "required: --task" in err
+    assert "do not match" in err
+    assert err.count("is this the plan's task?") == 2
+    assert "does not exist" in err
+    assert "Traceback" not in err
+    assert page.read_bytes() == before
 
 
 def test_debug_shows_the_traceback_and_keeps_the_exit_code(tmp_path, capsys):
