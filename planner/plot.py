@@ -1,7 +1,9 @@
 """Figures of a ``Plan`` (matplotlib, Agg backend, imported only inside the functions).
 
 One PNG: a Figure 9-style strip of the object and the fingertips in the plane of the motion
-at the start of every segment (and at the end), drawn to scale; per finger its joint values
+at the start of every segment (and at the end), drawn to scale, in rows of at most
+``STRIP_PER_ROW`` snapshots; a plan of more than ``STRIP_MAX`` snapshots shows an even sample
+of them (the first and the end always), labelled by segment number; per finger its joint values
 and its contact coordinates against time; the smallest generalized-joint-limit margin
 against time. Jumps are shaded everywhere.
 
@@ -31,6 +33,15 @@ _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab
 #: Below this margin the margin plot is linear (symlog), in the margins' units.
 _MARGIN_LINTHRESH = 1e-9
 _JUMP_SHADE = {"color": "0.85", "alpha": 0.6, "lw": 0}
+#: The strip's snapshots: at most this many in all, in rows of at most ``STRIP_PER_ROW``.
+STRIP_MAX = 24
+STRIP_PER_ROW = 8
+#: Sizes of the figure (inches): its width, the height of a time-series panel, the height
+#: of the strip's titles above each row of snapshots, and the largest snapshot.
+_WIDTH = 13.0
+_PANEL_HEIGHT = 2.1
+_SNAPSHOT_TITLE = 0.5
+_SNAPSHOT_MAX = 2.5
 
 
 def plot_plan(plan: Plan, problem: Any | None, path: str | Path) -> None:
@@ -42,6 +53,14 @@ def plot_plan(plan: Plan, problem: Any | None, path: str | Path) -> None:
 
 def render_png(plan: Plan, problem: Any | None = None, dpi: int = 110) -> bytes:
     """The figure of ``plan`` as PNG bytes (see the module docstring)."""
+    figure = make_figure(plan, problem)
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=dpi)
+    return buffer.getvalue()
+
+
+def make_figure(plan: Plan, problem: Any | None = None) -> Any:
+    """The matplotlib ``Figure`` of ``plan`` (Agg, no pyplot; see the module docstring)."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -50,9 +69,19 @@ def render_png(plan: Plan, problem: Any | None = None, dpi: int = 110) -> bytes:
     if not plan.segments:
         raise ValueError("plan: no segments to plot")
     m = len(plan.finger_names)
-    figure = Figure(figsize=(13, 2.9 + 2.1 * m + 2.2), layout="constrained")
-    grid = figure.add_gridspec(m + 2, 1, height_ratios=[1.5] + [1.0] * m + [1.0])
-    _strip(figure, grid[0], plan, problem)
+    snapshots = _snapshots(plan)
+    per_row = min(STRIP_PER_ROW, len(snapshots))
+    rows = math.ceil(len(snapshots) / per_row)
+    # square snapshots across the width, each under its two-line title
+    row_height = min(0.95 * _WIDTH / per_row, _SNAPSHOT_MAX) + _SNAPSHOT_TITLE
+    strip_height = row_height * rows
+    figure = Figure(
+        figsize=(_WIDTH, strip_height + _PANEL_HEIGHT * (m + 1) + 0.5), layout="constrained"
+    )
+    grid = figure.add_gridspec(
+        m + 2, 1, height_ratios=[strip_height / _PANEL_HEIGHT] + [1.0] * (m + 1)
+    )
+    _strip(figure, grid[0], plan, problem, snapshots)
     t_all = np.concatenate([s.t for s in plan.segments])
     span = (float(t_all[0]), float(t_all[-1]))
     first = None
@@ -71,10 +100,10 @@ def render_png(plan: Plan, problem: Any | None = None, dpi: int = 110) -> bytes:
     title = f"{plan.status.value}: {len(plan.segments)} segments, {plan.n_jumps} jumps"
     if plan.object_angle:
         title += f", object turned {math.degrees(plan.object_angle):.1f}°"
+    if len(snapshots) < len(plan.segments) + 1:
+        title += f" (strip: {len(snapshots)} of {len(plan.segments) + 1} snapshots)"
     figure.suptitle(title, fontsize=11)
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=dpi)
-    return buffer.getvalue()
+    return figure
 
 
 # ---------------------------------------------------------------- time series
@@ -206,10 +235,12 @@ def _plane(plan: Plan, problem: Any | None) -> tuple[np.ndarray, np.ndarray, np.
 
 
 def _tip_positions(problem: Any, Q: np.ndarray) -> np.ndarray:
+    """The fingertip frames' origins (m) at every row of Q, through the compiled kinematics
+    (the symbolic ``Chain.forward`` costs about a millisecond a call: seconds on long plans)."""
     system = problem.system
     return np.array(
         [
-            np.asarray(f.chain.forward(q[system.theta_slice(i)]))[:3, 3]
+            np.asarray(f.chain.forward_compiled(q[system.theta_slice(i)])[0])[:3, 3]
             for q in Q
             for i, f in enumerate(system.fingers)
         ]
@@ -262,30 +293,49 @@ def _draw_surface(ax, surface: Any, T: np.ndarray, frame, colour, fill: bool, z:
         ax.plot(*centre, "o", color=colour, ms=5, zorder=z)
 
 
-def _strip(figure, cell, plan: Plan, problem: Any | None) -> None:
-    frames = [(s.t[0], s.q[0], s.T_PO[0], s, "start") for s in plan.segments]
+def _snapshots(plan: Plan) -> list[int]:
+    """Which snapshots the strip draws: k is the start of segment k, len(segments) the end;
+    all of them up to ``STRIP_MAX``, else an even sample with the first and the end."""
+    n = len(plan.segments) + 1
+    if n <= STRIP_MAX:
+        return list(range(n))
+    return sorted({round(x) for x in np.linspace(0, n - 1, STRIP_MAX)})
+
+
+def _strip(figure, cell, plan: Plan, problem: Any | None, snapshots: list[int]) -> None:
     last = plan.segments[-1]
-    frames.append((last.t[-1], last.q[-1], last.T_PO[-1], last, "end"))
-    cells = cell.subgridspec(1, len(frames), wspace=0.05)
+    frames = []
+    for k in snapshots:
+        if k < len(plan.segments):
+            s = plan.segments[k]
+            frames.append((k, s.t[0], s.q[0], s.T_PO[0], s))
+        else:
+            frames.append((k, last.t[-1], last.q[-1], last.T_PO[-1], last))
+    per_row = min(STRIP_PER_ROW, len(frames))
+    rows = math.ceil(len(frames) / per_row)
+    cells = cell.subgridspec(rows, per_row, wspace=0.05, hspace=0.05)
     frame = _plane(plan, problem)
     extent = _extent(plan, problem, frame)
     letters = string.ascii_lowercase
-    for k, (t, q, T_PO, seg, _) in enumerate(frames):
-        ax = figure.add_subplot(cells[k])
+    every = len(frames) == len(plan.segments) + 1 and len(frames) <= len(letters)
+    for n, (k, t, q, T_PO, seg) in enumerate(frames):
+        ax = figure.add_subplot(cells[n // per_row, n % per_row])
         ax.set_aspect("equal")
         ax.set_xlim(extent[0], extent[1])
         ax.set_ylim(extent[2], extent[3])
         ax.set_xticks([])
         ax.set_yticks([])
-        label = letters[k] if k < len(letters) else str(k)
+        if every:  # the paper's configuration letters
+            label = f"({letters[k]})"
+        else:
+            label = "end" if k == len(plan.segments) else f"segment {k + 1}"
         kind = "jump" if seg.kind is SegmentKind.JUMP and k < len(plan.segments) else "velocity"
         if k == len(plan.segments):
             kind = "end"
         if kind == "jump":
             ax.set_facecolor("0.93")
         ax.set_title(
-            f"({label}) t = {t:.2f} s\n{kind}"
-            + (f", {seg.released} free" if kind == "jump" else ""),
+            f"{label} t = {t:.2f} s\n{kind}" + (f", {seg.released} free" if kind == "jump" else ""),
             fontsize=8,
         )
         if problem is None:

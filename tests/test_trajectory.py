@@ -254,3 +254,53 @@ def test_plot_writes_a_png_atomically(baton_plan, baton_problem, tmp_path, monke
     with pytest.raises(RuntimeError, match="simulated"):
         plot.plot_plan(baton_plan, baton_problem, path)
     assert path.read_bytes() == data
+
+
+def _long_plan(plan, repeats):
+    """``plan``'s segments played ``repeats`` times in a row (times shifted), for the strip."""
+    segments, shift = [], 0.0
+    for _ in range(repeats):
+        for s in plan.segments:
+            segments.append(dataclasses.replace(s, t=s.t - plan.segments[0].t[0] + shift))
+        shift = segments[-1].t[-1]
+    return dataclasses.replace(plan, segments=tuple(segments))
+
+
+def test_the_strip_of_a_long_plan_samples_its_segments_in_rows(baton_plan, baton_problem):
+    """42 segments: 24 snapshots (the first and the end among them) in 3 rows of 8, each
+    nearly as large as in the baton's strip of 7 in one row, lettered as in Fig. 9."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from hyperjump.planner import plot
+
+    long = _long_plan(baton_plan, 7)
+    assert len(long.segments) == 42
+    shown = plot._snapshots(long)
+    assert len(shown) == plot.STRIP_MAX
+    assert (shown[0], shown[-1]) == (0, 42)
+    assert shown == sorted(set(shown))
+    assert plot._snapshots(baton_plan) == list(range(7))
+
+    def strip(plan):
+        """The strip's axes: their titles, rows and sizes in the drawn figure (inches)."""
+        figure = plot.make_figure(plan, baton_problem)
+        FigureCanvasAgg(figure).draw()
+        axes = [ax for ax in figure.axes if ax.get_aspect() == 1.0]
+        width, height = figure.get_size_inches()
+        sizes = [
+            min(ax.get_position().width * width, ax.get_position().height * height) for ax in axes
+        ]
+        rows = {round(ax.get_position().y0, 3) for ax in axes}
+        return [ax.get_title() for ax in axes], len(rows), min(sizes)
+
+    titles, rows, size = strip(long)
+    assert len(titles) == 24
+    assert rows == 3
+    assert titles[0].startswith("segment 1 ")
+    assert titles[-1].startswith("end ")
+    short_titles, short_rows, short_size = strip(baton_plan)
+    assert [t[:3] for t in short_titles] == ["(a)", "(b)", "(c)", "(d)", "(e)", "(f)", "(g)"]
+    assert short_rows == 1
+    # the snapshots are as wide as 8 or 7 in a row allow: 7/8 of the short strip's, or nearly
+    assert size > 0.8 * short_size
+    assert short_size > 1.4  # inches
