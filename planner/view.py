@@ -344,8 +344,9 @@ def _check_object_poses(
             raise ValueError(
                 f"the task's kinematics do not give the plan's object pose: through finger "
                 f"{finger.name} at sample {r} (segment {int(samples[r])}, t = "
-                f"{float(np.concatenate([s.t for s in plan.segments])[r]):.6g} s) it is "
-                f"{error[worst]:.3g} off (tolerance {VIEW_POSE_TOL:g} m); is this the plan's task?"
+                f"{float(np.concatenate([s.t for s in plan.segments])[r]):.6g} s) the poses "
+                f"differ by {error[worst]:.3g} (largest entry, m or dimensionless; tolerance "
+                f"{VIEW_POSE_TOL:g}); is this the plan's task?"
             )
 
 
