@@ -44,8 +44,9 @@ from typing import Any
 
 import numpy as np
 
+from hyperjump.models.se3 import quaternion_from_rotation
 from hyperjump.planner.plan import Plan
-from hyperjump.planner.trajectory import atomic_write, quaternion_from_rotation
+from hyperjump.planner.trajectory import atomic_write
 
 #: Version of the page's data block (``view_data``); bump on an incompatible change.
 DATA_VERSION = 1
