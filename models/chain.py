@@ -175,6 +175,25 @@ class Chain:
             ca.Function("chain", [theta], [self.forward(theta), self.jacobian(theta)])
         )
 
+    @numeric_or_symbolic
+    def frames(self, theta: Any) -> Any:
+        """Every joint frame and the end frame in frame 0 (eq. 6 partial products):
+        ``[base T_1, base T_1 T_2, …, T_0n]``, side by side, shape (4, 4 (n + 1)). The frame
+        after joint j carries the links that joint moves."""
+        T = ca.DM(self.base)
+        out = []
+        for Ti in self._transforms(theta):
+            T = ca.mtimes(T, Ti)
+            out.append(T)
+        out.append(ca.mtimes(T, ca.DM(self.end)))
+        return ca.horzcat(*out)
+
+    @cached_property
+    def frames_compiled(self) -> CompiledFunction:
+        """Compiled θ -> ``frames(θ)`` (4, 4 (n + 1)) for hot paths (collision bodies)."""
+        theta = ca.SX.sym("theta", self.n_joints)
+        return compile_function(ca.Function("chain_frames", [theta], [self.frames(theta)]))
+
     def inverse_kinematics(self, T_target: Any, theta0: Any) -> tuple[np.ndarray, float]:
         """θ with T_0n(θ) = T_target (Gauss-Newton on eqs. 6 and 9, ``models.pose_solve``).
 

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 
-from hyperjump.models.chain import Chain
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.geometry import CollisionScene, Shape
 from hyperjump.models.limits import LimitEvaluator, Patch
@@ -256,6 +255,7 @@ class Problem:
         if q.shape != (self.system.n_q,):
             raise ValueError(f"q: expected shape ({self.system.n_q},), got {q.shape}")
         poses = {}
+        frames: dict[int, np.ndarray] = {}  # per finger: its joint frames (compiled), once
         for body in self.bodies if bodies is None else bodies:
             if body.static:
                 poses[body.name] = np.eye(4)
@@ -265,13 +265,12 @@ class Problem:
                     self.system.extended_compiled(q)[0][:, :4] if T_PO is None else np.asarray(T_PO)
                 )
                 continue
-            theta = q[self.system.theta_slice(body.finger)]
-            chain = self.system.fingers[body.finger].chain
-            if body.link is None:
-                poses[body.name] = chain.forward_compiled(theta)[0]
-            else:
-                links = Chain(chain.joints[: body.link + 1], base=chain.base)
-                poses[body.name] = np.asarray(links.forward(theta[: body.link + 1]))
+            i = body.finger
+            finger = self.system.fingers[i]
+            if i not in frames:
+                frames[i] = finger.chain.frames_compiled(q[self.system.theta_slice(i)])[0]
+            k = finger.n_joints if body.link is None else body.link  # the tip: the end frame
+            poses[body.name] = frames[i][:, 4 * k : 4 * k + 4].copy()
         return poses
 
     def pose_scene(

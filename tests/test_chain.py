@@ -110,3 +110,22 @@ def test_compiled_forward_kinematics_equals_casadi():
     T, J = chain.forward_compiled(theta)
     np.testing.assert_allclose(T, chain.forward(theta), atol=1e-15)
     np.testing.assert_allclose(J, chain.jacobian(theta), atol=1e-15)
+
+
+def test_joint_frames_are_the_partial_products_of_eq6():
+    """Two routes: ``frames`` (compiled) against the chains cut after each joint, and its last
+    block against the whole chain's forward kinematics."""
+    rng = np.random.default_rng(11)
+    joints = random_chain_joints(rng, 4, "j")
+    base = random_transform(rng)
+    chain = Chain(joints, base=base, end=random_transform(rng))
+    theta = rng.uniform(-1, 1, 4)
+    (frames,) = chain.frames_compiled(theta)
+    assert frames.shape == (4, 20)
+    np.testing.assert_allclose(frames, chain.frames(theta), atol=1e-15)
+    for j in range(4):
+        cut = Chain(joints[: j + 1], base=base)
+        np.testing.assert_allclose(
+            frames[:, 4 * j : 4 * j + 4], cut.forward(theta[: j + 1]), atol=1e-14
+        )
+    np.testing.assert_allclose(frames[:, 16:], chain.forward(theta), atol=1e-14)
