@@ -302,6 +302,14 @@ class _Search:
             and limit.id.kind in (LimitKind.FINGERTIP_PATCH, LimitKind.OBJECT_PATCH)
         )
 
+    def _which_pair(self, limit: LimitId | None, q: np.ndarray) -> LimitId | None:
+        """The solidity event's limit names the body pair that sets it at q (its fingers
+        decide who jumps); any other limit is itself."""
+        if limit is None or limit.kind is not LimitKind.SOLIDITY:
+            return limit
+        self.problem.pose_scene(self.scene, q)
+        return self.limits.solidity(self.scene).limit
+
     def _tightest_own(self, q: np.ndarray) -> LimitId | None:
         """The tightest per-finger limit (patches, joints) at q."""
         own = [
@@ -332,16 +340,15 @@ class _Search:
         if traj.status in (Status.NOT_ACHIEVABLE, Status.SOLVER_FAILED, Status.LIMIT_AT_START):
             raise Infeasible(f"velocity control stopped: {traj.status.value}: {traj.message}")
         if traj.s[-1] <= 0:
-            raise _NoRoom(traj.event_limit, traj.event or "")
+            limit = self._which_pair(traj.event_limit, q)
+            raise _NoRoom(limit, str(limit) if limit is not None else traj.event or "")
         reached = traj.status is Status.TIME or float(traj.s[-1]) >= remaining - GOAL_TOL
         if reached:
             event = "goal" if s_stop >= path.length - GOAL_TOL else "waypoint"
             limit = None
         else:
-            event, limit = traj.event or "", traj.event_limit
-            if limit is not None and limit.kind is LimitKind.SOLIDITY:  # which pair
-                self.problem.pose_scene(self.scene, traj.q[-1])
-                limit = self.limits.solidity(self.scene).limit
+            event, limit = traj.event or "", self._which_pair(traj.event_limit, traj.q[-1])
+            if limit is not None:
                 event = str(limit)
         return self.builder.velocity(
             t=t0 + traj.t,

@@ -30,6 +30,7 @@ rotation), not time: the path is the same at any speed.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -59,6 +60,8 @@ from hyperjump.models.tolerances import (
     LIFT_TOL,
     MIRROR_IK_TOL,
     POSE_SOLVE_ITERATIONS,
+    POSE_SOLVE_TOL,
+    RANK_RTOL,
     RATE_FLOOR_RTOL,
     REFINE_CONSTR_VIOL_TOL,
     REFINE_IPOPT_TOL,
@@ -474,12 +477,11 @@ def _refine(
         log.debug("travel refinement: %s", travel.stats()["return_status"])
         return None
     x = np.asarray(second["x"]).ravel()[:n]
-    # a coordinate the optimiser left on a bound (to its tolerance) sits exactly on it
-    x = np.where(
-        np.abs(x - lower) < REFINE_SNAP_TOL,
-        lower,
-        np.where(np.abs(x - upper) < REFINE_SNAP_TOL, upper, x),
-    )
+    # a coordinate the optimiser left on a bound (to its tolerance) sits exactly on it, and
+    # the others close the chain again to rounding
+    on_lower, on_upper = np.abs(x - lower) < REFINE_SNAP_TOL, np.abs(x - upper) < REFINE_SNAP_TOL
+    x = np.where(on_lower, lower, np.where(on_upper, upper, x))
+    x = _polish(system.subsystem((release,)), x, T_PO)
     log.debug("refinement: the released finger lasts %.9g (progress)", tau)
     q = q_candidate.copy()
     q[s] = x
@@ -639,9 +641,34 @@ class _Reengagement:
             return None
         return q_ref
 
+    def polished(self, q_new: np.ndarray) -> np.ndarray:
+        """q_new with the released finger closed onto the object to rounding (``_polish``);
+        q_new itself if that is not valid."""
+        single = self.problem.system.subsystem((self.release,))
+        x_new = _polish(single, q_new[self.slice], self.T_PO)
+        return self.full(x_new) if self.valid(x_new) else q_new
+
     def whole_horizon(self, q_new: np.ndarray) -> bool:
         """True when the released finger's own room covers the whole horizon."""
         return self.own_room(q_new[self.slice]) >= self.horizon * (1 - ROOM_TIE_RTOL)
+
+
+def _polish(single: GraspedSystem, x: np.ndarray, T_PO: np.ndarray) -> np.ndarray:
+    """Gauss-Newton with minimum-norm steps on one finger's closure onto the object at T_PO
+    (``pose_compiled``): a sample's, the optimiser's or the snapping's last digits removed (a
+    coordinate snapped onto its bound moves by rounding: 1e-13 m on the baton). Stops at
+    ``POSE_SOLVE_TOL`` or after ``POSE_SOLVE_ITERATIONS`` steps, keeping the best x."""
+    T_vec = np.asarray(T_PO, dtype=float).ravel(order="F")
+    best, best_error = x, math.inf
+    for _ in range(POSE_SOLVE_ITERATIONS):
+        r, J = single.pose_compiled(x, T_vec)
+        error = float(np.abs(r).max())
+        if error < best_error:
+            best, best_error = x, error
+        if error < POSE_SOLVE_TOL:
+            break
+        x = x + np.linalg.lstsq(J, -r, rcond=RANK_RTOL)[0]
+    return best
 
 
 def reengage(
@@ -696,6 +723,7 @@ def reengage(
     if not chosen:
         return None
     best = max(chosen, key=cmp_to_key(lambda a, b: _compare(a.key, b.key, horizon)))
+    best = dataclasses.replace(best, q=search.polished(best.q))
     return Reengagement(
         best.q, best.rooms, search.travel(best.q[search.slice]), drawn, attempts, best.refined
     )

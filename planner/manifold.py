@@ -6,9 +6,9 @@ call); no numerical differentiation. The constrained space is OMPL's Projected, 
 TangentBundle space, chosen by name. Validity is any Python predicate, typically the
 generalized joint limits (``models.limits.LimitEvaluator``).
 
-OMPL's Python bindings have sharp edges (``../shared/notes/libraries.md``): callbacks must
-return a Python ``bool``; OMPL objects stay local to the functions here and hold no
-back-references; the random seed is global and set once per process (``seed_ompl``).
+OMPL's Python bindings have sharp edges: callbacks must return a Python ``bool``; OMPL objects
+stay local to the functions here and hold no back-references (or nanobind reports leaks at
+exit); the random seed is global, and reset at the start of every plan (``seed_ompl``).
 """
 
 from __future__ import annotations
@@ -32,27 +32,25 @@ SPACES = ("projected", "atlas", "tangent_bundle")
 #: Newton iterations OMPL may use to project a state onto the manifold (count).
 PROJECTION_ITERATIONS = 50
 
-_seeded: list[int] = []
+#: OMPL's seed generator takes seeds in [1, 2**32 - 1]; a seed of 0 would be ignored.
+_SEED_RANGE = 2**32 - 1
+
+
+def ompl_seed(seed: int) -> int:
+    """The OMPL seed of a plan seed (any integer >= 0): ``seed + 1`` folded into
+    [1, 2**32 - 1]."""
+    return int(seed) % _SEED_RANGE + 1
 
 
 def seed_ompl(seed: int) -> None:
-    """Seed OMPL's global random generator; OMPL allows this once per process.
-
-    Plans are deterministic per process and seed: the first plan of a process with a given
-    seed is the same bit for bit every time (the CLI plans once per process). A later call
-    cannot reseed OMPL: its random stream goes on, and a warning says so.
+    """Restart OMPL's random numbers for one plan: every OMPL object created afterwards draws
+    its seed from the same sequence, so a plan that creates the same objects in the same order
+    gets the same random numbers, in a fresh process or after other plans (measured on OMPL
+    2.0.1: two RRTConnect solves after ``RNG.setSeed(7)`` each give the same path). OMPL logs
+    an error when it is reseeded; its log is silenced here.
     """
-    if _seeded:
-        log.warning(
-            "OMPL was seeded with %d in this process and cannot be reseeded (with %d): this "
-            "plan is not bit-identical to a fresh process's (run each plan in its own process)",
-            _seeded[0],
-            seed,
-        )
-        return
     ou.setLogLevel(ou.LOG_NONE)
-    ou.RNG.setSeed(int(seed))
-    _seeded.append(int(seed))
+    ou.RNG.setSeed(ompl_seed(seed))
 
 
 class KernelConstraint(ob.Constraint):

@@ -28,7 +28,13 @@ from ompl import geometric as og
 
 from hyperjump.models import se3
 from hyperjump.models.geometry import CollisionScene
-from hyperjump.models.motion import ObjectPath, StraightPiece, pose_error, straight_length
+from hyperjump.models.motion import (
+    ObjectPath,
+    StraightPiece,
+    axis_angle,
+    pose_error,
+    straight_length,
+)
 from hyperjump.models.tolerances import CLEARANCE
 from hyperjump.problems import Problem
 
@@ -121,7 +127,9 @@ def around_obstacles(
                     f"the object's path: the {label} of piece {k + 1} is within "
                     f"{carried.margin:.3g} m of an obstacle ({carried.clearance(T):.3g} m)"
                 )
-        poses = _plan_se3(carried, piece.T_start, piece.T_end, scale)
+        poses = _plan_translation(carried, piece.T_start, piece.T_end, scale)
+        if poses is None:  # no way round by translation alone: let the object turn too
+            poses = _plan_se3(carried, piece.T_start, piece.T_end, scale)
         if poses is None:
             raise Infeasible(
                 f"the object's path: no path of piece {k + 1} around the obstacles within "
@@ -138,18 +146,94 @@ def around_obstacles(
     return out
 
 
-def _plan_se3(
+def _geodesic(T_start: np.ndarray, T_end: np.ndarray):
+    """R(σ), σ in [0, 1]: the orientation along the geodesic from T_start's to T_end's."""
+    R0 = T_start[:3, :3]
+    axis, angle = axis_angle(R0.T @ T_end[:3, :3])
+    return lambda sigma: R0 @ np.asarray(se3.rotation_about(axis, angle * sigma))
+
+
+def _plan_translation(
     carried: _Carried, T_start: np.ndarray, T_end: np.ndarray, scale: float
 ) -> list[np.ndarray] | None:
-    """Poses (4, 4) from T_start to T_end whose straight pieces are clear, or None."""
-    space = ob.SE3StateSpace()
+    """Poses from T_start to T_end around the obstacles by translation (OMPL in R³): the
+    orientation at a position is the geodesic's at the position's projection onto the straight
+    line, so that it turns as along the straight path (not at all for a translation), and
+    linearly in σ along every straight edge, as ``StraightPiece`` interpolates it. None when
+    OMPL finds no path within ``CHECK_BUDGET`` checks."""
+    p0, p1 = T_start[:3, 3], T_end[:3, 3]
+    d = p1 - p0
+    dd = float(d @ d)
+    rotation = _geodesic(T_start, T_end)
+
+    def pose(x: np.ndarray) -> np.ndarray:
+        sigma = float(np.clip((x - p0) @ d / dd, 0.0, 1.0)) if dd > 0 else 0.0
+        T = np.eye(4)
+        T[:3, :3] = rotation(sigma)
+        T[:3, 3] = x
+        return T
+
+    space = ob.RealVectorStateSpace(3)
+    space.setBounds(_bounds(T_start, T_end, scale))
+    setup = og.SimpleSetup(space)
+    checks = [0]
+
+    def valid(state) -> bool:
+        checks[0] += 1
+        return bool(carried.clear(pose(np.array([state[0], state[1], state[2]]))))
+
+    corners = _solve(
+        setup, space, valid, checks, lambda st, T: _set_point(st, T[:3, 3]), T_start, T_end, scale
+    )
+    if corners is None:
+        return None
+    poses = [pose(np.array([st[0], st[1], st[2]])) for st in corners]
+    poses[0], poses[-1] = T_start.copy(), T_end.copy()
+    return poses
+
+
+def _bounds(T_start: np.ndarray, T_end: np.ndarray, scale: float) -> ob.RealVectorBounds:
     bounds = ob.RealVectorBounds(3)
     low = np.minimum(T_start[:3, 3], T_end[:3, 3]) - BOX_SCALES * scale
     high = np.maximum(T_start[:3, 3], T_end[:3, 3]) + BOX_SCALES * scale
     for i in range(3):
         bounds.setLow(i, float(low[i]))
         bounds.setHigh(i, float(high[i]))
-    space.setBounds(bounds)
+    return bounds
+
+
+def _solve(setup, space, valid, checks, place, T_start, T_end, scale):
+    """RRTConnect from T_start to T_end within ``CHECK_BUDGET`` validity checks, simplified;
+    the path's states, or None."""
+    setup.setStateValidityChecker(valid)
+    info = setup.getSpaceInformation()
+    # checking resolution: a fraction of the space's extent, the step of a straight piece
+    extent = space.getMaximumExtent()
+    info.setStateValidityCheckingResolution(min(STEP_FRACTION * scale / extent, 0.01))
+    start, goal = space.allocState(), space.allocState()
+    place(start, T_start)
+    place(goal, T_end)
+    setup.setStartAndGoalStates(start, goal)
+    setup.setPlanner(og.RRTConnect(info))
+    budget = ob.PlannerTerminationCondition(lambda: checks[0] >= CHECK_BUDGET)
+    if not setup.solve(budget) or not setup.haveExactSolutionPath():
+        return None
+    setup.simplifySolution()
+    return list(setup.getSolutionPath().getStates())
+
+
+def _set_point(state, p: np.ndarray) -> None:
+    for i in range(3):
+        state[i] = float(p[i])
+
+
+def _plan_se3(
+    carried: _Carried, T_start: np.ndarray, T_end: np.ndarray, scale: float
+) -> list[np.ndarray] | None:
+    """Poses (4, 4) from T_start to T_end whose straight pieces are clear (OMPL in SE(3)), or
+    None."""
+    space = ob.SE3StateSpace()
+    space.setBounds(_bounds(T_start, T_end, scale))
     setup = og.SimpleSetup(space)
     checks = [0]
 
@@ -157,21 +241,9 @@ def _plan_se3(
         checks[0] += 1
         return bool(carried.clear(_pose(state)))
 
-    setup.setStateValidityChecker(valid)
-    info = setup.getSpaceInformation()
-    # checking resolution: a fraction of the space's extent, the step of a straight piece
-    extent = space.getMaximumExtent()
-    info.setStateValidityCheckingResolution(min(STEP_FRACTION * scale / extent, 0.01))
-    start, goal = space.allocState(), space.allocState()
-    _set(start, T_start)
-    _set(goal, T_end)
-    setup.setStartAndGoalStates(start, goal)
-    setup.setPlanner(og.RRTConnect(info))
-    budget = ob.PlannerTerminationCondition(lambda: checks[0] >= CHECK_BUDGET)
-    if not setup.solve(budget) or not setup.haveExactSolutionPath():
+    states = _solve(setup, space, valid, checks, _set, T_start, T_end, scale)
+    if states is None:
         return None
-    setup.simplifySolution()
-    states = setup.getSolutionPath().getStates()
     poses = [_pose(s) for s in states]
     poses[0], poses[-1] = T_start.copy(), T_end.copy()
     return poses

@@ -147,6 +147,8 @@ class SegmentBuilder:
         closure = np.array(
             [np.abs(held.pose_compiled(system.restrict(qk, keep), T_vec)[0]).max() for qk in q]
         )
+        # re-engaged: the whole chain closes again
+        closure[-1] = np.abs(system.pose_compiled(q[-1], T_vec)[0]).max()
         # the held part does not move: its limits are the same at every sample
         holding = self.holding_evaluator(release)(system.restrict(q[0], keep)).tightest
         scene = self.scene

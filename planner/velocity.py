@@ -66,6 +66,18 @@ INTEGRATION_METHOD = "DOP853"
 #: projected back onto the closure manifold.
 DRIFT_TOL = CLOSURE_TOL
 
+#: An event fires where a margin reaches minus this (its unit), not zero: a limit that starts
+#: on its boundary and is not crossed (a contact that does not move) must not end the motion
+#: on rounding noise. A limit the motion does cross from the start is found by the probe below.
+EVENT_SLACK = 1e-13
+
+#: A limit on its boundary at the start is probed this far (the largest entry of q, m or rad)
+#: along the motion to see whether the motion crosses it at once.
+START_PROBE = 1e-7
+#: ... and it is crossed when its margin falls by more than this over the probe (its unit):
+#: a rate of 1e-9 of the motion, far above rounding (a contact that does not move).
+START_DESCENT = 1e-9 * START_PROBE
+
 #: Gauss-Newton projection onto the closure manifold: stop when the residual's largest entry
 #: (m or rad) is below ``PROJECTION_TOL`` (models.tolerances) or after this many steps.
 PROJECTION_ITERATIONS = 20
@@ -716,15 +728,21 @@ def follow(
     if not start.achievable:
         message = f"eq. 50 residual {start.residual:.3g} > {start.tolerance:.3g} at the start"
         return finish(Status.NOT_ACHIEVABLE, None, message, np.zeros(1), y0[None])
+    probe = q0 + START_PROBE * start.q_dot / max(float(np.abs(start.q_dot).max()), 1e-300)
     for limit in limits:
         value = float(limit.margin(q0))
         if value < -START_MARGIN_TOL:
             message = f"{limit.name} is crossed at the start (margin {value:.3g})"
             return finish(Status.LIMIT_AT_START, limit.name, message, np.zeros(1), y0[None])
+        # On its boundary (to rounding) and about to be crossed: no sign change for the
+        # event to see, so it ends the motion here (the caller may jump first).
+        if value <= START_MARGIN_TOL and float(limit.margin(probe)) < value - START_DESCENT:
+            message = f"{limit.name} is on its boundary and the motion crosses it"
+            return finish(Status.LIMIT, limit.name, message, np.zeros(1), y0[None])
 
     events, names = [], []
     for limit in limits:
-        events.append(_terminal(lambda s, y, f=limit.margin: float(f(y[:n_q]))))
+        events.append(_terminal(lambda s, y, f=limit.margin: float(f(y[:n_q])) + EVENT_SLACK))
         names.append(limit.name)
     if goal_angle is not None:
         events.append(_terminal(lambda s, y: goal_angle - y[n_q]))

@@ -168,7 +168,7 @@ _SCRIPT = textwrap.dedent(
 
 
 def test_sampling_is_deterministic_per_seed():
-    """OMPL's seed is global and once per process: each run is its own subprocess."""
+    """The same seed gives the same samples in fresh processes, another seed others."""
 
     def run(seed):
         return subprocess.run(

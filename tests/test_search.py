@@ -6,6 +6,7 @@ Tolerances: contact coordinates 1e-6 relative to r_f (the issue's bound; the pla
 
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -136,7 +137,7 @@ def test_no_finger_can_be_released_is_infeasible_with_the_reason(tmp_path):
 
 
 def test_same_seed_same_plan_bit_for_bit(tmp_path):
-    """OMPL seeds once per process: two processes with one seed write identical CSVs."""
+    """Two processes with one seed write identical CSVs."""
     outputs = []
     for k in range(2):
         out = tmp_path / f"plan{k}.csv"
@@ -219,18 +220,22 @@ def test_smoothing_every_velocity_segment_keeps_ends_and_residuals(baton_problem
     assert smoothed.min_margin()[0] >= -1e-9
 
 
-def test_a_turn_the_fingertips_cannot_roll_is_infeasible_with_the_reason(tmp_path):
+def test_a_turn_the_fingertips_cannot_follow_is_infeasible_with_the_reason(tmp_path):
     """About palm z the cylindrical fingertips cannot roll: f2 starts on the edge of its patch
-    and moving would cross it; after one jump it is still blocked. The plan ends infeasible,
-    names the limit and says how far the object got."""
+    and spins about its contact normal without leaving it, so the baton turns a little, until
+    no finger can be released (the others do not hold it) or re-engaged. The plan ends
+    infeasible, says why for every finger, and how far the object got."""
     text = BATON.read_text().replace("rotate: {axis: [0, 1, 0]", "rotate: {axis: [0, 0, 1]")
     path = tmp_path / "baton_z.yaml"
     path.write_text(text)
-    result = plan(problems.load(path), time_limit=30)
+    result = plan(problems.load(path), time_limit=60)
     assert result.status is PlanStatus.INFEASIBLE
-    assert "no room to move: fingertip_patch:" in result.reason
-    assert "the object turned by 0 rad" in result.reason
-    assert result.n_velocity_segments == 0
+    assert "no finger can jump:" in result.reason
+    for name in ("f1:", "f2:", "f3:"):
+        assert name in result.reason
+    turned = float(re.search(r"the object turned by ([0-9.e-]+) rad", result.reason).group(1))
+    assert 0 < turned < PI / 2
+    assert result.min_margin()[0] >= -1e-12
 
 
 def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypatch):
