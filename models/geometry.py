@@ -27,6 +27,7 @@ Conventions: SI units, ``T_ab`` the pose of frame b in frame a (4x4 homogeneous)
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -74,6 +75,16 @@ class Shape:
         """A new FCL geometry in the shape frame S (one per collision object)."""
         raise NotImplementedError
 
+    @property
+    def extent(self) -> float:
+        """The radius (m) of a ball about the shape frame's origin that holds the shape."""
+        raise NotImplementedError
+
+    @property
+    def reach(self) -> float:
+        """The radius (m) of a ball about its body frame's origin that holds the shape."""
+        return float(np.linalg.norm(self.T_BS[:3, 3])) + self.extent
+
 
 @dataclass(frozen=True, eq=False)
 class Sphere(Shape):
@@ -87,6 +98,10 @@ class Sphere(Shape):
 
     def make_geometry(self) -> fcl.CollisionGeometry:
         return fcl.Sphere(float(self.radius))
+
+    @property
+    def extent(self) -> float:
+        return float(self.radius)
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,6 +122,10 @@ class Box(Shape):
     def make_geometry(self) -> fcl.CollisionGeometry:
         return fcl.Box(*self.extents)
 
+    @property
+    def extent(self) -> float:
+        return 0.5 * float(np.linalg.norm(self.extents))
+
 
 @dataclass(frozen=True, eq=False)
 class Capsule(Shape):
@@ -125,6 +144,10 @@ class Capsule(Shape):
 
     def make_geometry(self) -> fcl.CollisionGeometry:
         return fcl.Capsule(float(self.radius), float(self.length))
+
+    @property
+    def extent(self) -> float:
+        return float(self.radius) + 0.5 * float(self.length)
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,6 +175,10 @@ class Cylinder(Shape):
         if self.model == "capsule":
             return fcl.Capsule(float(self.radius), float(self.length))
         return fcl.Cylinder(float(self.radius), float(self.length))
+
+    @property
+    def extent(self) -> float:
+        return float(self.radius) + 0.5 * float(self.length)  # the capsule model's too
 
 
 @dataclass(frozen=True, eq=False)
@@ -188,6 +215,11 @@ class Mesh(Shape):
         bvh.addSubModel(vertices, faces)
         bvh.endModel()
         return bvh
+
+    @property
+    def extent(self) -> float:
+        vertices = np.asarray(self.source.vertices, dtype=float)  # type: ignore[union-attr]
+        return float(np.linalg.norm(vertices, axis=1).max())
 
 
 @dataclass(frozen=True)
@@ -278,6 +310,7 @@ class CollisionScene:
         self._bodies: dict[str, list[_Entry]] = {}
         self._by_geometry: dict[int, _Entry] = {}
         self._allowed: set[frozenset[str]] = set()
+        self._round_pairs: list[tuple[_Entry, _Entry]] | None = None
         self._manager = fcl.DynamicAABBTreeCollisionManager()
         self._dirty = True
         self._request = fcl.DistanceRequest(enable_nearest_points=True)
@@ -309,6 +342,7 @@ class CollisionScene:
             self._manager.registerObject(e.obj)
         self._bodies[name] = entries
         self._dirty = True
+        self._round_pairs = None
 
     def allow_contact(self, body_a: str, body_b: str) -> None:
         """Declare an intended contact: the pair may touch and penetrate by ``penetration_tol``."""
@@ -403,6 +437,29 @@ class CollisionScene:
             raise RuntimeError(f"body {body_a!r} or {body_b!r} has no shapes")
         return best
 
+    def gap(self, bodies_a: Sequence[str], bodies_b: Sequence[str]) -> float:
+        """The smallest signed distance (m) between any body of ``bodies_a`` and any other body
+        of ``bodies_b`` (pairs of one body with itself are skipped). Round shapes (spheres,
+        capsules) are measured together in one vectorised pass; other pairs one by one."""
+        entries_a = [e for name in bodies_a for e in self._check_body(name)]
+        entries_b = [e for name in bodies_b for e in self._check_body(name)]
+        round_pairs, other_pairs = [], []
+        for ea in entries_a:
+            for eb in entries_b:
+                if ea.body == eb.body:
+                    continue
+                (round_pairs if ea.round and eb.round else other_pairs).append((ea, eb))
+        best = math.inf
+        if round_pairs:
+            axes_a = np.array([ea.axis() for ea, _ in round_pairs])  # (N, 2, 3)
+            axes_b = np.array([eb.axis() for _, eb in round_pairs])
+            radii = np.array([ea.round[0] + eb.round[0] for ea, eb in round_pairs])
+            d = segment_distances(axes_a[:, 0], axes_a[:, 1], axes_b[:, 0], axes_b[:, 1])
+            best = float(np.min(d - radii))
+        for ea, eb in other_pairs:
+            best = min(best, self._shape_pair(ea, eb)[0])
+        return best
+
     def distances(self, pairs: Iterable[tuple[str, str]]) -> list[PairDistance]:
         """Signed distances (m) for the pairs the caller names."""
         return [self.distance(a, b) for a, b in pairs]
@@ -442,8 +499,48 @@ class CollisionScene:
             return self.distance(ea.body, eb.body)
         return PairDistance(ea.body, eb.body, d, p, q)
 
+    def _all_round(self) -> list[tuple[_Entry, _Entry]] | None:
+        """Every pair of shapes of different bodies, when every shape is round (then the pairs
+        are measured in one vectorised pass); None otherwise."""
+        if self._round_pairs is None:
+            entries = [e for entries in self._bodies.values() for e in entries]
+            if not entries or not all(e.round for e in entries):
+                return None
+            self._round_pairs = [
+                (ea, eb)
+                for k, ea in enumerate(entries)
+                for eb in entries[k + 1 :]
+                if ea.body != eb.body
+            ]
+        return self._round_pairs
+
+    def _solidity_round(self, pairs: list[tuple[_Entry, _Entry]]) -> SolidityReport:
+        """``solidity`` of a scene of round shapes, exact and vectorised."""
+        if not pairs:
+            return SolidityReport(math.inf, True, None)
+        axes_a = np.array([ea.axis() for ea, _ in pairs])
+        axes_b = np.array([eb.axis() for _, eb in pairs])
+        radii = np.array([ea.round[0] + eb.round[0] for ea, eb in pairs])
+        allowed = np.array([self.is_allowed(ea.body, eb.body) for ea, eb in pairs])
+        d = segment_distances(axes_a[:, 0], axes_a[:, 1], axes_b[:, 0], axes_b[:, 1]) - radii
+        margins = np.where(allowed, d + self.penetration_tol, d - self.clearance)
+        k = int(np.argmin(margins))
+        ea, eb = pairs[k]
+        gap, p, q = self._shape_pair(ea, eb)
+        worst = PairDistance(ea.body, eb.body, gap, p, q)
+        return SolidityReport(float(margins[k]), bool(margins[k] >= 0.0), worst)
+
     def solidity(self) -> SolidityReport:
-        """The solidity limit as a signed margin (m); see :class:`SolidityReport`."""
+        """The solidity limit as a signed margin (m); see :class:`SolidityReport`. A scene of
+        round shapes only is measured in one vectorised pass, any other through FCL's broad
+        phase (``solidity_fcl``); both give the same margin."""
+        pairs = self._all_round()
+        if pairs is not None:
+            return self._solidity_round(pairs)
+        return self.solidity_fcl()
+
+    def solidity_fcl(self) -> SolidityReport:
+        """``solidity`` through FCL's broad phase (any shapes)."""
         worst: PairDistance | None = None
         margin = np.inf
         for pair in sorted(tuple(sorted(p)) for p in self._allowed):
@@ -491,6 +588,35 @@ def segment_segment_distance(
                 t, s = 1.0, float(np.clip((b - c) / a, 0.0, 1.0))
     c_p, c_q = p0 + s * d1, q0 + t * d2
     return float(np.linalg.norm(c_p - c_q)), c_p, c_q
+
+
+def segment_distances(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """``segment_segment_distance`` for many pairs at once: segments [p0_k, p1_k] and
+    [q0_k, q1_k], each argument shape (N, 3). Returns the distances, shape (N,)."""
+    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
+    a = np.einsum("ij,ij->i", d1, d1)
+    e = np.einsum("ij,ij->i", d2, d2)
+    f = np.einsum("ij,ij->i", d2, r)
+    c = np.einsum("ij,ij->i", d1, r)
+    b = np.einsum("ij,ij->i", d1, d2)
+    eps = np.finfo(float).eps
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > eps * a * e, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+        t = np.where(e > eps, (b * s + f) / e, 0.0)
+        low, high = t < 0.0, t > 1.0
+        s = np.where(
+            low, np.clip(-c / a, 0.0, 1.0), np.where(high, np.clip((b - c) / a, 0.0, 1.0), s)
+        )
+        t = np.clip(t, 0.0, 1.0)
+        # degenerate segments (points)
+        point_p, point_q = a <= eps, e <= eps
+        s = np.where(point_p, 0.0, s)
+        t = np.where(point_p & ~point_q, np.clip(f / e, 0.0, 1.0), t)
+        s = np.where(point_q & ~point_p, np.clip(-c / a, 0.0, 1.0), s)
+        t = np.where(point_q, 0.0, t)
+    gap = (p0 + s[:, None] * d1) - (q0 + t[:, None] * d2)
+    return np.sqrt(np.einsum("ij,ij->i", gap, gap))
 
 
 def capsule_axis(capsule: Capsule | Cylinder, T_WB: ArrayLike) -> tuple[np.ndarray, np.ndarray]:

@@ -87,6 +87,12 @@ class LimitId:
         return finger in self.fingers
 
 
+def pair_name(body_a: str, body_b: str) -> str:
+    """The name of a pair of bodies in a solidity ``LimitId``: the two names in sorted order,
+    joined by a dash ("f2-object")."""
+    return "-".join(sorted((body_a, body_b)))
+
+
 @dataclass(frozen=True)
 class Margin:
     """One generalized joint limit at one configuration.
@@ -332,7 +338,7 @@ class LimitEvaluator:
             return Margin(LimitId(LimitKind.SOLIDITY, "scene"), float(report.margin), "m")
         owners = [self.body_fingers.get(b) for b in (worst.body_a, worst.body_b)]
         fingers = tuple(sorted({i for i in owners if i is not None}))
-        limit = LimitId(LimitKind.SOLIDITY, f"{worst.body_a}-{worst.body_b}", fingers)
+        limit = LimitId(LimitKind.SOLIDITY, pair_name(worst.body_a, worst.body_b), fingers)
         return Margin(limit, float(report.margin), "m")
 
 

@@ -95,9 +95,7 @@ def check(problem: Problem, planner: str | None = None) -> CheckReport:
             f"{rank.rank} of {rank.n_contact_velocities}, deficiency {rank.deficiency})",
         )
     )
-    scene = problem.collision_scene()
-    problem.pose_scene(scene, q0)
-    report = problem.limit_evaluator()(q0, scene)
+    report = problem.limit_report(problem.limit_evaluator(), q0)
     limits = []
     for m in report.margins:
         if m.limit.kind is LimitKind.FORM_CLOSURE:

@@ -113,7 +113,6 @@ class _Search:
         self.settings = problem.settings
         system = problem.system
         self.builder = SegmentBuilder(problem)
-        self.scene = self.builder.scene
         self.limits = self.builder.evaluator
         self.segments: list[Segment] = []
         self.s = 0.0  # the goal's progress so far
@@ -124,7 +123,7 @@ class _Search:
             *self._joint_limits(),
             Limit("form_closure", self._closure_margin, self._closure_id()),
         ]
-        if len(self.scene.bodies) > 1:
+        if len(problem.bodies) > 1:
             solidity = LimitId(LimitKind.SOLIDITY, "scene")
             self.events.append(Limit(str(solidity), self._solidity_margin, solidity))
 
@@ -272,8 +271,7 @@ class _Search:
         return next(m for m in margins if m.limit.kind is LimitKind.FORM_CLOSURE).value
 
     def _solidity_margin(self, q: np.ndarray) -> float:
-        self.problem.pose_scene(self.scene, q)
-        return self.limits.solidity(self.scene).value
+        return self.problem.solidity(q).value
 
     def check_start(self) -> None:
         problem = self.problem
@@ -281,8 +279,7 @@ class _Search:
         residual = float(np.abs(system.closure_compiled(q0)[0]).max(initial=0.0))
         if residual > CLOSURE_TOL:
             raise Infeasible(f"the start does not close the chain (residual {residual:.3g})")
-        problem.pose_scene(self.scene, q0)
-        report = self.limits(q0, self.scene)
+        report = problem.limit_report(self.limits, q0)
         if report.tightest.value < -START_MARGIN_TOL:
             m = report.tightest
             raise Infeasible(f"the start crosses the limit {m.limit} ({m.value:.3g})")
@@ -307,8 +304,7 @@ class _Search:
         decide who jumps); any other limit is itself."""
         if limit is None or limit.kind is not LimitKind.SOLIDITY:
             return limit
-        self.problem.pose_scene(self.scene, q)
-        return self.limits.solidity(self.scene).limit
+        return self.problem.solidity(q).limit
 
     def _tightest_own(self, q: np.ndarray) -> LimitId | None:
         """The tightest per-finger limit (patches, joints) at q."""
@@ -424,13 +420,11 @@ class _Search:
             if not holding.ok:
                 reasons.append(f"{name}: {holding.reason}")
                 continue
-            found = jumps.reengage(
-                problem, q, release, motion, horizon, self.scene, self.limits, self.deadline
-            )
+            found = jumps.reengage(problem, q, release, motion, horizon, self.limits, self.deadline)
             if found is None:
                 reasons.append(f"{name}: no valid re-engagement")
                 continue
-            path = jumps.transit(problem, q, found.q, release, T_PO, self.scene, self.deadline)
+            path = jumps.transit(problem, q, found.q, release, T_PO, self.deadline)
             if path is None:
                 reasons.append(f"{name}: no collision-free transit")
                 continue

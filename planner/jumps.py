@@ -44,11 +44,11 @@ from ompl import base as ob
 from ompl import geometric as og
 
 from hyperjump.models import se3
+from hyperjump.models.chain import JointType
 from hyperjump.models.compiled import compile_function
 from hyperjump.models.contact import contact_equations, contact_guess
 from hyperjump.models.contact_types import virtual_joint_basis
 from hyperjump.models.form_closure import force_closure
-from hyperjump.models.geometry import CollisionScene
 from hyperjump.models.limits import LimitEvaluator, LimitId, LimitKind, joint_margins, patch_margins
 from hyperjump.models.motion import ObjectPath
 from hyperjump.models.pose_solve import solve_pose
@@ -80,20 +80,18 @@ log = logging.getLogger(__name__)
 LIFT_DISTANCE = 2e-3
 #: A re-engagement must let the next segment run for at least this fraction of the horizon.
 MIN_ROOM = 1e-3
+#: Refinements a round may try for each candidate it must verify (count).
+REFINEMENTS_PER_VERIFIED = 4
 #: How far (m or rad) from where they are the released finger's joints are sampled.
 REACH = 0.5
 #: ODE tolerances of the look-ahead (relative; m or rad): it ranks, it is not a plan.
 LOOKAHEAD_RTOL = 1e-8
 LOOKAHEAD_ATOL = 1e-11
-#: Time OMPL may spend on one transit (s), and the joint-space resolution of its motion
-#: checks as a fraction of the space's extent (dimensionless).
-TRANSIT_TIME = 2.0
-MIN_TRANSIT_TIME = 0.05  # s: what a transit gets even when the plan's time is up
-TRANSIT_RESOLUTION = 0.01
-#: OMPL keeps the free finger this much farther (m) from every other body than the scene's
-#: clearance: its motion checks are discrete, and the written samples between them must keep
-#: the clearance (``planner.segments`` checks them; a transit that breaks it is not used).
-TRANSIT_MARGIN = 5e-4
+#: Distance checks OMPL may make for one transit (count).
+TRANSIT_CHECKS = 20_000
+#: A checked point of a transit keeps this much more (m) than the clearance from
+#: every other body; between checks the clearance itself holds (``_ConservativeMotion``).
+TRANSIT_MARGIN = 1e-4
 
 
 @dataclass(frozen=True)
@@ -331,19 +329,30 @@ def _limit_box(problem: Problem, release: int) -> tuple[np.ndarray, np.ndarray]:
 def _sampling_box(
     problem: Problem, q: np.ndarray, release: int, limits: tuple[np.ndarray, np.ndarray]
 ) -> tuple[np.ndarray, np.ndarray]:
-    """A finite box for OMPL around the limits: joints within ``REACH`` of where they are,
-    the surfaces' own coordinate boxes where a patch is unbounded, ψ in [-π, π]."""
+    """A finite box for OMPL around the limits: joints within ``REACH`` of where they are; a
+    coordinate that the patch leaves unbounded both ways (periodic, as the task says) within a
+    period either side of where it is, the period being the surface's own coordinate range
+    (ψ: 2π), so that no re-engagement sits on the box's edge (a contact on the opposite side
+    of a cylinder, v + π r, would, in the surface's own box); any other coordinate within the
+    surface's own box."""
     system = problem.system
     finger = system.fingers[release]
-    theta = q[system.theta_slice(release)]
+    x = q[system.finger_slice(release)]
+    n = finger.n_joints
     own = [
         *(system.object_surface.u_range, system.object_surface.v_range),
         finger.tip.u_range,
         finger.tip.v_range,
+        (-math.pi, math.pi),
     ]
-    fallback_lower = np.r_[theta - REACH, [r[0] for r in own], -math.pi]
-    fallback_upper = np.r_[theta + REACH, [r[1] for r in own], math.pi]
+    fallback_lower = np.r_[x[:n] - REACH, [r[0] for r in own]]
+    fallback_upper = np.r_[x[:n] + REACH, [r[1] for r in own]]
     lower, upper = limits
+    periodic = np.isinf(lower) & np.isinf(upper)
+    periodic[:n] = False
+    width = np.r_[np.zeros(n), [r[1] - r[0] for r in own]]
+    fallback_lower = np.where(periodic, x - width, fallback_lower)
+    fallback_upper = np.where(periodic, x + width, fallback_upper)
     lower = np.where(np.isfinite(lower), np.maximum(lower, fallback_lower), fallback_lower)
     upper = np.where(np.isfinite(upper), np.minimum(upper, fallback_upper), fallback_upper)
     return lower, upper
@@ -509,13 +518,12 @@ class _Reengagement:
         release: int,
         motion: Motion,
         horizon: float,
-        scene: CollisionScene,
         evaluator: LimitEvaluator,
     ) -> None:
         system = problem.system
         self.problem, self.q, self.release = problem, q, release
         self.motion, self.horizon = motion, horizon
-        self.scene, self.evaluator = scene, evaluator
+        self.evaluator = evaluator
         self.T_PO = np.asarray(system.object_pose(q))  # q is closed: any finger gives it
         self.T_OP = se3.inverse(self.T_PO)
         single = system.subsystem((release,))
@@ -536,17 +544,19 @@ class _Reengagement:
         out[self.slice] = x
         return out
 
+    def closed(self, x: np.ndarray) -> bool:
+        """Closed onto the held object (the log map: no false root at a half turn)."""
+        system, r = self.problem.system, self.release
+        T_e = system.extended_compiled(self.full(x))[0][:, 4 * r : 4 * r + 4]
+        return bool(np.abs(se3.log(self.T_OP @ T_e)).max() <= CLOSURE_TOL)
+
     def valid(self, x: np.ndarray) -> bool:
-        """Closed onto the held object (the log map: no false root at a half turn) and every
-        generalized joint limit of the new grasp holds."""
-        problem, system = self.problem, self.problem.system
-        q_x = self.full(x)
-        r = self.release
-        T_e = system.extended_compiled(q_x)[0][:, 4 * r : 4 * r + 4]
-        if np.abs(se3.log(self.T_OP @ T_e)).max() > CLOSURE_TOL:
+        """Closed, and every generalized joint limit of the new grasp holds (form closure and
+        solidity included: the costly part, done for ranked candidates only)."""
+        if not self.closed(x):
             return False
-        self.scene.set_poses(problem.body_poses(q_x, self.T_PO))
-        return self.evaluator(q_x, self.scene).tightest.value >= -START_MARGIN_TOL
+        report = self.problem.limit_report(self.evaluator, self.full(x), self.T_PO)
+        return report.tightest.value >= -START_MARGIN_TOL
 
     def travel(self, x: np.ndarray) -> float:
         """Distance the fingertip origin moves (m)."""
@@ -571,13 +581,14 @@ class _Reengagement:
 
     # -- the stages
     def draw(self, seeds: list[np.ndarray]) -> tuple[np.ndarray, int]:
-        """Valid samples of the manifold (OMPL), the deterministic seeds first; and the draws."""
+        """Samples of the manifold inside the limit box (OMPL), the deterministic seeds first;
+        and the draws. Whether a sample is valid is decided later, in rank order."""
         settings = self.problem.settings
         samples = sample_manifold(
             self.constraint,
             self.lower,
             self.upper,
-            self.valid,
+            self.closed,
             settings.candidates,
             anchors=[self.q[self.slice]],
             space=settings.space,
@@ -642,10 +653,11 @@ class _Reengagement:
         return q_ref
 
     def polished(self, q_new: np.ndarray) -> np.ndarray:
-        """q_new with the released finger closed onto the object to rounding (``_polish``);
-        q_new itself if that is not valid."""
+        """q_new with the released finger closed onto the object to rounding (``_polish``) and
+        its ψ in [-π, π); q_new itself if that is not valid."""
         single = self.problem.system.subsystem((self.release,))
         x_new = _polish(single, q_new[self.slice], self.T_PO)
+        x_new[-1] = (x_new[-1] + math.pi) % (2 * math.pi) - math.pi  # ψ in [-π, π)
         return self.full(x_new) if self.valid(x_new) else q_new
 
     def whole_horizon(self, q_new: np.ndarray) -> bool:
@@ -677,14 +689,13 @@ def reengage(
     release: int,
     motion: Motion,
     horizon: float,
-    scene: CollisionScene,
     evaluator: LimitEvaluator,
     deadline: float = math.inf,
 ) -> Reengagement | None:
     """The best valid re-engagement of finger ``release`` with the object held at q.
 
     Valid: every generalized joint limit of the new grasp holds (``evaluator``, the system's
-    ``LimitEvaluator``; ``scene`` for solidity); and if the next velocity segment is predicted
+    ``LimitEvaluator``, and ``Problem.solidity``); and if the next velocity segment is predicted
     to end before the horizon (progress along ``motion``), the finger that ends it can be
     released there (the others hold), so that the search can go on.
 
@@ -692,32 +703,48 @@ def reengage(
     more only when no sample could be verified. Returns None when no valid re-engagement was
     found.
     """
-    search = _Reengagement(problem, q, release, motion, horizon, scene, evaluator)
+    search = _Reengagement(problem, q, release, motion, horizon, evaluator)
     settings = problem.settings
     chosen: list[_Candidate] = []
-    drawn, attempts = 0, 0
-    seeds = [x for x in _mirror_seeds(problem, q, release, search.T_PO) if search.valid(x)]
+
+    refinements = [0]
+
+    def consider(x: np.ndarray) -> bool:
+        """Validate, verify and refine one sample; True when it or its refinement was
+        verified. A sample that fails verification is refined too (its refinement may pass:
+        the optimum is often where no sample lands), unless the released finger has no room
+        to gain there."""
+        if not search.valid(x):
+            return False
+        candidate = search.verify(search.full(x), refined=False)
+        if candidate is not None:
+            chosen.append(candidate)
+        elif search.own_room(x) < MIN_ROOM * horizon:
+            return False
+        refinements[0] += 1
+        q_ref = search.refine(search.full(x))
+        better = None if q_ref is None else search.verify(q_ref, refined=True)
+        if better is not None:
+            chosen.append(better)
+        return candidate is not None or better is not None
+
+    # the deterministic candidates are always refined: the answer must not hang on sampling
+    for x in _mirror_seeds(problem, q, release, search.T_PO):
+        if search.closed(x):
+            consider(x)
+    drawn, attempts = len(chosen), 0
     for _ in range(settings.rounds):
         if time.perf_counter() > deadline:
             break
-        states, tries = search.draw(seeds)
-        seeds = []  # the deterministic candidates join the first round only
+        states, tries = search.draw([])
         drawn, attempts = drawn + len(states), attempts + tries
-        verified = 0
+        verified, refinements[0] = 0, 0
         for x in search.rank(states):
             if verified >= settings.refined or time.perf_counter() > deadline:
                 break
-            candidate = search.verify(search.full(x), refined=False)
-            if candidate is None:
-                continue
-            verified += 1
-            chosen.append(candidate)
-            q_ref = search.refine(candidate.q)
-            better = None if q_ref is None else search.verify(q_ref, refined=True)
-            if better is not None:
-                chosen.append(better)
-                if search.whole_horizon(q_ref):
-                    break  # refined to the whole horizon: no other basin is needed
+            if refinements[0] >= REFINEMENTS_PER_VERIFIED * settings.refined:
+                break
+            verified += consider(x)
         if chosen:
             break
     if not chosen:
@@ -782,19 +809,65 @@ def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> n
     return None
 
 
+def _displacement_bounds(problem: Problem, finger: int) -> np.ndarray:
+    """Per joint of the finger, a bound (m per m or rad) on how far any point of the finger's
+    collision bodies moves when that joint moves by a unit: 1 for a prismatic joint, for a
+    revolute one the reach beyond it (the joint origins after it, the end frame and the
+    bodies' shapes), whatever the configuration."""
+    chain = problem.system.fingers[finger].chain
+    reach = max(
+        (s.reach for b in problem.bodies if b.finger == finger for s in b.shapes), default=0.0
+    )
+    offsets = [float(np.linalg.norm(j.origin[:3, 3])) for j in chain.joints]
+    offsets.append(float(np.linalg.norm(chain.end[:3, 3])))
+    weights = []
+    for j, joint in enumerate(chain.joints):
+        if joint.kind is JointType.PRISMATIC:
+            weights.append(1.0)
+        else:
+            weights.append(sum(offsets[j + 1 :]) + reach)
+    return np.array(weights)
+
+
+class _ConservativeMotion(ob.MotionValidator):
+    """A straight motion in joint space is valid when every point of it keeps the finger's
+    clearance: from each checked point it advances by the gap there divided by the most any
+    point of the finger moves per unit of the motion (``_displacement_bounds``), so nothing
+    between checks can come closer than the clearance (conservative advancement); each
+    checked point must keep ``TRANSIT_MARGIN`` more, which bounds the number of checks."""
+
+    def __init__(self, info, gap, weights: np.ndarray, n: int, checks: list[int]) -> None:
+        super().__init__(info)
+        self._gap, self._weights, self._n, self._checks = gap, weights, n, checks
+
+    def checkMotion(self, s1, s2, *last) -> bool:
+        n = self._n
+        a = np.array([s1[j] for j in range(n)])
+        b = np.array([s2[j] for j in range(n)])
+        length = float(self._weights @ np.abs(b - a))  # the most a point moves (m)
+        tau = 0.0
+        while True:
+            self._checks[0] += 1
+            g = self._gap(a + tau * (b - a))
+            if g < TRANSIT_MARGIN:
+                return False
+            if tau >= 1.0 or length == 0.0:
+                return True
+            tau = min(1.0, tau + g / length)
+
+
 def transit(
     problem: Problem,
     q_from: np.ndarray,
     q_to: np.ndarray,
     finger: int,
     T_PO: np.ndarray,
-    scene: CollisionScene,
     deadline: float = math.inf,
 ) -> Transit | None:
     """The free finger's joint-space path from q_from to q_to (``Transit``), or None.
 
-    Lift along the old contact normal, OMPL RRTConnect clear of every other body (FCL,
-    ``scene``'s clearance), approach along the new normal. The object is held at T_PO.
+    Lift along the old contact normal, OMPL RRTConnect keeping the clearance from every other
+    body (``Problem.solidity``), approach along the new normal. The object is held at T_PO.
     """
     system = problem.system
     chain = system.fingers[finger].chain
@@ -805,16 +878,16 @@ def transit(
         log.debug("transit of %s: cannot lift along the normal", system.fingers[finger].name)
         return None
     mine = _finger_bodies(problem, finger)
-    others = [b for b in scene.bodies if b not in mine]
     q_work = q_from.copy()
-    scene.set_poses(problem.body_poses(q_work, T_PO))  # the others stay put: only mine move
-    moving = [b for b in problem.bodies if b.name in mine]
+
+    def gap(theta: np.ndarray) -> float:
+        """The solidity margin (m) of the free finger's bodies, the fingertip kept clear of
+        the object too."""
+        q_work[system.theta_slice(finger)] = theta
+        return problem.solidity(q_work, T_PO, transit=finger, bodies=mine).value
 
     def clear(theta: np.ndarray) -> bool:
-        q_work[system.theta_slice(finger)] = theta
-        scene.set_poses(problem.body_poses(q_work, T_PO, moving))
-        clearance = scene.clearance + TRANSIT_MARGIN
-        return all(scene.distance(a, b).distance >= clearance for a in mine for b in others)
+        return gap(theta) >= TRANSIT_MARGIN
 
     for name, theta in (("lift", lift_a), ("approach", lift_b)):
         if not clear(theta):
@@ -829,14 +902,24 @@ def transit(
         bounds.setHigh(j, float(upper[j]))
     space.setBounds(bounds)
     setup = og.SimpleSetup(space)
-    setup.setStateValidityChecker(lambda s: bool(clear(np.array([s[j] for j in range(n)]))))
-    setup.getSpaceInformation().setStateValidityCheckingResolution(TRANSIT_RESOLUTION)
+    checks = [0]
+
+    def valid(state) -> bool:
+        checks[0] += 1
+        return bool(clear(np.array([state[j] for j in range(n)])))
+
+    setup.setStateValidityChecker(valid)
+    info = setup.getSpaceInformation()
+    weights = _displacement_bounds(problem, finger)
+    info.setMotionValidator(_ConservativeMotion(info, gap, weights, n, checks))
     start, goal = space.allocState(), space.allocState()
     for j in range(n):
         start[j], goal[j] = float(lift_a[j]), float(lift_b[j])
     setup.setStartAndGoalStates(start, goal)
-    setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
-    budget = min(TRANSIT_TIME, max(deadline - time.perf_counter(), MIN_TRANSIT_TIME))
+    setup.setPlanner(og.RRTConnect(info))
+    budget = ob.PlannerTerminationCondition(
+        lambda: checks[0] >= TRANSIT_CHECKS or time.perf_counter() > deadline
+    )
     if not setup.solve(budget) or not setup.haveExactSolutionPath():
         return None
     setup.simplifySolution()

@@ -13,8 +13,9 @@ applies (§3.2) with the limit it belongs to. The limits that apply depend on th
   of the lift-off to the start of the approach; at the last sample (re-engaged) the whole
   new grasp is evaluated.
 
-``SegmentBuilder`` is made once per plan (it owns the collision scene and limit evaluators);
-every planner builds its segments through it.
+``SegmentBuilder`` is made once per plan (it owns the limit evaluators); every planner builds
+its segments through it. Solidity is ``Problem.solidity`` (compiled distances of round shapes,
+FCL for the others).
 """
 
 from __future__ import annotations
@@ -24,15 +25,13 @@ import numpy as np
 from hyperjump.models.limits import LimitEvaluator, LimitId, Margin, joint_margins
 from hyperjump.planner.plan import Segment, SegmentKind
 from hyperjump.problems import Problem
-from hyperjump.problems.problem import OBJECT_BODY
 
 
 class SegmentBuilder:
-    """Builds the segments of one plan of ``problem`` (keeps its scene and evaluators)."""
+    """Builds the segments of one plan of ``problem`` (keeps its evaluators)."""
 
     def __init__(self, problem: Problem) -> None:
         self.problem = problem
-        self.scene = problem.collision_scene()
         self.evaluator = problem.limit_evaluator()
         self._holding: dict[int, LimitEvaluator] = {}
 
@@ -45,8 +44,7 @@ class SegmentBuilder:
     def margins(self, q: np.ndarray, T_PO: np.ndarray) -> Margin:
         """The tightest limit of the whole grasp at q (n_q,) with the object at T_PO, solidity
         included."""
-        self.problem.pose_scene(self.scene, q, T_PO)
-        return self.evaluator(q, self.scene).tightest
+        return self.problem.limit_report(self.evaluator, q, T_PO).tightest
 
     def holding_evaluator(self, release: int) -> LimitEvaluator:
         """The limits of the fingers that hold while ``release`` jumps (built once)."""
@@ -151,24 +149,14 @@ class SegmentBuilder:
         closure[-1] = np.abs(system.pose_compiled(q[-1], T_vec)[0]).max()
         # the held part does not move: its limits are the same at every sample
         holding = self.holding_evaluator(release)(system.restrict(q[0], keep)).tightest
-        scene = self.scene
-        tip = system.fingers[release].name
-        touching = OBJECT_BODY in scene.bodies and tip in scene.bodies
         tight: list[Margin] = []
         for j, qk in enumerate(q):
             if j == k - 1:
                 tight.append(self.margins(qk, T_PO))
                 continue
             free = [m for m in joint_margins(system, qk) if m.limit.finger == release]
-            problem.pose_scene(scene, qk, T_PO)
-            in_transit = touching and transit[0] <= j <= transit[1]
-            if in_transit:
-                scene.disallow_contact(tip, OBJECT_BODY)
-            try:
-                solidity = self.evaluator.solidity(scene)
-            finally:
-                if in_transit:
-                    scene.allow_contact(tip, OBJECT_BODY)
+            in_transit = transit[0] <= j <= transit[1]
+            solidity = problem.solidity(qk, T_PO, release if in_transit else None)
             tight.append(min([holding, solidity, *free], key=lambda m: m.value))
         in_contact = np.ones(system.m, dtype=bool)
         in_contact[release] = False

@@ -180,7 +180,6 @@ class _Mechanism:
         self.lower = np.concatenate([f.chain.lower for f in system.fingers])
         self.upper = np.concatenate([f.chain.upper for f in system.fingers])
         self.builder = SegmentBuilder(problem)
-        self.scene = self.builder.scene
         self.constraint = KernelConstraint(self.reduced, n, self.rank)
         self.constraint.setTolerance(PROJECTION_TOL)
         self.constraint.setMaxIterations(PROJECTION_ITERATIONS)
@@ -195,9 +194,7 @@ class _Mechanism:
         if np.any(th < self.lower) or np.any(th > self.upper):
             return False
         q_th = self.configuration(th)
-        T_PO = self.problem.system.extended_compiled(q_th)[0][:, :4]
-        self.scene.set_poses(self.problem.body_poses(q_th, T_PO))
-        return self.scene.solidity().ok
+        return self.problem.solidity(q_th).value >= 0
 
     def densify(self, xa: np.ndarray, xb: np.ndarray) -> list[np.ndarray] | None:
         """Points of the straight piece xa -> xb (xb included), each projected onto the

@@ -6,6 +6,7 @@ Conventions (DESIGN.md): SI units, radians; ``T_ab`` is the pose of frame b in f
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -13,9 +14,18 @@ from pathlib import Path
 
 import numpy as np
 
+from hyperjump.models.clearance import Carrier, RoundClearance, round_shape
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.geometry import CollisionScene, Shape
-from hyperjump.models.limits import LimitEvaluator, Patch
+from hyperjump.models.limits import (
+    LimitEvaluator,
+    LimitId,
+    LimitKind,
+    LimitReport,
+    Margin,
+    Patch,
+    pair_name,
+)
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import CLEARANCE, PENETRATION_TOL
 from hyperjump.problems.goals import Goal
@@ -214,6 +224,125 @@ class Problem:
             fingers=index,
             body_fingers=self.body_fingers,
         )
+
+    # ---------------------------------------------------------------- solidity
+    @cached_property
+    def round_clearance(self) -> RoundClearance:
+        """The compiled distances of every pair of round collision shapes (``models.clearance``)."""
+        carriers = []
+        for body in self.bodies:
+            if body.static:
+                carrier = Carrier("palm")
+            elif body.finger is None:
+                carrier = Carrier("object")
+            else:
+                carrier = Carrier("finger", body.finger, body.link)
+            carriers.append((body.name, carrier, body.shapes))
+        return RoundClearance(self.system, carriers)
+
+    @cached_property
+    def _solidity_tables(self) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str]]]:
+        """Per round pair: the finger whose fingertip-object contact it is (-1: none), and
+        whether it involves each body; and the body pairs FCL must measure (a shape that is not
+        round, not both fixed)."""
+        kernel = self.round_clearance
+        tip_of = {f.name: i for i, f in enumerate(self.system.fingers)}
+        contact = np.full(len(kernel), -1)
+        for k, (a, b) in enumerate(kernel.pairs):
+            if OBJECT_BODY in (a, b):
+                other = b if a == OBJECT_BODY else a
+                contact[k] = tip_of.get(other, -1)
+        names = [b.name for b in self.bodies]
+        involves = np.array([[name in pair for pair in kernel.pairs] for name in names], bool)
+        rough = {b.name for b in self.bodies if any(round_shape(s) is None for s in b.shapes)}
+        static = {b.name for b in self.bodies if b.static}
+        fcl_pairs = [
+            (a, b)
+            for k, a in enumerate(names)
+            for b in names[k + 1 :]
+            if (a in rough or b in rough) and not (a in static and b in static)
+        ]
+        return contact, involves.reshape(len(names), len(kernel)), fcl_pairs
+
+    def solidity(
+        self,
+        q: np.ndarray,
+        T_PO: np.ndarray | None = None,
+        transit: int | None = None,
+        bodies: Sequence[str] | None = None,
+    ) -> Margin:
+        """The solidity margin (m) at configuration q: the smallest, over pairs of bodies, of
+        d + ``PENETRATION_TOL`` for an intended contact (a fingertip on the object) and
+        d - ``CLEARANCE`` for any other pair (d their signed distance); its ``LimitId`` names
+        the pair and the fingers its bodies belong to.
+
+        Parameters
+        ----------
+        q : (n_q,)
+            The configuration.
+        T_PO : (4, 4), optional
+            The object's pose (default through finger 1; give it during a jump).
+        transit
+            A finger in transit: its fingertip must keep the clearance from the object.
+        bodies
+            Only the pairs that involve one of these bodies (default every pair).
+        """
+        q = np.asarray(q, dtype=float)
+        T_PO = self.system.extended_compiled(q)[0][:, :4] if T_PO is None else T_PO
+        contact, involves, fcl_pairs = self._solidity_tables
+        kernel = self.round_clearance
+        names = [b.name for b in self.bodies]
+        best, pair = math.inf, ("scene", "")
+        if len(kernel):
+            d = kernel.distances(q, T_PO)
+            allowed = contact >= 0
+            if transit is not None:
+                allowed = allowed & (contact != transit)
+            margins = np.where(allowed, d + PENETRATION_TOL, d - CLEARANCE)
+            if bodies is not None:
+                keep = np.zeros(len(kernel), bool)
+                for name in bodies:
+                    keep |= involves[names.index(name)]
+                margins = np.where(keep, margins, math.inf)
+            k = int(np.argmin(margins))
+            if margins[k] < best:
+                best, pair = float(margins[k]), kernel.pairs[k]
+        if fcl_pairs:
+            wanted = set(bodies) if bodies is not None else None
+            scene = self._fcl_scene
+            poses = self.body_poses(q, T_PO)
+            scene.set_poses({k: T for k, T in poses.items() if k in scene.bodies})
+            tips = {f.name for i, f in enumerate(self.system.fingers) if i != transit}
+            for a, b in fcl_pairs:
+                if wanted is not None and a not in wanted and b not in wanted:
+                    continue
+                d = scene.distance(a, b).distance
+                intended = OBJECT_BODY in (a, b) and ({a, b} - {OBJECT_BODY}) <= tips
+                margin = d + PENETRATION_TOL if intended else d - CLEARANCE
+                if margin < best:
+                    best, pair = margin, (a, b)
+        if not math.isfinite(best):
+            return Margin(LimitId(LimitKind.SOLIDITY, "scene"), math.inf, "m")
+        owners = self.body_fingers
+        fingers = tuple(sorted({owners[n] for n in pair if n in owners}))
+        return Margin(LimitId(LimitKind.SOLIDITY, pair_name(*pair), fingers), best, "m")
+
+    def limit_report(
+        self,
+        evaluator: LimitEvaluator,
+        q: np.ndarray,
+        T_PO: np.ndarray | None = None,
+        transit: int | None = None,
+    ) -> LimitReport:
+        """Every generalized joint limit at q: the evaluator's (``limit_evaluator``; it sees the
+        whole q) and solidity (``solidity``, the object at T_PO, ``transit`` as there)."""
+        return LimitReport(
+            (*evaluator(q).margins, self.solidity(q, T_PO, transit)),
+        )
+
+    @cached_property
+    def _fcl_scene(self) -> CollisionScene:
+        return self.collision_scene()
 
     def collision_scene(
         self, penetration_tol: float = PENETRATION_TOL, clearance: float = CLEARANCE

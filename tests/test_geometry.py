@@ -14,6 +14,7 @@ from hyperjump.models.geometry import (
     Mesh,
     Sphere,
     capsule_axis,
+    segment_distances,
     segment_segment_distance,
 )
 
@@ -232,3 +233,53 @@ def test_bad_input_raises():
         scene.set_poses({"a": 2 * np.eye(4)})
     with pytest.raises(ValueError, match="existing"):
         scene.add_body("a", [Sphere(0.01)])
+
+
+def test_vectorised_segment_distances_equal_the_scalar_ones():
+    """Two routes: ``segment_distances`` (many pairs at once) against
+    ``segment_segment_distance``, with points, parallel and crossing segments among them."""
+    rng = np.random.default_rng(5)
+    n = 600
+    p0, p1, q0, q1 = (rng.normal(size=(n, 3)) for _ in range(4))
+    p1[:50] = p0[:50]  # points
+    q1[50:100] = q0[50:100]
+    p1[100:120], q1[100:120] = p0[100:120], q0[100:120]
+    q1[150:200] = q0[150:200] + (p1[150:200] - p0[150:200])  # parallel
+    expected = [segment_segment_distance(p0[k], p1[k], q0[k], q1[k])[0] for k in range(n)]
+    np.testing.assert_allclose(segment_distances(p0, p1, q0, q1), expected, atol=1e-14)
+
+
+def test_solidity_of_round_shapes_equals_fcls():
+    """Two routes to the solidity margin of random scenes of spheres and capsules, one pair
+    allowed to touch: the vectorised pass and FCL's broad phase. (Where several pairs
+    penetrate, FCL's broad phase may stop at one that is not the deepest; the vectorised pass
+    measures every pair.)"""
+    rng = np.random.default_rng(6)
+    compared = 0
+    for _ in range(60):
+        scene = CollisionScene(penetration_tol=1e-6, clearance=1e-4)
+        names = []
+        for b in range(5):
+            shapes = []
+            for _ in range(rng.integers(1, 3)):
+                T = random_pose(rng, 0.05)
+                r = float(rng.uniform(0.005, 0.02))
+                if rng.uniform() < 0.5:
+                    shapes.append(Sphere(r, T_BS=T))
+                else:
+                    shapes.append(Capsule(r, float(rng.uniform(0.01, 0.04)), T_BS=T))
+            scene.add_body(f"b{b}", shapes)
+            names.append(f"b{b}")
+        scene.allow_contact("b0", "b1")
+        scene.set_poses({n: random_pose(rng, 0.12) for n in names})
+        fast, slow = scene.solidity(), scene.solidity_fcl()
+        deep = sum(
+            scene.distance(a, b).distance < 0 for i, a in enumerate(names) for b in names[i + 1 :]
+        )
+        if deep > 1:
+            assert fast.margin <= slow.margin + 1e-12  # the vectorised pass finds the deepest
+            continue
+        compared += 1
+        assert fast.margin == pytest.approx(slow.margin, abs=1e-9)
+        assert {fast.worst.body_a, fast.worst.body_b} == {slow.worst.body_a, slow.worst.body_b}
+    assert compared >= 20

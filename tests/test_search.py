@@ -223,16 +223,21 @@ def test_smoothing_every_velocity_segment_keeps_ends_and_residuals(baton_problem
 def test_a_turn_the_fingertips_cannot_follow_is_infeasible_with_the_reason(tmp_path):
     """About palm z the cylindrical fingertips cannot roll: f2 starts on the edge of its patch
     and spins about its contact normal without leaving it, so the baton turns a little, until
-    no finger can be released (the others do not hold it) or re-engaged. The plan ends
-    infeasible, says why for every finger, and how far the object got."""
+    the fingertips meet or no finger can be released (the others do not hold it) or re-engaged.
+    The plan ends infeasible, says why (the limit, or why for every finger) and how far the
+    object got."""
     text = BATON.read_text().replace("rotate: {axis: [0, 1, 0]", "rotate: {axis: [0, 0, 1]")
     path = tmp_path / "baton_z.yaml"
     path.write_text(text)
     result = plan(problems.load(path), time_limit=60)
     assert result.status is PlanStatus.INFEASIBLE
-    assert "no finger can jump:" in result.reason
-    for name in ("f1:", "f2:", "f3:"):
-        assert name in result.reason
+    blocked = re.search(r"no room to move: (\S+) is on its boundary", result.reason)
+    if blocked:  # a limit blocks the next segment right after a jump
+        assert blocked.group(1).split(":")[0] in ("solidity", "fingertip_patch", "object_patch")
+    else:  # or no finger can be released: each says why
+        assert "no finger can jump:" in result.reason
+        for name in ("f1:", "f2:", "f3:"):
+            assert name in result.reason
     turned = float(re.search(r"the object turned by ([0-9.e-]+) rad", result.reason).group(1))
     assert 0 < turned < PI / 2
     assert result.min_margin()[0] >= -1e-12
