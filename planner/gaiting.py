@@ -45,6 +45,7 @@ from hyperjump.planner import jumps
 from hyperjump.planner.manifold import seed_ompl
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
 from hyperjump.planner.segments import SegmentBuilder
+from hyperjump.planner.stopwatch import Stopwatch, measure
 from hyperjump.planner.timing import rest_to_rest
 from hyperjump.planner.velocity import Limit, Status, follow, patch_limits
 from hyperjump.problems import Problem
@@ -130,13 +131,15 @@ class _Search:
     # ---------------------------------------------------------------- the loop
     def run(self) -> Plan:
         seed_ompl(self.seed)
-        try:
-            self.check_start()
-            self.path = self._planned_path()
-            self._loop()
-        except Infeasible as stop:
-            return self.finish(PlanStatus.INFEASIBLE, f"{stop}; {self._how_far()}")
-        return self.finish(PlanStatus.PLANNED, "")
+        with Stopwatch() as self.clock:
+            try:
+                self.check_start()
+                with measure("object_path"):
+                    self.path = self._planned_path()
+                self._loop()
+            except Infeasible as stop:
+                return self.finish(PlanStatus.INFEASIBLE, f"{stop}; {self._how_far()}")
+            return self.finish(PlanStatus.PLANNED, "")
 
     def _loop(self) -> None:
         q, t = np.array(self.problem.q0), 0.0
@@ -232,6 +235,7 @@ class _Search:
             progress=self.s,
             goal_length=self.path.length,
             goal_error=error,
+            timings=self.clock.report(),
         )
 
     # ---------------------------------------------------------------- the goal's path
@@ -323,16 +327,17 @@ class _Search:
             settings.min_samples, math.ceil(settings.samples_per_rad * min(remaining, math.pi))
         )
         speed = path.speed(s0)
-        traj = follow(
-            problem.system,
-            q,
-            lambda s, q: path.body_twist(s0 + s),
-            remaining,
-            limits=self.events,
-            speed=speed,
-            joint_velocity_limits=problem.joint_velocity_limits,
-            samples=samples,
-        )
+        with measure("velocity"):
+            traj = follow(
+                problem.system,
+                q,
+                lambda s, q: path.body_twist(s0 + s),
+                remaining,
+                limits=self.events,
+                speed=speed,
+                joint_velocity_limits=problem.joint_velocity_limits,
+                samples=samples,
+            )
         if traj.status in (Status.NOT_ACHIEVABLE, Status.SOLVER_FAILED, Status.LIMIT_AT_START):
             raise Infeasible(f"velocity control stopped: {traj.status.value}: {traj.message}")
         if traj.s[-1] <= 0:
@@ -416,7 +421,8 @@ class _Search:
             if time.perf_counter() > self.deadline:
                 raise Infeasible("time limit reached during a jump")
             name = system.fingers[release].name
-            holding = jumps.holding_check(problem, q, release)
+            with measure("release"):
+                holding = jumps.holding_check(problem, q, release)
             if not holding.ok:
                 reasons.append(f"{name}: {holding.reason}")
                 continue
@@ -424,7 +430,8 @@ class _Search:
             if found is None:
                 reasons.append(f"{name}: no valid re-engagement")
                 continue
-            path = jumps.transit(problem, q, found.q, release, T_PO, self.deadline)
+            with measure("transit"):
+                path = jumps.transit(problem, q, found.q, release, T_PO, self.deadline)
             if path is None:
                 reasons.append(f"{name}: no collision-free transit")
                 continue

@@ -70,6 +70,7 @@ from hyperjump.models.tolerances import (
     START_MARGIN_TOL,
 )
 from hyperjump.planner.manifold import KernelConstraint, sample_manifold
+from hyperjump.planner.stopwatch import measure
 from hyperjump.planner.velocity import Status, follow
 from hyperjump.problems import Problem
 
@@ -186,12 +187,86 @@ def holding_check(problem: Problem, q: np.ndarray, release: int) -> Holding:
     return Holding(True, "", rank.rank, closure.margin)
 
 
-def _finger_margins(problem: Problem, q: np.ndarray) -> list[tuple[int, LimitId, float]]:
-    """(finger, limit, margin) of every per-finger limit: joints and contact patches."""
-    system = problem.system
-    margins = joint_margins(system, q)
-    margins += patch_margins(system, q, problem.fingertip_patches, problem.object_patch)
-    return [(m.limit.finger, m.limit, m.value) for m in margins]
+@dataclass(frozen=True)
+class _Run:
+    """Velocity control of some fingers run ahead along the motion (``_run``).
+
+    Attributes
+    ----------
+    fingers
+        The fingers (indices in the whole system) of the run.
+    s : (k,)
+        Progress at the samples.
+    x : (k, n)
+        The fingers' [θ; φ] at the samples (their subsystem's layout).
+    rooms, limiting
+        Per finger of the run: the progress before one of its limits is crossed (the run's
+        end when none is), and that limit (None).
+    end
+        Where the run ends (the horizon, or a singularity).
+    singular
+        True when it ended because velocity control turned singular.
+    """
+
+    fingers: tuple[int, ...]
+    s: np.ndarray
+    x: np.ndarray
+    rooms: tuple[float, ...]
+    limiting: tuple[LimitId | None, ...]
+    end: float
+    singular: bool
+
+    def at(self, s: float) -> np.ndarray:
+        """The fingers' [θ; φ] at the last sample at or before progress s."""
+        k = max(int(np.searchsorted(self.s, s, side="right")) - 1, 0)
+        return self.x[k]
+
+
+def _run(
+    problem: Problem, fingers: tuple[int, ...], x0: np.ndarray, motion: Motion, horizon: float
+) -> _Run | None:
+    """Run velocity control of the subsystem of ``fingers`` from x0 for ``horizon`` without
+    stopping at limits, and find where each finger's limits (joints, contact patches) are
+    crossed. Each finger's motion under object-velocity control depends only on the object's
+    twist and its own contact (eq. 50, finger by finger), so the fingers can be run in groups.
+    None when the motion cannot be followed from x0."""
+    sub = problem.system.subsystem(fingers)
+    traj = follow(
+        sub,
+        x0,
+        motion.twist_ahead,
+        horizon,
+        samples=problem.settings.lookahead_samples,
+        rtol=LOOKAHEAD_RTOL,
+        atol=LOOKAHEAD_ATOL,
+    )
+    end = float(traj.s[-1])
+    if traj.status in (Status.SOLVER_FAILED, Status.LIMIT_AT_START) or end <= 0:
+        return None
+    rooms = dict.fromkeys(fingers, end)
+    limiting: dict[int, LimitId | None] = dict.fromkeys(fingers)
+    previous = None
+    for k, (s, xk) in enumerate(zip(traj.s, traj.q, strict=True)):
+        margins = joint_margins(sub, xk, fingers)
+        margins += patch_margins(sub, xk, problem.fingertip_patches, problem.object_patch, fingers)
+        if previous is not None:
+            for m, before in zip(margins, previous, strict=True):
+                if m.value < -CROSSING_TOL and before >= -CROSSING_TOL:
+                    s0 = traj.s[k - 1]
+                    crossing = s0 + (s - s0) * before / (before - m.value)
+                    finger = m.limit.finger
+                    if crossing < rooms[finger]:
+                        rooms[finger], limiting[finger] = crossing, m.limit
+        previous = [m.value for m in margins]
+    return _Run(
+        fingers,
+        traj.s,
+        traj.q,
+        tuple(rooms[i] for i in fingers),
+        tuple(limiting[i] for i in fingers),
+        end,
+        traj.status is Status.NOT_ACHIEVABLE,
+    )
 
 
 @dataclass(frozen=True)
@@ -202,7 +277,7 @@ class Lookahead:
     ----------
     rooms : tuple of float
         Per finger, the progress before one of its limits (joints, contact patches) is
-        crossed, capped at the horizon.
+        crossed, capped at the horizon (and at a singularity of any finger).
     q_end : (n_q,)
         The configuration when the first finger's room runs out (the next segment's end).
     limiting
@@ -214,45 +289,47 @@ class Lookahead:
     limiting: tuple[LimitId | None, ...] = ()
 
 
-def lookahead(problem: Problem, q: np.ndarray, motion: Motion, horizon: float) -> Lookahead | None:
+def lookahead(
+    problem: Problem,
+    q: np.ndarray,
+    motion: Motion,
+    horizon: float,
+    runs: Sequence[_Run | None] | None = None,
+) -> Lookahead | None:
     """Run velocity control from q along the motion for ``horizon`` (progress) without stopping
     at limits, and find where each finger's limits are crossed. None when the motion cannot be
     followed from q, or velocity control turns singular before the first limit (a singularity
     after it only ends the look-ahead: a revolute finger's elbow straightens long after its
     limits).
 
+    ``runs``: the look-ahead in groups of fingers (``_run``), when some are known already (a
+    jump's holding fingers are the same for every candidate); default one run of every finger.
     A ranking estimate: looser ODE tolerances (``LOOKAHEAD_RTOL``) than a planned segment."""
     system = problem.system
-    traj = follow(
-        system,
-        q,
-        motion.twist_ahead,
-        horizon,
-        samples=problem.settings.lookahead_samples,
-        rtol=LOOKAHEAD_RTOL,
-        atol=LOOKAHEAD_ATOL,
-    )
-    end = float(traj.s[-1])
-    if traj.status in (Status.SOLVER_FAILED, Status.LIMIT_AT_START) or end <= 0:
+    if runs is None:
+        every = tuple(range(system.m))
+        runs = [_run(problem, every, np.asarray(q, dtype=float), motion, horizon)]
+    if any(run is None for run in runs):
         return None
+    end = min(run.end for run in runs)
     rooms = [end] * system.m
     limiting: list[LimitId | None] = [None] * system.m
-    previous = None
-    for k, (s, qk) in enumerate(zip(traj.s, traj.q, strict=True)):
-        margins = _finger_margins(problem, qk)
-        if previous is not None:
-            for (finger, limit, value), (_, _, before) in zip(margins, previous, strict=True):
-                if value < -CROSSING_TOL and before >= -CROSSING_TOL:
-                    s0 = traj.s[k - 1]
-                    crossing = s0 + (s - s0) * before / (before - value)
-                    if crossing < rooms[finger]:
-                        rooms[finger], limiting[finger] = crossing, limit
-        previous = margins
+    for run in runs:
+        for i, room, limit in zip(run.fingers, run.rooms, run.limiting, strict=True):
+            if room < rooms[i]:
+                rooms[i], limiting[i] = room, limit
     first = min(rooms)
-    if traj.status is Status.NOT_ACHIEVABLE and first >= end:
+    if any(run.singular and run.end <= end for run in runs) and first >= end:
         return None  # velocity control turns singular before any limit ends the next segment
-    k_end = max(int(np.searchsorted(traj.s, first, side="right")) - 1, 0)
-    return Lookahead(tuple(rooms), traj.q[k_end], tuple(limiting))
+    q_end = np.array(q, dtype=float)
+    for run in runs:
+        x = run.at(first)
+        start = 0
+        for i in run.fingers:
+            n = system.finger_slice(i).stop - system.finger_slice(i).start
+            q_end[system.finger_slice(i)] = x[start : start + n]
+            start += n
+    return Lookahead(tuple(rooms), q_end, tuple(limiting))
 
 
 def _mirror_seeds(
@@ -537,6 +614,9 @@ class _Reengagement:
         self.p_before = self.chain.forward(q[system.theta_slice(release)])[:3, 3]
         self.rates = _rates(system, release)[1]
         self.twist = motion.twist
+        keep = tuple(i for i in range(system.m) if i != release)
+        #: the holding fingers' look-ahead: the same for every candidate
+        self.others = _run(problem, keep, system.restrict(q, keep), motion, horizon)
 
     def full(self, x: np.ndarray) -> np.ndarray:
         """The whole configuration with the released finger's [θ; φ] = x."""
@@ -607,7 +687,10 @@ class _Reengagement:
         """The true rank key (look-ahead rooms of every finger, own room, travel), or None
         when the next segment would hardly move or end where no finger can be released."""
         problem = self.problem
-        ahead = lookahead(problem, q_new, self.motion, self.horizon)
+        own = (self.release,)
+        x = problem.system.restrict(q_new, own)
+        runs = [self.others, _run(problem, own, x, self.motion, self.horizon)]
+        ahead = lookahead(problem, q_new, self.motion, self.horizon, runs)
         if ahead is None:
             log.debug("candidate rejected: velocity control cannot start from it")
             return None
@@ -716,14 +799,17 @@ def reengage(
         to gain there."""
         if not search.valid(x):
             return False
-        candidate = search.verify(search.full(x), refined=False)
+        with measure("lookahead"):
+            candidate = search.verify(search.full(x), refined=False)
         if candidate is not None:
             chosen.append(candidate)
         elif search.own_room(x) < MIN_ROOM * horizon:
             return False
         refinements[0] += 1
-        q_ref = search.refine(search.full(x))
-        better = None if q_ref is None else search.verify(q_ref, refined=True)
+        with measure("refinement"):
+            q_ref = search.refine(search.full(x))
+        with measure("lookahead"):
+            better = None if q_ref is None else search.verify(q_ref, refined=True)
         if better is not None:
             chosen.append(better)
         return candidate is not None or better is not None
@@ -736,7 +822,8 @@ def reengage(
     for _ in range(settings.rounds):
         if time.perf_counter() > deadline:
             break
-        states, tries = search.draw([])
+        with measure("sampling"):
+            states, tries = search.draw([])
         drawn, attempts = drawn + len(states), attempts + tries
         verified, refinements[0] = 0, 0
         for x in search.rank(states):

@@ -29,8 +29,11 @@ log = logging.getLogger(__name__)
 #: The constrained state spaces that may be chosen by name.
 SPACES = ("projected", "atlas", "tangent_bundle")
 
-#: Newton iterations OMPL may use to project a state onto the manifold (count).
+#: Newton iterations OMPL may use to project a state onto the manifold (count): a path's
+#: state (``within_mode``) and a sample (``sample_manifold``), where Newton from a random
+#: point either converges in a few steps or not at all.
 PROJECTION_ITERATIONS = 50
+SAMPLE_PROJECTION_ITERATIONS = 12
 
 #: OMPL's seed generator takes seeds in [1, 2**32 - 1]; a seed of 0 would be ignored.
 _SEED_RANGE = 2**32 - 1
@@ -76,12 +79,22 @@ class KernelConstraint(ob.Constraint):
         super().__init__(n_ambient, n_equations)
         self._kernel = kernel
         self._extra = tuple(np.asarray(e, dtype=float) for e in extra)
+        self._last_x: np.ndarray | None = None
+        self._last: tuple[np.ndarray, ...] = ()
+
+    def _evaluate(self, x) -> tuple[np.ndarray, ...]:
+        """The kernel at x, computed once for a function and a Jacobian call at the same x."""
+        x = np.asarray(x, dtype=float)
+        if self._last_x is None or not np.array_equal(x, self._last_x):
+            self._last = self._kernel(x, *self._extra)
+            self._last_x = x.copy()
+        return self._last
 
     def function(self, x, out) -> None:
-        out[:] = self._kernel(x, *self._extra)[0]
+        out[:] = self._evaluate(x)[0]
 
     def jacobian(self, x, out) -> None:
-        out[:, :] = self._kernel(x, *self._extra)[1]
+        out[:, :] = self._evaluate(x)[1]
 
 
 @dataclass(frozen=True)
@@ -165,7 +178,7 @@ def sample_manifold(
         bounds.setHigh(i, float(upper[i]))
     ambient.setBounds(bounds)
     constraint.setTolerance(PROJECTION_TOL)
-    constraint.setMaxIterations(PROJECTION_ITERATIONS)
+    constraint.setMaxIterations(SAMPLE_PROJECTION_ITERATIONS)
     css, csi = _constrained_space(space, ambient, constraint)
 
     def checker(state) -> bool:

@@ -10,6 +10,7 @@ first and last instants are samples, so the configurations a, b, c, … of the b
 from __future__ import annotations
 
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -118,6 +119,8 @@ class Plan:
         The goal's progress achieved and the whole of it (radian-equivalents).
     goal_error
         How far the object's last pose is from the goal's (m, rad); None when not measured.
+    timings
+        Wall time (s) per stage of the planner (``planner.stopwatch``); reports only.
     """
 
     status: PlanStatus
@@ -131,6 +134,7 @@ class Plan:
     progress: float = 0.0
     goal_length: float = 0.0
     goal_error: tuple[float, float] | None = None
+    timings: Mapping[str, float] = field(default_factory=dict)
 
     @property
     def n_jumps(self) -> int:

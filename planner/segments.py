@@ -24,6 +24,7 @@ import numpy as np
 
 from hyperjump.models.limits import LimitEvaluator, LimitId, Margin, joint_margins
 from hyperjump.planner.plan import Segment, SegmentKind
+from hyperjump.planner.stopwatch import measured
 from hyperjump.problems import Problem
 
 
@@ -55,6 +56,7 @@ class SegmentBuilder:
         return found
 
     # ---------------------------------------------------------------- velocity segments
+    @measured("diagnostics")
     def velocity(
         self,
         *,
@@ -117,6 +119,7 @@ class SegmentBuilder:
         )
 
     # ---------------------------------------------------------------- jumps
+    @measured("diagnostics")
     def jump(
         self,
         *,

@@ -311,6 +311,7 @@ def read_csv(
         progress=float(summary.get("progress", 0.0)),
         goal_length=float(summary.get("goal_length", 0.0)),
         goal_error=None if None in error else (float(error[0]), float(error[1])),
+        timings=dict(summary.get("timings_s") or {}),
     )
 
 
@@ -394,7 +395,12 @@ def summary(plan: Plan) -> dict[str, Any]:
     (m or rad), ``max_rolling_residual`` (m/s or rad/s), ``min_margin`` and
     ``min_margin_where`` (None for an empty plan), ``seed``, ``object_angle_rad`` (about the
     goal axis), ``object_rotation_rad`` and ``object_translation_m`` (start to end),
-    ``finger_names``, ``joint_names``, ``events`` and ``released`` (per segment).
+    ``progress`` and ``goal_length`` (the goal's progress made and in all, radian-equivalents),
+    ``goal_error_m`` and ``goal_error_rad`` (the last pose against the goal's; None when not
+    measured), ``slowest`` (the smallest fraction of the goal's nominal speed any segment
+    moved at: below 1 where joint velocity limits slowed the object), ``finger_names``,
+    ``joint_names``, ``events``, ``released`` and ``slowdowns`` (per segment), ``timings_s``
+    (wall time per stage of the planner, ``planner.stopwatch``).
     """
     low, where = plan.min_margin()
     rotation = translation = 0.0
@@ -431,6 +437,7 @@ def summary(plan: Plan) -> dict[str, Any]:
         "events": [s.event for s in plan.segments],
         "released": [s.released for s in plan.segments],
         "slowdowns": [float(s.slowdown) for s in plan.segments],
+        "timings_s": {k: float(v) for k, v in plan.timings.items()},
     }
 
 

@@ -817,11 +817,11 @@ def project_to_closure(system: GraspedSystem, q: np.ndarray) -> tuple[np.ndarray
     closure = system.closure_compiled
     r, J = closure(q)
     for k in range(PROJECTION_ITERATIONS):
-        if np.abs(r).max() < PROJECTION_TOL:
-            return q, float(np.abs(r).max()), k
+        if np.abs(r).max(initial=0.0) < PROJECTION_TOL:
+            return q, float(np.abs(r).max(initial=0.0)), k
         q -= np.linalg.lstsq(J, r, rcond=RANK_RTOL)[0]
         r, J = closure(q)
-    return q, float(np.abs(r).max()), PROJECTION_ITERATIONS
+    return q, float(np.abs(r).max(initial=0.0)), PROJECTION_ITERATIONS
 
 
 def _trajectory(
@@ -831,7 +831,7 @@ def _trajectory(
     n_q = system.n_q
     Q = np.array(Y[:, :n_q])
     closure = system.closure_compiled
-    before = np.array([np.abs(closure(q)[0]).max() for q in Q])
+    before = np.array([np.abs(closure(q)[0]).max(initial=0.0) for q in Q])
     projected = False
     after = before.copy()
     for k, q in enumerate(Q):
