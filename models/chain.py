@@ -24,6 +24,7 @@ from hyperjump.models.checks import check_transform, check_unit_vector
 from hyperjump.models.compiled import CompiledFunction, compile_function
 from hyperjump.models.pose_solve import solve_pose
 from hyperjump.models.symbolic import as_column, numeric_or_symbolic
+from hyperjump.models.tolerances import POSE_SOLVE_ITERATIONS, POSE_SOLVE_TOL
 
 
 class JointType(enum.Enum):
@@ -207,6 +208,29 @@ class Chain:
             T_target,
             np.asarray(theta0, dtype=float),
         )
+
+    def inverse_position(
+        self, p_target: Any, theta0: Any, tolerance: float = POSE_SOLVE_TOL
+    ) -> tuple[np.ndarray, float]:
+        """θ with the end frame's origin at ``p_target`` (3,) in frame 0, its orientation free:
+        Gauss-Newton with minimum-norm steps on eq. 6's translation and the rows of eq. 9 that
+        move it (in frame 0), for chains that cannot reach a whole pose (fewer than six
+        joints). Returns the best θ (n,) found and its remaining distance (m), at most
+        ``POSE_SOLVE_ITERATIONS`` steps."""
+        target = np.asarray(p_target, dtype=float)
+        theta = np.array(theta0, dtype=float)
+        best, best_error = theta.copy(), math.inf
+        for _ in range(POSE_SOLVE_ITERATIONS):
+            T, J = self.forward_compiled(theta)
+            e = target - T[:3, 3]
+            error = float(np.abs(e).max())
+            if error < best_error:
+                best, best_error = theta.copy(), error
+            if error < tolerance:
+                break
+            J_v = T[:3, :3] @ np.asarray(J).reshape(6, -1)[:3]  # frame-0 point velocity
+            theta = theta + np.linalg.lstsq(J_v, e, rcond=None)[0]
+        return best, best_error
 
     @numeric_or_symbolic(matrix=True)
     def inverse_jacobian(self, theta: Any) -> Any:

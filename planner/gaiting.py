@@ -47,7 +47,7 @@ from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
 from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.stopwatch import Stopwatch, measure
 from hyperjump.planner.timing import rest_to_rest
-from hyperjump.planner.velocity import Limit, Status, follow, patch_limits
+from hyperjump.planner.velocity import Limit, SampleDensity, Status, follow, patch_limits
 from hyperjump.problems import Problem
 from hyperjump.problems.goals import RotateGoal
 
@@ -323,9 +323,7 @@ class _Search:
         problem, path, s0 = self.problem, self.path, self.s
         remaining = s_stop - s0
         settings = self.settings
-        samples = max(
-            settings.min_samples, math.ceil(settings.samples_per_rad * min(remaining, math.pi))
-        )
+        samples = SampleDensity(settings.samples_per_rad, settings.min_samples)
         speed = path.speed(s0)
         with measure("velocity"):
             traj = follow(
@@ -409,7 +407,7 @@ class _Search:
         horizon = min(remaining, math.pi)
         motion = jumps.Motion(self.path, s)
         reasons = []
-        T_PO = np.asarray(system.object_pose(q))
+        T_PO = system.extended_compiled(q)[0][:, :4]
         if event is None:  # the goal and a limit met: the tightest limit says who jumps
             event = self._tightest_own(q)
         order = jumps.release_order(event, system.m)

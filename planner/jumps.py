@@ -51,7 +51,6 @@ from hyperjump.models.contact_types import virtual_joint_basis
 from hyperjump.models.form_closure import force_closure
 from hyperjump.models.limits import LimitEvaluator, LimitId, LimitKind, joint_margins, patch_margins
 from hyperjump.models.motion import ObjectPath
-from hyperjump.models.pose_solve import solve_pose
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import (
     CLOSURE_TOL,
@@ -342,14 +341,17 @@ def _mirror_seeds(
     turning usually needs, and random samples of it can be rare."""
     system = problem.system
     finger = system.fingers[release]
-    single = system.subsystem((release,))
+    chain = finger.chain
     theta = q[system.theta_slice(release)]
-    T_PF = finger.chain.forward_compiled(theta)[0].copy()
+    T_PF = chain.forward_compiled(theta)[0].copy()
     T_PF[:3, 3] = 2 * T_PO[:3, 3] - T_PF[:3, 3]
-    theta_seed, error = finger.chain.inverse_kinematics(T_PF, theta)
+    if chain.n_joints >= 6:
+        theta_seed, error = chain.inverse_kinematics(T_PF, theta)
+    else:  # the orientation cannot be kept: the position alone
+        theta_seed, error = chain.inverse_position(T_PF[:3, 3], theta)
     if error > MIRROR_IK_TOL:
         return []
-    T_PF = finger.chain.forward_compiled(theta_seed)[0]
+    T_PF = chain.forward_compiled(theta_seed)[0]
     tip_patch = problem.fingertip_patches.get(finger.name, (finger.tip.u_range, finger.tip.v_range))
     phi = contact_guess(
         system.object_surface,
@@ -358,12 +360,9 @@ def _mirror_seeds(
         tip_patch,
         se3.inverse(T_PF) @ T_PO,
     )
-    x, error = solve_pose(
-        lambda x: np.asarray(single.extended_transform(x, 0)),
-        lambda x: np.asarray(single.extended_jacobian(x, 0)),
-        T_PO,
-        np.r_[theta_seed, phi],
-    )
+    single = system.subsystem((release,))
+    x = _polish(single, np.r_[theta_seed, phi], T_PO)
+    error = float(np.abs(single.pose_compiled(x, T_PO.ravel(order="F"))[0]).max())
     return [x] if error < CLOSURE_TOL else []
 
 
@@ -601,12 +600,10 @@ class _Reengagement:
         self.problem, self.q, self.release = problem, q, release
         self.motion, self.horizon = motion, horizon
         self.evaluator = evaluator
-        self.T_PO = np.asarray(system.object_pose(q))  # q is closed: any finger gives it
-        self.T_OP = se3.inverse(self.T_PO)
-        single = system.subsystem((release,))
-        self.constraint = KernelConstraint(
-            single.pose_compiled, single.n_q, 6, [self.T_PO.ravel(order="F")]
-        )
+        self.T_PO = system.extended_compiled(q)[0][:, :4]  # q is closed: any finger gives it
+        self.T_vec = self.T_PO.ravel(order="F")
+        self.single = single = system.subsystem((release,))
+        self.constraint = KernelConstraint(single.pose_compiled, single.n_q, 6, [self.T_vec])
         self.slice = system.finger_slice(release)
         self.limits = _limit_box(problem, release)
         self.lower, self.upper = _sampling_box(problem, q, release, self.limits)
@@ -625,10 +622,10 @@ class _Reengagement:
         return out
 
     def closed(self, x: np.ndarray) -> bool:
-        """Closed onto the held object (the log map: no false root at a half turn)."""
-        system, r = self.problem.system, self.release
-        T_e = system.extended_compiled(self.full(x))[0][:, 4 * r : 4 * r + 4]
-        return bool(np.abs(se3.log(self.T_OP @ T_e)).max() <= CLOSURE_TOL)
+        """Closed onto the held object: the pose residual (whose rotational part vanishes only
+        at the identity, not at a half turn) within ``CLOSURE_TOL``."""
+        r = self.single.pose_compiled(x, self.T_vec)[0]
+        return bool(np.abs(r).max() <= CLOSURE_TOL)
 
     def valid(self, x: np.ndarray) -> bool:
         """Closed, and every generalized joint limit of the new grasp holds (form closure and
@@ -872,9 +869,9 @@ def _finger_bodies(problem: Problem, finger: int) -> list[str]:
 
 def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> np.ndarray | None:
     """Joint values with the fingertip moved by ``LIFT_DISTANCE`` along the object's outward
-    normal at the finger's contact (away from the object): the whole pose when the finger
-    can (six joints, or a Cartesian finger), else the fingertip's position alone (a finger
-    with fewer joints cannot keep its orientation); None when neither is reachable."""
+    normal at the finger's contact (away from the object): the whole pose for a finger of six
+    joints or more, else the fingertip's position alone (``Chain.inverse_position``; a finger
+    with fewer joints cannot keep its orientation); None when it is not reachable."""
     system = problem.system
     chain = system.fingers[finger].chain
     theta = q[system.theta_slice(finger)]
@@ -882,18 +879,11 @@ def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> n
     normal = T_PO[:3, :3] @ np.asarray(system.object_surface.gauss_frame(u_o))[:3, 2]
     T = chain.forward_compiled(theta)[0].copy()
     T[:3, 3] += LIFT_DISTANCE * normal
-    lifted, error = chain.inverse_kinematics(T, theta)
-    if error <= LIFT_TOL:
-        return lifted
-    target, lifted = T[:3, 3], np.array(theta, dtype=float)
-    for _ in range(POSE_SOLVE_ITERATIONS):  # Gauss-Newton on the position only
-        T_k, J_k = chain.forward_compiled(lifted)
-        e = target - T_k[:3, 3]
-        if np.abs(e).max() < LIFT_TOL:
-            return lifted
-        J_v = T_k[:3, :3] @ np.asarray(J_k).reshape(6, -1)[:3]  # palm-frame point velocity
-        lifted = lifted + np.linalg.lstsq(J_v, e, rcond=None)[0]
-    return None
+    if chain.n_joints >= 6:
+        lifted, error = chain.inverse_kinematics(T, theta)
+    else:  # a finger with fewer joints cannot keep its orientation: the position alone
+        lifted, error = chain.inverse_position(T[:3, 3], theta, LIFT_TOL)
+    return lifted if error <= LIFT_TOL else None
 
 
 def _displacement_bounds(problem: Problem, finger: int) -> np.ndarray:

@@ -71,6 +71,11 @@ DRIFT_TOL = CLOSURE_TOL
 #: on rounding noise. A limit the motion does cross from the start is found by the probe below.
 EVENT_SLACK = 1e-13
 
+#: The power of the smooth minimum that time-scales a motion to the joint velocity limits:
+#: where two limits bind at once the motion is at most 2^(1/p) - 1 = 2.2 % slower than the
+#: sharp minimum would allow (dimensionless).
+TIME_SCALING_POWER = 32
+
 #: A limit on its boundary at the start is probed this far (the largest entry of q, m or rad)
 #: along the motion to see whether the motion crosses it at once.
 START_PROBE = 1e-7
@@ -546,6 +551,16 @@ def patch_limits(
 
 # ---------------------------------------------------------------- integration
 
+
+@dataclass(frozen=True)
+class SampleDensity:
+    """Uniform samples of a motion: ``per_unit`` per unit of progress over its length (at
+    least ``at_least``, both ends included)."""
+
+    per_unit: float
+    at_least: int = 2
+
+
 TwistSource = np.ndarray | Sequence[float] | Callable[[float, np.ndarray], np.ndarray]
 
 
@@ -556,7 +571,7 @@ def integrate(
     t_max: float,
     limits: Sequence[Limit] = (),
     goal_angle: float | None = None,
-    samples: int | Sequence[float] | None = None,
+    samples: int | SampleDensity | Sequence[float] | None = None,
     project: str = "auto",
     rtol: float = INTEGRATION_RTOL,
     atol: float = INTEGRATION_ATOL,
@@ -603,7 +618,7 @@ def follow(
     speed: float = 1.0,
     joint_velocity_limits: np.ndarray | None = None,
     goal_angle: float | None = None,
-    samples: int | Sequence[float] | None = None,
+    samples: int | SampleDensity | Sequence[float] | None = None,
     project: str = "auto",
     rtol: float = INTEGRATION_RTOL,
     atol: float = INTEGRATION_ATOL,
@@ -616,10 +631,12 @@ def follow(
     with the twist per unit of progress (joints and contact coordinates evolve together; plus
     the accumulated rotation angle ∫|ω| ds). Time follows from the speed ds/dt, which is
     ``speed`` where every joint allows it and less where a joint velocity limit holds the
-    motion back (time scaling: ``ds/dt = min(speed, min_j limit_j / |dθ_j/ds|)``, so that
-    |θ̇_j| ≤ limit_j at every instant; the path is the same at any speed). The time is
+    motion back (time scaling: ds/dt is a smooth minimum of the speed and every
+    limit_j / |dθ_j/ds|, ``(speed^-p + Σ_j (|dθ_j/ds| / limit_j)^p)^(-1/p)`` with p =
+    ``TIME_SCALING_POWER``, never above any of them, so that |θ̇_j| ≤ limit_j at every instant
+    and the integrand stays smooth; the path is the same at any speed). The time is
     ``s / speed + τ`` with τ' = 1/(ds/dt) - 1/speed integrated beside q: exactly ``s / speed``
-    when no limit slows the motion.
+    when no joint comes near its limit.
 
     Parameters
     ----------
@@ -641,6 +658,7 @@ def follow(
         Stop when the object has turned by this total angle (rad), if given.
     samples
         None: the solver's steps; an int: that many uniform values of s over the motion; a
+        ``SampleDensity``: uniform values, as many as it asks for over the motion's length; a
         sequence: those values of s (those before the end), always with the end.
     project
         ``"auto"``: project samples whose closure residual exceeds ``DRIFT_TOL`` back onto
@@ -693,11 +711,16 @@ def follow(
         return memo["result"]  # type: ignore[return-value]
 
     def rate(result: ObjectVelocityResult) -> float:
-        """ds/dt at a configuration: the nominal speed unless a joint holds it back."""
+        """ds/dt at a configuration: the nominal speed unless a joint holds it back, as a
+        smooth minimum (``TIME_SCALING_POWER``)."""
         if bounds is None:
             return speed
-        fastest = float(np.max(np.abs(result.theta_dot) / bounds))
-        return speed if fastest * speed <= 1.0 else 1.0 / fastest
+        # 1/ds/dt = (1/speed^p + Σ_j (|θ'_j| / limit_j)^p)^(1/p) >= every term: smooth in q
+        # (a kinked min would spoil the integrator's accuracy) and exactly the nominal speed
+        # when every joint is far from its limit (the terms vanish against 1/speed^p)
+        ratios = np.abs(result.theta_dot) * (speed / bounds)  # |θ̇_j| / limit_j at speed
+        p = TIME_SCALING_POWER
+        return speed / float(np.sum(ratios**p) + 1.0) ** (1.0 / p)
 
     def rhs(s: float, y: np.ndarray) -> np.ndarray:
         result = control(s, y[:n_q])
@@ -782,7 +805,10 @@ def follow(
         s_samples = sol.t
         Y = sol.y.T
     else:
-        if isinstance(samples, int | np.integer):
+        if isinstance(samples, SampleDensity):
+            count = max(samples.at_least, math.ceil(samples.per_unit * s_last) + 1)
+            s_samples = np.linspace(0.0, s_last, count)
+        elif isinstance(samples, int | np.integer):
             if samples < 2:
                 raise ValueError(f"samples: expected at least 2, got {samples}")
             s_samples = np.linspace(0.0, s_last, int(samples))

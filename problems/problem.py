@@ -49,9 +49,8 @@ class PlannerSettings:
     time_limit
         Wall time (s) after which planning stops, infeasible.
     samples_per_rad, min_samples
-        Samples of a velocity segment: this many per radian-equivalent of progress still to
-        go, counted up to half a turn, spread over the motion to its event; at least
-        ``min_samples``.
+        Samples of a velocity segment: this many per radian-equivalent of its progress, at
+        least ``min_samples``.
     candidates, candidate_attempts, rounds
         A jump's re-engagement: valid samples drawn per round, draws allowed per round, and
         rounds before the finger is given up (counts).

@@ -34,6 +34,19 @@ def _reached(problem, result):
     assert max(distance, angle) < GOAL_TOL, (distance, angle)
 
 
+def rate_discrepancy(problem, result) -> float:
+    """Largest |Δθ - trapezoid(θ̇)| over every step of every segment, relative to the largest
+    step: how far the CSV's rate columns are from its position columns, differentiated."""
+    theta = problem.system.theta_index
+    worst, largest = 0.0, 0.0
+    for s in result.segments:
+        step = np.diff(s.q[:, theta], axis=0)
+        trapezoid = 0.5 * (s.theta_dot[1:] + s.theta_dot[:-1]) * np.diff(s.t)[:, None]
+        worst = max(worst, float(np.abs(step - trapezoid).max()))
+        largest = max(largest, float(np.abs(step).max()))
+    return worst / largest
+
+
 def _ball(tmp_path, goal, name="ball.yaml"):
     def change(data):
         data["goal"] = goal
@@ -162,14 +175,19 @@ def test_the_object_is_carried_around_an_obstacle():
 def test_a_fast_goal_is_slowed_to_the_joint_velocity_limits(tmp_path):
     """The baton at 30 rad/s with joints limited to 0.1 m/s: the object is slowed (the path is
     the same), every sample is within the limits, and the theta columns, differentiated, are
-    the thetadot columns (the trapezoidal rule on a fine sampling)."""
+    the thetadot columns: their trapezoidal-rule discrepancy is the rule's own error, which
+    falls as h² when the sampling is made finer (a rate column cut at a limit while the
+    positions move on would not fall)."""
 
-    def change(data):
-        data["joint_velocity_limits"] = 0.1
-        data["parameters"]["omega"] = 30
-        data["planner"]["samples_per_rad"] = 600
+    def task(density):
+        def change(data):
+            data["joint_velocity_limits"] = 0.1
+            data["parameters"]["omega"] = 30
+            data["planner"]["samples_per_rad"] = density
 
-    problem = problems.load(variant(BATON, tmp_path, change))
+        return problems.load(variant(BATON, tmp_path, change, f"fast{density}.yaml"))
+
+    problem = task(60)
     result = plan(problem)
     _reached(problem, result)
     limits = np.asarray(problem.joint_velocity_limits)
@@ -177,11 +195,10 @@ def test_a_fast_goal_is_slowed_to_the_joint_velocity_limits(tmp_path):
         assert np.all(np.abs(s.theta_dot) <= limits * (1 + 1e-9))
     velocity = [s for s in result.segments if s.kind is SegmentKind.VELOCITY]
     assert min(s.slowdown for s in velocity) < 0.5  # the rate was cut
-    theta = problem.system.theta_index
-    for s in result.segments:
-        step = np.diff(s.q[:, theta], axis=0)
-        trapezoid = 0.5 * (s.theta_dot[1:] + s.theta_dot[:-1]) * np.diff(s.t)[:, None]
-        assert np.abs(step - trapezoid).max() <= 1e-4 * np.abs(step).max() + 1e-15
+    finer = task(240)
+    coarse, fine = rate_discrepancy(problem, result), rate_discrepancy(finer, plan(finer))
+    assert coarse < 1e-3
+    assert fine < coarse / 8  # second order: 16 times smaller for 4 times the samples
     # the same path as at the nominal rate: the paper's configurations at the segment ends
     slow = plan(problems.load(BATON))
     period = 2 * math.pi * problem.parameters["r_o"]  # the object's v is periodic
