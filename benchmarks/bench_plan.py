@@ -1,17 +1,29 @@
-"""Benchmark: planning the baton for N half turns (N = 1, 2, 5, 10), median of repeats.
+"""Benchmark: planning time of the bundled and test tasks, side by side with a baseline checkout.
 
-Each plan runs in its own process (``hyperjump plan ... --json``), as users run it: OMPL seeds
-once per process, so a fresh process per plan is what the CLI's determinism rests on. The
-time reported is the JSON's ``planning_time_s`` (planning only: no interpreter start-up;
-the compiled kernels are in the cache after a warm-up run). The growth in N should be linear.
+Each plan runs in its own process (``python -m hyperjump plan ... --json``), as users run it.
+The time reported is the JSON's ``planning_time_s`` (planning only: no interpreter start-up;
+the compiled kernels are in the cache after a warm-up run), with this checkout's breakdown by
+stage (``timings_s``: velocity segments, release tests, re-engagement sampling, look-ahead,
+refinement, transit, per-sample diagnostics). Runs of this checkout and of the baseline
+alternate, so that both see the same machine load; the figures to compare are the ratios.
 
-Run: ``python benchmarks/bench_plan.py [--repeats R] [--turns 1 2 5 10]``.
+The baseline is another checkout of the project (for example the commit the speed work
+started from) with its own virtual environment::
+
+    git worktree add ../baseline d823ce6
+    python -m venv ../baseline/.venv && ../baseline/.venv/bin/pip install -e ../baseline
+
+Run: ``python benchmarks/bench_plan.py [--baseline ../baseline] [--repeats 3] [--cases ...]
+[--json results.json]``; ``scripts/benchmarks_page.py`` writes ``BENCHMARKS.md`` from the JSON.
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
+import os
+import platform
 import statistics
 import subprocess
 import sys
@@ -20,54 +32,117 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
+#: name -> (task file relative to a checkout's root, overrides, whether the baseline runs it)
+CASES: dict[str, tuple[str, dict[str, str], bool]] = {
+    "baton N=1": ("problems/baton.yaml", {"half_turns": "1"}, True),
+    "baton N=2": ("problems/baton.yaml", {"half_turns": "2"}, True),
+    "baton N=5": ("problems/baton.yaml", {"half_turns": "5"}, True),
+    "baton N=10": ("problems/baton.yaml", {"half_turns": "10"}, True),
+    "ball 1/6 turn": ("problems/three_finger_ball.yaml", {"turns": "1/6"}, True),
+    "ball full turn": ("problems/three_finger_ball.yaml", {"turns": "1"}, True),
+    "four-finger ball full turn": ("tests/tasks/four_finger_ball.yaml", {"turns": "1"}, False),
+}
+#: Cases that take long: one seed only.
+LONG = {"ball full turn", "four-finger ball full turn", "baton N=10"}
 
-def run(half_turns: int, seed: int) -> dict:
-    """Plan the baton in a fresh process and return its JSON summary."""
+
+def command(checkout: Path, task: str, overrides: dict[str, str], seed: int, out: Path):
+    """The command line that plans ``task`` in ``checkout`` (its own interpreter)."""
+    python = checkout / ".venv" / "bin" / "python"
+    python = python if python.exists() else Path(sys.executable)
+    entry = (
+        ["-m", "hyperjump"] if (checkout / "__main__.py").exists() else [str(checkout / "cli.py")]
+    )
+    argv = [str(python), *entry, "plan", str(checkout / task), "--seed", str(seed)]
+    for name, value in overrides.items():
+        argv += ["--set", f"{name}={value}"]
+    return [*argv, "--time-limit", "3600", "--json", str(out), "--quiet"]
+
+
+def run(checkout: Path, task: str, overrides: dict[str, str], seed: int) -> dict:
+    """Plan in a fresh process and return its JSON summary (or the failure)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "summary.json"
-        command = [
-            sys.executable,
-            "-m",
-            "hyperjump",
-            "plan",
-            str(ROOT / "problems/baton.yaml"),
-            "--set",
-            f"half_turns={half_turns}",
-            "--seed",
-            str(seed),
-            "--time-limit",
-            str(60 * half_turns),
-            "--json",
-            str(out),
-            "--quiet",
-        ]
-        done = subprocess.run(command, capture_output=True, text=True, check=False)
+        env = {**os.environ, "HYPERJUMP_CACHE": str(checkout / ".cache" / "kernels")}
+        done = subprocess.run(
+            command(checkout, task, overrides, seed, out),
+            capture_output=True,
+            text=True,
+            check=False,
+            env=env,
+            cwd=checkout,
+        )
         if not out.exists():
-            return {"outcome": f"exit {done.returncode}: {done.stderr.strip()[:200]}"}
+            return {"outcome": f"exit {done.returncode}", "reason": done.stderr.strip()[-300:]}
         return json.loads(out.read_text())
+
+
+def _median(results: list[dict], key: str) -> float | None:
+    values = [r[key] for r in results if r.get("outcome") == "planned"]
+    return statistics.median(values) if values else None
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--turns", type=int, nargs="+", default=[1, 2, 5, 10])
+    parser.add_argument("--baseline", type=Path, help="a baseline checkout with its .venv")
+    parser.add_argument("--repeats", type=int, default=3, help="seeds per case (0, 1, …)")
+    parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
+    parser.add_argument("--json", type=Path, help="write the results here")
     args = parser.parse_args()
-    run(1, 0)  # warm-up: compile and cache the kernels
-    print(f"baton, N half turns: median planning time over {args.repeats} seeds (0..)")
-    print(f"{'N':>3} {'segments':>9} {'jumps':>6} {'time (s)':>9} {'per half turn (s)':>18}")
-    for n in args.turns:
-        results = [run(n, seed) for seed in range(args.repeats)]
-        planned = [r for r in results if r.get("outcome") == "planned"]
-        if not planned:
-            print(f"{n:>3}  no plan: {results[0].get('reason') or results[0].get('outcome')}")
-            continue
-        median = statistics.median(r["planning_time_s"] for r in planned)
-        note = "" if len(planned) == len(results) else f"  ({len(planned)}/{len(results)} planned)"
-        velocity = planned[0]["segments"] - planned[0]["jumps"]
-        print(
-            f"{n:>3} {velocity:>9} {planned[0]['jumps']:>6} {median:>9.2f} "
-            f"{median / n:>18.2f}{note}"
-        )
+    checkouts = {"this": ROOT}
+    if args.baseline is not None:
+        checkouts["baseline"] = args.baseline.resolve()
+    for checkout in checkouts.values():  # warm-up: compile and cache the kernels
+        run(checkout, "problems/baton.yaml", {}, 0)
+    results: dict[str, dict] = {}
+    for case in args.cases:
+        task, overrides, baseline_too = CASES[case]
+        seeds = [0] if case in LONG else list(range(args.repeats))
+        runs: dict[str, list[dict]] = {name: [] for name in checkouts}
+        for seed in seeds:
+            for name, checkout in checkouts.items():
+                if name == "baseline" and not baseline_too:
+                    continue
+                runs[name].append(run(checkout, task, overrides, seed))
+        entry = {"seeds": seeds}
+        for name, found in runs.items():
+            if not found:
+                continue
+            planned = [r for r in found if r.get("outcome") == "planned"]
+            timings = [r.get("timings_s", {}) for r in planned]
+            stages = sorted({k for t in timings for k in t})
+            entry[name] = {
+                "planned": len(planned),
+                "runs": len(found),
+                "median_s": _median(found, "planning_time_s"),
+                "segments": [r.get("segments") for r in found],
+                "jumps": [r.get("jumps") for r in found],
+                "stages_s": {k: statistics.median(t.get(k, 0.0) for t in timings) for k in stages},
+                "failures": [r.get("reason") for r in found if r.get("outcome") != "planned"],
+            }
+        this, base = entry.get("this", {}), entry.get("baseline", {})
+        if this.get("median_s") and base.get("median_s"):
+            entry["speedup"] = base["median_s"] / this["median_s"]
+        results[case] = entry
+        line = f"{case:<28} this {this.get('median_s') or float('nan'):8.2f} s"
+        if base:
+            line += f"  baseline {base.get('median_s') or float('nan'):8.2f} s"
+        if "speedup" in entry:
+            line += f"  {entry['speedup']:5.1f}x"
+        print(line, flush=True)
+    report = {
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "machine": {
+            "platform": platform.platform(),
+            "python": platform.python_version(),
+            "cpus": os.cpu_count(),
+            "load_average": os.getloadavg(),
+        },
+        "baseline": str(args.baseline) if args.baseline else None,
+        "cases": results,
+    }
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=2))
 
 
 if __name__ == "__main__":

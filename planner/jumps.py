@@ -69,8 +69,8 @@ from hyperjump.models.tolerances import (
     START_MARGIN_TOL,
 )
 from hyperjump.planner.manifold import KernelConstraint, sample_manifold
-from hyperjump.planner.stopwatch import measure
-from hyperjump.planner.velocity import Status, follow
+from hyperjump.planner.stopwatch import measure, measured
+from hyperjump.planner.velocity import Limit, Status, follow, patch_limits
 from hyperjump.problems import Problem
 
 log = logging.getLogger(__name__)
@@ -264,6 +264,61 @@ def _run(
         tuple(rooms[i] for i in fingers),
         tuple(limiting[i] for i in fingers),
         end,
+        traj.status is Status.NOT_ACHIEVABLE,
+    )
+
+
+def _finger_limits(problem: Problem, finger: int) -> list[Limit]:
+    """One finger's own limits (joints with a finite range, contact patches) as margins of its
+    single-finger subsystem's [θ; φ], named by their ``LimitId`` in the whole system."""
+    sub = problem.system.subsystem((finger,))
+    chain = sub.fingers[0].chain
+    limits = []
+    for j, joint in enumerate(chain.joints):
+        if math.isinf(joint.lower) and math.isinf(joint.upper):
+            continue
+        limit = LimitId(LimitKind.JOINT, joint.name, (finger,))
+        margin = lambda x, j=j, lo=joint.lower, hi=joint.upper: min(x[j] - lo, hi - x[j])  # noqa: E731
+        limits.append(Limit(str(limit), margin, limit))
+    for patch in patch_limits(sub, problem.fingertip_patches, problem.object_patch):
+        limit = dataclasses.replace(patch.id, fingers=(finger,))
+        limits.append(Limit(str(limit), patch.margin, limit))
+    return limits
+
+
+def _run_to_limit(
+    problem: Problem,
+    finger: int,
+    x0: np.ndarray,
+    motion: Motion,
+    horizon: float,
+    limits: Sequence[Limit],
+) -> _Run | None:
+    """Velocity control of one finger from x0 (its [θ; φ]) until the first of its ``limits``
+    (``_finger_limits``), located exactly by an event, or the horizon: its room. None when the
+    motion cannot be followed from x0."""
+    sub = problem.system.subsystem((finger,))
+    traj = follow(
+        sub,
+        x0,
+        motion.twist_ahead,
+        horizon,
+        limits=limits,
+        samples=problem.settings.lookahead_samples,
+        rtol=LOOKAHEAD_RTOL,
+        atol=LOOKAHEAD_ATOL,
+    )
+    if traj.status in (Status.SOLVER_FAILED, Status.LIMIT_AT_START):
+        return None
+    end = float(traj.s[-1])
+    stopped = traj.status is Status.LIMIT
+    return _Run(
+        (finger,),
+        traj.s,
+        traj.q,
+        (end,),
+        (traj.event_limit if stopped else None,),
+        horizon if stopped else end,
         traj.status is Status.NOT_ACHIEVABLE,
     )
 
@@ -612,8 +667,21 @@ class _Reengagement:
         self.rates = _rates(system, release)[1]
         self.twist = motion.twist
         keep = tuple(i for i in range(system.m) if i != release)
-        #: the holding fingers' look-ahead: the same for every candidate
-        self.others = _run(problem, keep, system.restrict(q, keep), motion, horizon)
+        self.own_limits = _finger_limits(problem, release)
+        #: the holding fingers' look-ahead, each finger to its first limit: the same for every
+        #: candidate
+        with measure("lookahead"):
+            self.others = [
+                _run_to_limit(
+                    problem,
+                    i,
+                    q[system.finger_slice(i)],
+                    motion,
+                    horizon,
+                    _finger_limits(problem, i),
+                )
+                for i in keep
+            ]
 
     def full(self, x: np.ndarray) -> np.ndarray:
         """The whole configuration with the released finger's [θ; φ] = x."""
@@ -627,6 +695,7 @@ class _Reengagement:
         r = self.single.pose_compiled(x, self.T_vec)[0]
         return bool(np.abs(r).max() <= CLOSURE_TOL)
 
+    @measured("validity")
     def valid(self, x: np.ndarray) -> bool:
         """Closed, and every generalized joint limit of the new grasp holds (form closure and
         solidity included: the costly part, done for ranked candidates only)."""
@@ -684,9 +753,9 @@ class _Reengagement:
         """The true rank key (look-ahead rooms of every finger, own room, travel), or None
         when the next segment would hardly move or end where no finger can be released."""
         problem = self.problem
-        own = (self.release,)
-        x = problem.system.restrict(q_new, own)
-        runs = [self.others, _run(problem, own, x, self.motion, self.horizon)]
+        x = q_new[self.slice]
+        own = _run_to_limit(problem, self.release, x, self.motion, self.horizon, self.own_limits)
+        runs = [*self.others, own]
         ahead = lookahead(problem, q_new, self.motion, self.horizon, runs)
         if ahead is None:
             log.debug("candidate rejected: velocity control cannot start from it")
@@ -812,7 +881,9 @@ def reengage(
         return candidate is not None or better is not None
 
     # the deterministic candidates are always refined: the answer must not hang on sampling
-    for x in _mirror_seeds(problem, q, release, search.T_PO):
+    with measure("seeds"):
+        seeds = _mirror_seeds(problem, q, release, search.T_PO)
+    for x in seeds:
         if search.closed(x):
             consider(x)
     drawn, attempts = len(chosen), 0
@@ -919,8 +990,10 @@ class _ConservativeMotion(ob.MotionValidator):
 
     def checkMotion(self, s1, s2, *last) -> bool:
         n = self._n
-        a = np.array([s1[j] for j in range(n)])
-        b = np.array([s2[j] for j in range(n)])
+        return self.clear(np.array([s1[j] for j in range(n)]), np.array([s2[j] for j in range(n)]))
+
+    def clear(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """The straight motion from a to b in joint space keeps the clearance."""
         length = float(self._weights @ np.abs(b - a))  # the most a point moves (m)
         tau = 0.0
         while True:
@@ -931,6 +1004,20 @@ class _ConservativeMotion(ob.MotionValidator):
             if tau >= 1.0 or length == 0.0:
                 return True
             tau = min(1.0, tau + g / length)
+
+
+def _shortcut(states: list[np.ndarray], clear) -> list[np.ndarray]:
+    """A shorter path through the same states: from each kept state, straight on to the
+    farthest later one that ``clear(a, b)`` allows (the next one always was). Deterministic,
+    and a few motion checks per state where OMPL's simplifier made thousands."""
+    out, i = [states[0]], 0
+    while i < len(states) - 1:
+        j = len(states) - 1
+        while j > i + 1 and not clear(states[i], states[j]):
+            j -= 1
+        out.append(states[j])
+        i = j
+    return out
 
 
 def transit(
@@ -988,7 +1075,8 @@ def transit(
     setup.setStateValidityChecker(valid)
     info = setup.getSpaceInformation()
     weights = _displacement_bounds(problem, finger)
-    info.setMotionValidator(_ConservativeMotion(info, gap, weights, n, checks))
+    motion = _ConservativeMotion(info, gap, weights, n, checks)
+    info.setMotionValidator(motion)
     start, goal = space.allocState(), space.allocState()
     for j in range(n):
         start[j], goal[j] = float(lift_a[j]), float(lift_b[j])
@@ -999,9 +1087,8 @@ def transit(
     )
     if not setup.solve(budget) or not setup.haveExactSolutionPath():
         return None
-    setup.simplifySolution()
-    path = setup.getSolutionPath()
-    middle = np.array([[s[j] for j in range(n)] for s in path.getStates()])
+    states = [np.array([s[j] for j in range(n)]) for s in setup.getSolutionPath().getStates()]
+    middle = np.array(_shortcut(states, motion.clear))
     # middle runs from lift_a to lift_b: the lift and the approach are its first and last pieces
     return Transit(np.vstack([theta_a, middle, theta_b]), 1, len(middle))
 

@@ -15,6 +15,7 @@ A new planner goes in a module of its own and one line here.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from typing import Protocol
@@ -117,4 +118,7 @@ def plan(
             planning_time_s=time.perf_counter() - started,
         )
     result = chosen.plan(problem, seed=seed, time_limit=limit, progress=progress)
-    return verify(problem, result)
+    checked_from = time.perf_counter()
+    checked = verify(problem, result)
+    timings = {**checked.timings, "verify": time.perf_counter() - checked_from}
+    return dataclasses.replace(checked, timings=timings)

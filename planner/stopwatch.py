@@ -9,7 +9,9 @@ planner depends on them.
 Stages of the gaiting search: ``velocity`` (velocity segments), ``release`` (holding checks),
 ``sampling`` (re-engagement draws), ``lookahead`` (verifying candidates), ``refinement``
 (IPOPT), ``transit`` (OMPL), ``diagnostics`` (per-sample margins of the segments),
-``object_path`` (OMPL in SE(3)), ``verify`` (the final check of the plan).
+``object_path`` (OMPL in SE(3)), ``validity`` (every limit of a re-engagement candidate),
+``seeds`` (the deterministic re-engagement candidates), ``verify`` (the final check of the
+plan, ``planner.registry``).
 """
 
 from __future__ import annotations

@@ -77,7 +77,7 @@ class PlannerSettings:
     time_limit: float = 60.0
     samples_per_rad: int = 30
     min_samples: int = 8
-    candidates: int = 16
+    candidates: int = 8
     candidate_attempts: int = 2000
     rounds: int = 3
     refined: int = 2

@@ -523,7 +523,7 @@ class PlannerSpec(_Strict):
         8, description="the fewest samples of a velocity segment (count)"
     )
     candidates: Annotated[NonNegativeInt, Field(ge=1, le=10_000)] = Field(
-        16, description="re-engagement samples drawn per round of a jump (count)"
+        8, description="re-engagement samples drawn per round of a jump (count)"
     )
     candidate_attempts: Annotated[NonNegativeInt, Field(ge=1, le=10_000_000)] = Field(
         2000, description="manifold draws allowed per round of a jump (count)"
