@@ -126,12 +126,13 @@ _UniqueKeyLoader.add_constructor(
 )
 
 
-def _read(path: Path) -> dict[str, Any]:
+def _read(path: Path, what: str = "task file") -> dict[str, Any]:
+    """The YAML mapping of a file (``what`` names the kind of file in the messages)."""
     file = str(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
-        raise TaskFileError(path, [f"{file}: cannot read the task file: {error}"]) from None
+        raise TaskFileError(path, [f"{file}: cannot read the {what}: {error}"]) from None
     try:
         data = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass
     except yaml.YAMLError as error:
@@ -252,9 +253,10 @@ def _is_model(annotation: Any) -> bool:
     return isinstance(annotation, type) and issubclass(annotation, BaseModel)
 
 
-def _schema_at(loc: Sequence[Any]) -> tuple[Any, Any]:
-    """The (annotation, FieldInfo) that a pydantic error location points at (None if lost)."""
-    annotation, field = schema.TaskFile, None
+def _schema_at(loc: Sequence[Any], root: Any = None) -> tuple[Any, Any]:
+    """The (annotation, FieldInfo) that a pydantic error location points at (None if lost),
+    from the model ``root`` (default ``schema.TaskFile``)."""
+    annotation, field = (schema.TaskFile if root is None else root), None
     for elem in loc:
         annotation = _strip(annotation)
         origin = get_origin(annotation)
@@ -312,16 +314,20 @@ def _expected(kind: str, message: str, ctx: Mapping[str, Any], description: str 
 
 
 def _format_error(
-    error: Mapping[str, Any], data: Mapping[str, Any], file: str, parameters: dict[str, float]
+    error: Mapping[str, Any],
+    data: Mapping[str, Any],
+    file: str,
+    parameters: dict[str, float],
+    root: Any = None,
 ) -> str:
     loc, kind, ctx = tuple(error["loc"]), error["type"], error.get("ctx") or {}
     parts, raw, found = _locate(data, loc)
-    annotation, field = _schema_at(loc)
+    annotation, field = _schema_at(loc, root)
     description = getattr(field, "description", None)
     if kind == "missing":
         return f"{file}: {_render(parts)}: missing; expected {description or 'a value'}"
     if kind == "extra_forbidden":
-        parent, _ = _schema_at(loc[:-1])
+        parent, _ = _schema_at(loc[:-1], root)
         allowed = ", ".join(parent.model_fields) if _is_model(parent) else "none"
         return f"{file}: {_render(parts)} = {_show(raw)}: unknown key; expected one of: {allowed}"
     if kind in ("union_tag_invalid", "union_tag_not_found"):
@@ -337,11 +343,17 @@ def _format_error(
 
 
 def _format_errors(
-    error: ValidationError, data: Mapping[str, Any], file: str, parameters: dict[str, float]
+    error: ValidationError,
+    data: Mapping[str, Any],
+    file: str,
+    parameters: dict[str, float],
+    root: Any = None,
 ) -> list[str]:
+    """One line per pydantic error (file, key path, value, what was expected); ``root`` is the
+    model that was validated (default ``schema.TaskFile``)."""
     lines: list[str] = []
     for item in error.errors(include_url=False):
-        line = _format_error(item, data, file, parameters)
+        line = _format_error(item, data, file, parameters, root)
         if line not in lines:
             lines.append(line)
     return lines
