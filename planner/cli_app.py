@@ -1,7 +1,8 @@
 """The command line's logic: argument parsing and exit codes (``cli.main`` calls ``run``).
 
 Commands: ``selfcheck``, ``check TASK.yaml``, ``plan TASK.yaml``, ``plot PLAN.csv``,
-``view PLAN.csv --task TASK.yaml --html PLAN.html``.
+``view PLAN.csv --task TASK.yaml --html PLAN.html``,
+``batch SWEEP.yaml --out RESULTS_DIR`` (and ``batch --summary RESULTS_DIR``).
 
 Exit codes: 0 success (planned, or every check holds), 1 bad input (a missing or unreadable
 file, the schema, a value, ``--set`` syntax, a CSV that is not a plan), 2 infeasible (the
@@ -18,6 +19,7 @@ import logging
 import math
 import os
 import re
+import signal
 import sys
 import time
 import traceback
@@ -119,6 +121,7 @@ def _parser() -> argparse.ArgumentParser:
     view.add_argument("plan_csv", metavar="PLAN.csv")
     view.add_argument("--task", metavar="TASK.yaml", required=True, help="the plan's task")
     view.add_argument("--html", metavar="PLAN.html", help="default: PLAN.html beside the CSV")
+    _batch_parser(commands, common)
     return parser
 
 
@@ -176,6 +179,7 @@ def run(argv: list[str]) -> int:
         "plan": _plan,
         "plot": _plot,
         "view": _view,
+        "batch": _batch,
     }
     try:
         return commands[args.command](args)
@@ -460,3 +464,144 @@ def _view(args: argparse.Namespace) -> int:
     atomic_write(out, lambda stream: stream.write(page))
     print(f"hyperjump: wrote {out} ({len(page.encode()) / 1e6:.2f} MB)")
     return EXIT_OK
+
+
+# ---------------------------------------------------------------- batch
+
+
+def _batch_parser(commands: Any, common: argparse.ArgumentParser) -> None:
+    batch = commands.add_parser(
+        "batch",
+        parents=[common],
+        help="run the plans of a sweep file into a results directory, or summarise one",
+        description="Run every plan of SWEEP.yaml (each as `hyperjump plan` in its own process) "
+        "into RESULTS_DIR, resuming a directory that has runs done; or, with --summary, "
+        "summarise a results directory.",
+    )
+    batch.add_argument("sweep", nargs="?", metavar="SWEEP.yaml", help="the sweep file")
+    batch.add_argument("--out", metavar="RESULTS_DIR", help="where the runs and the table go")
+    batch.add_argument(
+        "--jobs",
+        type=_count,
+        metavar="N",
+        help="runs at once (default: the CPUs; with --ray-address the cluster decides)",
+    )
+    batch.add_argument(
+        "--timeout", type=_positive, metavar="S", help="per-run limit in s (default: the sweep's)"
+    )
+    batch.add_argument("--ray", action="store_true", help="run on a local Ray started for this")
+    batch.add_argument("--ray-address", metavar="ADDRESS", help="run on the Ray cluster there")
+    batch.add_argument("--quiet", action="store_true", help="no progress bar")
+    batch.add_argument("--summary", metavar="RESULTS_DIR", help="summarise a results directory")
+    batch.add_argument(
+        "--by",
+        action="append",
+        metavar="NAME",
+        help="group by this parameter (or task, seed, settings; repeatable; default: the swept "
+        "parameters)",
+    )
+    batch.add_argument(
+        "--plot",
+        nargs="?",
+        const="",
+        metavar="FIG.png",
+        help="draw success rate and planning time against the keys (default RESULTS_DIR/"
+        "summary.png)",
+    )
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
+    return value
+
+
+def _batch(args: argparse.Namespace) -> int:
+    """``batch``: a sweep's runs (``planner.batch``) or a summary (``planner.batch_report``)."""
+    from hyperjump.planner import batch, batch_report
+
+    try:
+        return _batch_command(args, batch, batch_report)
+    except batch.BatchError as error:
+        raise BadInput(str(error)) from None
+
+
+def _batch_command(args: argparse.Namespace, batch: Any, report: Any) -> int:
+    if (args.sweep is None) == (args.summary is None):
+        raise BadInput("batch: give SWEEP.yaml --out RESULTS_DIR, or --summary RESULTS_DIR")
+    figure = None
+    if args.summary is not None:
+        ignored = [f"--{n}" for n in ("out", "jobs", "timeout", "ray") if getattr(args, n)]
+        if ignored or args.ray_address:
+            raise BadInput(f"batch --summary: {', '.join(ignored) or '--ray-address'} runs a sweep")
+        out = Path(args.summary)
+        rows = batch.read_table(out)
+        keys = args.by or report.default_keys(rows)
+        report.check_keys(rows, keys)
+    else:
+        from hyperjump.problems.sweep import load_sweep
+
+        if args.out is None:
+            raise BadInput(f"batch {args.sweep}: --out RESULTS_DIR is required")
+        if args.ray and args.ray_address:
+            raise BadInput("batch: --ray (a local Ray) or --ray-address ADDRESS, not both")
+        out = Path(args.out)
+        sweep = load_sweep(args.sweep)
+        for key in args.by or ():
+            if key not in (*sweep.parameters, "task", "seed", "settings"):
+                known = ", ".join((*sweep.parameters, "task", "seed", "settings"))
+                raise BadInput(f"--by {key}: not a key of the sweep; expected one of {known}")
+        jobs = args.jobs or batch.default_jobs()
+        if args.ray or args.ray_address:
+            batch.import_ray()  # a missing Ray is a message before any work
+            backend = batch.RayCluster(args.ray_address, jobs)
+        else:
+            backend = batch.LocalPool(jobs)
+    if args.plot:  # checked now; the default, RESULTS_DIR/summary.png, when it is drawn
+        figure = _output(args.plot, "--plot")
+    elif args.plot is not None:
+        figure = out / "summary.png"
+    if args.summary is None:
+        previous = _terminate_as_interrupt()
+        try:
+            done = batch.run_batch(sweep, out, backend, args.timeout, progress=not args.quiet)
+        except KeyboardInterrupt:
+            print(
+                f"hyperjump: interrupted; the runs that finished are recorded in {out}: "
+                "the same command resumes",
+                file=sys.stderr,
+            )
+            return EXIT_INTERRUPTED
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
+        planned = done.ran - done.failed
+        print(
+            f"hyperjump batch: {len(sweep.runs)} runs: {done.skipped} done before, {done.ran} "
+            f"run ({planned} planned, {done.failed} failed) in {done.elapsed_s:.1f} s"
+        )
+        print(f"  table             {out / batch.TABLE}, {out / batch.TABLE_CSV}")
+        rows = done.rows
+        keys = args.by or report.default_keys(rows)
+    print(report.format_summary(rows, keys, str(out)))
+    if figure is not None:
+        report.plot_summary(rows, keys, figure)
+        print(f"  written           {figure}")
+    return EXIT_OK
+
+
+def _terminate_as_interrupt() -> Any:
+    """SIGTERM raises KeyboardInterrupt (the batch then kills its runs); the old handler."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGTERM, interrupt)
