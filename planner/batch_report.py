@@ -28,6 +28,8 @@ _COLUMN_KEYS = ("task", "seed", "settings")
 #: Failed runs listed under a summary (the rest are counted).
 _MAX_FAILURES_SHOWN = 10
 _MAX_REASON = 100
+#: Up to this many values, each has its own tick on a figure's axis.
+_MAX_TICKS = 8
 
 
 def _params(row: Mapping[str, Any]) -> dict[str, str]:
@@ -195,7 +197,8 @@ def render_png(rows: Sequence[Mapping[str, Any]], keys: Sequence[str], dpi: int 
 
     Top: the share of runs that planned at each value (over every other key). Bottom: the
     planning time (s) of each planned run (points) and their median (line). A key whose values
-    are all numbers has a numeric axis, otherwise one tick per value.
+    are all numbers has a numeric axis, otherwise one position per value; each value has a
+    tick labelled as the sweep writes it (up to eight values).
     """
     import matplotlib
 
@@ -232,8 +235,10 @@ def render_png(rows: Sequence[Mapping[str, Any]], keys: Sequence[str], dpi: int 
         bottom.grid(alpha=0.3)
         if medians:
             bottom.legend(loc="best", fontsize="small")
-        if not numeric:
+        if not numeric or len(x) <= _MAX_TICKS:  # a tick at each value, as the sweep gives it
             bottom.set_xticks(x, labels, rotation=30 if len(labels) > 4 else 0)
+        else:
+            bottom.locator_params(axis="x", nbins=_MAX_TICKS)
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=dpi)
     return buffer.getvalue()
