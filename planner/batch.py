@@ -1,13 +1,14 @@
 """Many plans at once: the runs of a sweep file (``problems.sweep``) on a local pool of
 processes or on Ray, one results table.
 
-A run *is* ``hyperjump plan TASK --set NAME=VALUE ... [--seed N] [--time-limit S] [--smooth]
---out plan.csv --json summary.json --quiet`` in a fresh interpreter (``execute``): its outputs
-are those of the single-run command by construction, a crash or a hang (killed at the run's
-timeout) stays inside its process and becomes a row. That process boundary is ``execute``
-alone. It is needed today because OMPL seeds its generator once per process; once plans are
-deterministic within one process, ``execute`` can call ``cli_app.run(plan_arguments(...))``
-in a long-lived worker instead and nothing else here changes.
+A run *is* ``hyperjump plan TASK --set NAME=VALUE ... [--seed N] [--planner NAME]
+[--time-limit S] [--smooth] --out plan.csv --json summary.json --quiet`` in a fresh
+interpreter (``execute``): its outputs are those of the single-run command by construction,
+and a crash or a hang (killed at the run's timeout) stays inside its process and becomes a
+row. That process boundary is ``execute`` alone. It is needed today because OMPL seeds its
+generator once per process; once plans are deterministic within one process, ``execute`` can
+call ``cli_app.run(plan_arguments(...))`` in a long-lived worker instead and nothing else here
+changes.
 
 The results directory::
 
@@ -72,7 +73,9 @@ _EXIT_OUTCOMES = {0: "planned", 1: "bad_input", 2: "infeasible", 3: "error", 130
 #: ``csv`` and ``json`` are relative to RESULTS_DIR (null for a run without a plan); the
 #: residuals are the largest over the plan (closure m|rad, eq. 45 m/s|rad/s), ``min_margin``
 #: the smallest generalized-joint-limit margin (its limit's unit) and ``min_margin_where`` its
-#: limit; ``wall_time_s`` is the whole run (interpreter start-up included), ``host`` where it ran.
+#: limit; ``progress`` the share of the goal's path done, ``goal_error_m`` and
+#: ``goal_error_rad`` how far the end is from the goal (as in the JSON summary);
+#: ``wall_time_s`` is the whole run (interpreter start-up included), ``host`` where it ran.
 COLUMNS: tuple[tuple[str, str], ...] = (
     ("run", "string"),
     ("task", "string"),
@@ -92,6 +95,9 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("min_margin", "float"),
     ("min_margin_where", "string"),
     ("object_angle_rad", "float"),
+    ("progress", "float"),
+    ("goal_error_m", "float"),
+    ("goal_error_rad", "float"),
     ("csv", "string"),
     ("json", "string"),
     ("exit_code", "int"),
@@ -113,6 +119,9 @@ _SUMMARY_KEYS = (
     "min_margin",
     "min_margin_where",
     "object_angle_rad",
+    "progress",
+    "goal_error_m",
+    "goal_error_rad",
 )
 
 TABLE = "results.parquet"
@@ -169,6 +178,8 @@ def plan_arguments(run: Run, plan_csv: str | Path, summary_json: str | Path) -> 
         arguments += ["--set", f"{name}={value}"]
     if run.seed is not None:
         arguments += ["--seed", str(run.seed)]
+    if run.settings.get("planner") is not None:
+        arguments += ["--planner", str(run.settings["planner"])]
     if run.settings.get("time_limit") is not None:
         arguments += ["--time-limit", repr(float(run.settings["time_limit"]))]
     if run.settings.get("smooth"):
@@ -630,6 +641,21 @@ def run_batch(
         report.outcomes[row["outcome"]] = report.outcomes.get(row["outcome"], 0) + 1
     report.elapsed_s = time.perf_counter() - start
     return report
+
+
+def check_planners(sweep: Sweep) -> None:
+    """``BatchError`` for a ``settings[k].planner`` that names no planner of the registry."""
+    names = [(k, s["planner"]) for k, s in enumerate(sweep.settings) if s.get("planner")]
+    if not names:
+        return
+    from hyperjump.planner.registry import PLANNERS
+
+    for k, name in names:
+        if name not in PLANNERS:
+            raise BatchError(
+                f"{sweep.path}: settings[{k}].planner = {name!r}: expected one of "
+                f"{', '.join(PLANNERS)}"
+            )
 
 
 def _progress_bar(total: int, skipped: int, enabled: bool) -> Any:

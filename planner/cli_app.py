@@ -551,6 +551,7 @@ def _batch_command(args: argparse.Namespace, batch: Any, report: Any) -> int:
             raise BadInput("batch: --ray (a local Ray) or --ray-address ADDRESS, not both")
         out = Path(args.out)
         sweep = load_sweep(args.sweep)
+        batch.check_planners(sweep)
         for key in args.by or ():
             if key not in (*sweep.parameters, "task", "seed", "settings"):
                 known = ", ".join((*sweep.parameters, "task", "seed", "settings"))

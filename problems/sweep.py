@@ -12,9 +12,9 @@ its key path, like a task file)::
       r_f: [0.008, 0.009]        #   crossed with the grid
       h: ["0.1", "10*r_f"]
     seeds: [0, 1]                # or {count: 20, start: 0}; default: each task's own seed
-    settings:                    # planner settings, one entry per configuration
-      - {time_limit: 10}         #   time_limit (s, default the task's), smooth (bool)
-      - {time_limit: 10, smooth: true}
+    settings:                    # planner settings, one entry per configuration: planner
+      - {time_limit: 10}         #   (a name), time_limit (s), smooth (bool); default the task's
+      - {time_limit: 10, smooth: true, planner: gaiting}
     timeout: 600                 # wall-clock limit of one run (s), then it is killed
 
 Parameter values are what ``hyperjump plan --set NAME=VALUE`` takes: an expression string over
@@ -129,9 +129,19 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class SettingsSpec(_Strict):
-    """One planner configuration: what ``hyperjump plan`` takes besides the task and seed."""
+def _planner_name(value: Any) -> str:
+    if not isinstance(value, str) or not schema.NAME_PATTERN.match(value):
+        raise ValueError(f"expected a planner's name: {schema.NAME_RULE}")
+    return value
 
+
+class SettingsSpec(_Strict):
+    """One planner configuration: what ``hyperjump plan`` takes besides the task and seed
+    (``--planner``, ``--time-limit``, ``--smooth``)."""
+
+    planner: Annotated[str, PlainValidator(_planner_name)] | None = Field(
+        None, description="the planner by name (plan --planner; default: the task's)"
+    )
     time_limit: Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)] | None = Field(
         None, description="the planning time limit (s), > 0 (default: the task's)"
     )
@@ -158,7 +168,7 @@ class SweepFile(_Strict):
     settings: list[SettingsSpec] = Field(
         default_factory=lambda: [SettingsSpec()],
         min_length=1,
-        description="planner settings (time_limit, smooth), a mapping per configuration",
+        description="planner settings (planner, time_limit, smooth), a mapping each",
     )
     timeout: Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)] = Field(
         DEFAULT_TIMEOUT_S, description="the wall-clock limit of one run (s), > 0"
@@ -185,7 +195,8 @@ class Run:
     seed
         The planner seed, or None for the task's own.
     settings
-        The planner settings that differ from the defaults (``time_limit`` s, ``smooth``).
+        The planner settings that differ from the defaults (``planner``, ``time_limit`` s,
+        ``smooth``).
     """
 
     task: str
@@ -214,13 +225,15 @@ class Run:
 
 @dataclass(frozen=True)
 class Sweep:
-    """A read sweep file: its runs (in order), the swept parameter names and the timeout."""
+    """A read sweep file: its runs (in order), the swept parameter names, the settings
+    entries (``settings[k]``, the values that differ from the defaults) and the timeout."""
 
     path: Path
     description: str | None
     runs: tuple[Run, ...]
     parameters: tuple[str, ...]
     timeout_s: float
+    settings: tuple[Mapping[str, Any], ...] = ()
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -256,6 +269,7 @@ def load_sweep(path: str | Path) -> Sweep:
         runs=tuple(runs),
         parameters=(*spec.grid, *spec.zip),
         timeout_s=spec.timeout,
+        settings=tuple(s.model_dump(exclude_defaults=True) for s in spec.settings),
     )
 
 

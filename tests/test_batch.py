@@ -79,7 +79,7 @@ def single_runs(tmp_path_factory):
             csv_path, json_path = out / f"{r_o}_{seed}.csv", out / f"{r_o}_{seed}.json"
             command = [sys.executable, "-m", "hyperjump", "plan", str(BATON)]
             command += ["--set", f"r_o={r_o}", "--set", "half_turns=1", "--seed", str(seed)]
-            command += ["--time-limit", "10", "--out", str(csv_path), "--json", str(json_path)]
+            command += ["--time-limit", "60", "--out", str(csv_path), "--json", str(json_path)]
             jobs[(r_o, seed)] = (command, csv_path, json_path)
     keys, running, results = list(jobs), {}, {}
     while keys or running:

@@ -35,7 +35,7 @@ def test_the_bundled_sweep_is_the_baton_over_two_radii_and_two_seeds():
     ]
     assert {r.task for r in sweep.runs} == {"../baton.yaml"}  # as the file gives it
     assert {r.task_path for r in sweep.runs} == {BATON.resolve()}  # relative to the sweep file
-    assert {tuple(r.settings.items()) for r in sweep.runs} == {(("time_limit", 10.0),)}
+    assert {tuple(r.settings.items()) for r in sweep.runs} == {(("time_limit", 60.0),)}
     assert sweep.parameters == ("r_o", "half_turns")
     assert sweep.timeout_s == 120
     assert len({r.digest for r in sweep.runs}) == 4
@@ -148,8 +148,8 @@ def test_values_are_set_strings():
             "settings[0].smooth = 'yes': expected a valid boolean",
         ),
         (
-            {"tasks": [str(BATON)], "settings": [{"planner": "rrt"}]},
-            "settings[0].planner = 'rrt': unknown key; expected one of: time_limit, smooth",
+            {"tasks": [str(BATON)], "settings": [{"solver": "rrt"}]},
+            "settings[0].solver = 'rrt': unknown key; expected one of: planner, time_limit, smooth",
         ),
         ({"tasks": [str(BATON)], "timeout": 0}, "timeout = 0: expected a value > 0"),
         ({"tasks": [str(BATON), str(BATON)]}, "tasks[1] = "),
@@ -190,11 +190,14 @@ def test_a_bad_sweep_file_exits_1_naming_its_key(tmp_path, capsys):
         (["batch", str(BUNDLED), "--out", "x", "--by", "r_x"], "--by r_x: not a key of the"),
         (["batch", str(BUNDLED), "--out", "x", "--jobs", "0"], "expected at least 1"),
         (["batch", "--summary", "nowhere"], "nowhere: no results table"),
+        (["batch", "SETTINGS", "--out", "x"], "settings[1].planner = 'rrt': expected one of"),
         (["batch", "--summary", "nowhere", "--ray"], "--ray runs a sweep"),
     ],
 )
 def test_bad_batch_arguments_are_bad_input(argv, expected, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
+    settings = [{"planner": "gaiting"}, {"planner": "rrt"}]
+    _sweep(tmp_path, {"tasks": [str(BATON)], "settings": settings}, "SETTINGS")
     assert cli.main(argv) == 1
     assert expected in capsys.readouterr().err
     assert not (tmp_path / "x").exists()

@@ -17,6 +17,6 @@ grid:
 seeds: [0, 1]
 
 settings:
-  - {time_limit: 10}        # s, as in the task file
+  - {time_limit: 60}        # s, a safety net as in the task file (its budgets are counts)
 
 timeout: 120                # s per run (a run takes a few seconds)
