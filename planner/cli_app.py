@@ -537,7 +537,8 @@ def _batch_command(args: argparse.Namespace, batch: Any, report: Any) -> int:
     if args.summary is not None:
         ignored = [f"--{n}" for n in ("out", "jobs", "timeout", "ray") if getattr(args, n)]
         if ignored or args.ray_address:
-            raise BadInput(f"batch --summary: {', '.join(ignored) or '--ray-address'} runs a sweep")
+            given = ", ".join(ignored) or "--ray-address"
+            raise BadInput(f"batch --summary reads a table: {given} is for running a sweep")
         out = Path(args.summary)
         rows = batch.read_table(out)
         keys = args.by or report.default_keys(rows)

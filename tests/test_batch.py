@@ -158,6 +158,8 @@ def test_summary_groups_by_a_parameter_and_plots(pool_results, tmp_path, capsys)
     assert set(lines) == {"0.010", "0.012"}  # the swept parameter; half_turns is not swept
     assert all(line[1:4] == ["2", "2", "100"] for line in lines.values())
     assert figure.read_bytes().startswith(b"\x89PNG")
+    assert cli.main(["batch", "--summary", str(pool_results), "--plot"]) == 0  # the default
+    assert (pool_results / "summary.png").read_bytes().startswith(b"\x89PNG")
     assert cli.main(["batch", "--summary", str(pool_results), "--by", "seed"]) == 0
     out = capsys.readouterr().out
     groups = [line.split()[:3] for line in out.splitlines()[2:4]]

@@ -191,7 +191,7 @@ def test_a_bad_sweep_file_exits_1_naming_its_key(tmp_path, capsys):
         (["batch", str(BUNDLED), "--out", "x", "--jobs", "0"], "expected at least 1"),
         (["batch", "--summary", "nowhere"], "nowhere: no results table"),
         (["batch", "SETTINGS", "--out", "x"], "settings[1].planner = 'rrt': expected one of"),
-        (["batch", "--summary", "nowhere", "--ray"], "--ray runs a sweep"),
+        (["batch", "--summary", "nowhere", "--ray"], "--ray is for running a sweep"),
     ],
 )
 def test_bad_batch_arguments_are_bad_input(argv, expected, capsys, tmp_path, monkeypatch):
