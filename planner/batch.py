@@ -45,7 +45,7 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -579,7 +579,6 @@ def run_batch(
     backend: Backend,
     timeout_s: float | None = None,
     progress: bool = True,
-    on_result: Callable[[Run, dict[str, Any]], None] | None = None,
 ) -> BatchReport:
     """Run every run of ``sweep`` not done before into ``out`` and write the results table.
 
@@ -595,8 +594,6 @@ def run_batch(
         Wall-clock limit of one run (s); default the sweep's.
     progress
         Show a progress bar on stderr (only where stderr is a terminal).
-    on_result
-        Called with each run and its row as it is recorded.
 
     Returns
     -------
@@ -631,8 +628,6 @@ def run_batch(
                 report.failed += row["outcome"] != "planned"
                 bar.set_postfix_str(f"failed {report.failed}", refresh=False)
                 bar.update(1)
-                if on_result is not None:
-                    on_result(run, row)
         finally:
             bar.close()
         report.rows = [rows[run.name] for run in sweep.runs]

@@ -160,6 +160,7 @@ def test_summary_groups_by_a_parameter_and_plots(pool_results, tmp_path, capsys)
     assert figure.read_bytes().startswith(b"\x89PNG")
     assert cli.main(["batch", "--summary", str(pool_results), "--plot"]) == 0  # the default
     assert (pool_results / "summary.png").read_bytes().startswith(b"\x89PNG")
+    capsys.readouterr()
     assert cli.main(["batch", "--summary", str(pool_results), "--by", "seed"]) == 0
     out = capsys.readouterr().out
     groups = [line.split()[:3] for line in out.splitlines()[2:4]]
