@@ -5,10 +5,11 @@ A run *is* ``hyperjump plan TASK --set NAME=VALUE ... [--seed N] [--planner NAME
 [--time-limit S] [--smooth] --out plan.csv --json summary.json --quiet`` in a fresh
 interpreter (``execute``): its outputs are those of the single-run command by construction,
 and a crash or a hang (killed at the run's timeout) stays inside its process and becomes a
-row. That process boundary is ``execute`` alone. It is needed today because OMPL seeds its
-generator once per process; once plans are deterministic within one process, ``execute`` can
-call ``cli_app.run(plan_arguments(...))`` in a long-lived worker instead and nothing else here
-changes.
+row. That process boundary is ``execute`` alone. It was needed when OMPL was seeded once per
+process; now that every plan reseeds it (``planner.manifold.seed_ompl``), ``execute`` could
+call ``cli_app.run(plan_arguments(...))`` in a long-lived worker instead (saving the
+interpreter's start-up and imports, about a second a run), giving up the isolation of crashes
+and hangs, and nothing else here would change.
 
 The results directory::
 

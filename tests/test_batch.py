@@ -38,6 +38,8 @@ REQUIRED = (
     "min_margin",
     "csv",
 )
+#: The keys of a JSON summary that are wall times (they differ from one run to the next).
+WALL_TIMES = ("planning_time_s", "timings_s")
 #: Longest a test waits for a batch or a plan (s): a guard against a hang, not a measurement.
 GUARD_S = 600
 
@@ -137,7 +139,9 @@ def test_each_run_writes_what_the_single_run_cli_writes(results, single_runs, re
         assert (out / row["csv"]).read_bytes() == reference_csv
         written = json.loads((out / row["json"]).read_text())
         assert written.pop("planning_time_s") > 0
-        assert written == {k: v for k, v in reference_json.items() if k != "planning_time_s"}
+        written.pop("timings_s")  # wall time per stage
+        timeless = {k: v for k, v in reference_json.items() if k not in WALL_TIMES}
+        assert written == timeless
 
 
 def test_a_second_batch_skips_every_run_done(pool_results, tmp_path, capsys):
