@@ -35,7 +35,8 @@ Patch = tuple[tuple[float, float], tuple[float, float]]
 
 
 class LimitKind(enum.Enum):
-    """The kinds of generalized joint limit (§3.2), and the joint velocity limits."""
+    """The kinds of generalized joint limit (§3.2), and the joint velocity and acceleration
+    limits."""
 
     JOINT = "joint"
     FINGERTIP_PATCH = "fingertip_patch"
@@ -43,6 +44,7 @@ class LimitKind(enum.Enum):
     FORM_CLOSURE = "form_closure"
     SOLIDITY = "solidity"
     JOINT_VELOCITY = "joint_velocity"
+    JOINT_ACCELERATION = "joint_acceleration"
 
 
 @dataclass(frozen=True)
@@ -79,6 +81,7 @@ class LimitId:
             LimitKind.FINGERTIP_PATCH,
             LimitKind.OBJECT_PATCH,
             LimitKind.JOINT_VELOCITY,
+            LimitKind.JOINT_ACCELERATION,
         )
         return self.fingers[0] if self.kind in per_finger and self.fingers else None
 

@@ -155,3 +155,19 @@ SMOOTH_MARGIN_TOL = -1e-9
 #: position, dimensionless for the rotation matrix's entries). A drawing, not a check of the
 #: plan: loose, yet a plan of another task misses by the size of a finger.
 VIEW_POSE_TOL = 1e-6
+
+#: The time law of a smoothed velocity segment (``planner.timelaw``) keeps the joint rates and
+#: accelerations this fraction below their limits where it imposes them (grid points and
+#: midpoints), so that between those points, where the path's derivatives vary, they stay
+#: within the limits themselves (dimensionless).
+TIME_LAW_LIMIT_MARGIN = 1e-3
+
+#: A sample respects a joint acceleration limit when |θ̈_j| is at most the limit times
+#: (1 + this) (dimensionless): a velocity segment's accelerations come from differences along
+#: its path (``planner.velocity.DensePath``), with a relative error far below this.
+ACCELERATION_LIMIT_RTOL = 1e-6
+
+#: Two sample instants of a timed piece (``planner.timing.rest_to_rest``) closer than this
+#: fraction of its duration are one sample: the sample times stay strictly increasing, also
+#: after the plan's times are shifted (dimensionless).
+TIMING_SAMPLE_GAP_RTOL = 1e-9

@@ -358,6 +358,7 @@ class _Search:
             event_limit=limit,
             progress=s0 + traj.s,
             slowdown=float(traj.speed.min()) / speed,
+            path=traj.path,
         )
 
     def back_off(self, segment: Segment, failure: Infeasible) -> tuple[Segment, Segment]:
@@ -375,20 +376,7 @@ class _Search:
                 )
             except Infeasible:
                 continue
-            cut = slice(0, k + 1)
-            shorter = dataclasses.replace(
-                segment,
-                t=segment.t[cut],
-                q=segment.q[cut],
-                theta_dot=segment.theta_dot[cut],
-                T_PO=segment.T_PO[cut],
-                closure_residual=segment.closure_residual[cut],
-                rolling_residual=segment.rolling_residual[cut],
-                min_margin=segment.min_margin[cut],
-                min_margin_where=segment.min_margin_where[cut],
-                progress=segment.progress[cut],
-                event=f"back-off before {segment.event}",
-            )
+            shorter = dataclasses.replace(segment.head(k), event=f"back-off before {segment.event}")
             self.report(f"backed off to {fraction:.0%} of the segment to jump")
             return jump, shorter
         raise Infeasible(f"{failure} (also after shortening the segment)") from None
@@ -466,11 +454,14 @@ class _Search:
         qs[-1] = q_new  # re-engaged: its new contact coordinates
         theta_dot = np.zeros((k, system.theta_index.size))
         theta_dot[:, index] = timed.theta_dot
+        theta_ddot = np.zeros_like(theta_dot)
+        theta_ddot[:, index] = timed.theta_ddot
         times = timed.t
         return self.builder.jump(
             t=t0 + times,
             q=qs,
             theta_dot=theta_dot,
+            theta_ddot=theta_ddot,
             release=release,
             T_PO=T_PO,
             progress=s,

@@ -9,9 +9,11 @@ first and last instants are samples, so the configurations a, b, c, … of the b
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -23,6 +25,23 @@ class SegmentKind(enum.Enum):
 
     VELOCITY = "velocity"
     JUMP = "jump"
+
+
+class SegmentPath(Protocol):
+    """The geometric path of a velocity segment between its samples (a velocity-control path:
+    ``planner.velocity.DensePath``; a sampled one: ``planner.interpolant.SplinePath``).
+
+    The path's parameter s runs from ``knots[0] = 0`` at the segment's first sample to
+    ``knots[-1]`` at its last; calling the path gives q, dq/ds and d²q/ds² (each (m, n_q)) at
+    values s (m,) of that range, q exactly the sample's at a knot.
+    """
+
+    knots: np.ndarray
+    speed: float
+
+    def __call__(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+    def head(self, k: int) -> SegmentPath: ...
 
 
 class PlanStatus(enum.Enum):
@@ -71,6 +90,26 @@ class Segment:
     slowdown
         The smallest fraction of the goal's nominal speed the segment moved at (1: never held
         back by a joint velocity limit).
+    q_dot : (k, n_q), optional
+        The rates of every coordinate (θ̇ and φ̇; in a jump the released finger's φ̇ is 0):
+        with ``t`` and ``q`` they define the trajectory between the samples
+        (``planner.interpolant``). None when unknown (a plan read from a CSV).
+    theta_ddot : (k, n_θ), optional
+        Joint accelerations (m/s² or rad/s²) at the samples, the interpolant's left limits
+        (``planner.interpolant``); None: not given (the CSV then writes the interpolant's).
+    rest_to_rest
+        The segment starts and ends at rest and its interpolant keeps the joint velocity and
+        acceleration limits (a jump timed by ``planner.timing``, a smoothed velocity segment):
+        ``planner.verify`` checks that on a fine grid.
+    transit : (2,), optional
+        A jump's times (s) between which the free fingertip keeps its clearance from the
+        object (the end of the lift-off, the start of the approach).
+    path : SegmentPath, optional
+        A velocity segment's geometric path between its samples (None when unknown: a plan
+        read from a CSV).
+    time_law : planner.timelaw.TimeLaw, optional
+        How a smoothed velocity segment follows its path: s(t - t[0]); the segment's
+        trajectory is then path(s(t)) (``planner.interpolant``).
     """
 
     kind: SegmentKind
@@ -88,11 +127,123 @@ class Segment:
     event_limit: LimitId | None = None
     progress: np.ndarray | None = None
     slowdown: float = 1.0
+    q_dot: np.ndarray | None = None
+    theta_ddot: np.ndarray | None = None
+    rest_to_rest: bool = False
+    transit: tuple[float, float] | None = None
+    path: SegmentPath | None = field(default=None, repr=False, compare=False)
+    time_law: Any = field(default=None, repr=False, compare=False)
 
     @property
     def duration(self) -> float:
         """t_end - t_start (s)."""
         return float(self.t[-1] - self.t[0])
+
+    def head(self, k: int) -> Segment:
+        """The segment up to and including sample k (1 <= k < len(t)): every per-sample array
+        cut, the path with it (a time law does not survive the cut: None)."""
+        if not 1 <= k < len(self.t):
+            raise ValueError(f"k: expected 1 <= k < {len(self.t)}, got {k}")
+        cut = slice(0, k + 1)
+
+        def part(value: np.ndarray | None) -> np.ndarray | None:
+            return None if value is None else value[cut]
+
+        return dataclasses.replace(
+            self,
+            t=self.t[cut],
+            q=self.q[cut],
+            theta_dot=self.theta_dot[cut],
+            T_PO=self.T_PO[cut],
+            closure_residual=self.closure_residual[cut],
+            rolling_residual=self.rolling_residual[cut],
+            min_margin=self.min_margin[cut],
+            min_margin_where=self.min_margin_where[cut],
+            progress=part(self.progress),
+            q_dot=part(self.q_dot),
+            theta_ddot=part(self.theta_ddot),
+            path=None if self.path is None else self.path.head(k),
+            time_law=None,
+            rest_to_rest=False,
+        )
+
+
+@dataclass(frozen=True)
+class SmoothedSegment:
+    """What smoothing did to one velocity segment (``planner.smooth.smooth_plan``).
+
+    Attributes
+    ----------
+    segment
+        The segment's index in the plan (0-based).
+    status
+        ``solved``, ``infeasible`` or ``failed`` (``planner.smooth.SmoothStatus``).
+    ipopt_status
+        IPOPT's ``return_status`` (None when IPOPT did not run).
+    message
+        What happened, in words.
+    iterations
+        IPOPT iterations, summed over the solves of the segment.
+    nodes
+        Collocation nodes of the last solve (count).
+    solve_time_s
+        Wall time of the segment's solves and checks (s), without building the NLP.
+    duration_before_s, duration_after_s
+        The segment's duration as planned and as smoothed (s).
+    effort
+        ∫ Σ_j (θ̈_j / a_j)² dt of the smoothed segment, a_j the joint acceleration limits (s).
+    kept
+        The unsmoothed segment was kept (``smooth_fallback``) because smoothing failed.
+    """
+
+    segment: int
+    status: str
+    ipopt_status: str | None
+    message: str
+    iterations: int
+    nodes: int
+    solve_time_s: float
+    duration_before_s: float
+    duration_after_s: float
+    effort: float
+    kept: bool = False
+
+
+@dataclass(frozen=True)
+class Smoothing:
+    """How a plan was smoothed.
+
+    Attributes
+    ----------
+    time_s
+        Wall time of smoothing the whole plan (s): building the NLPs, the solves, the
+        diagnostics of the new segments.
+    build_time_s
+        Of which building the collocation NLPs (s; 0 when they were cached).
+    effort_weight
+        The weight of the effort against the duration in the smoother's objective
+        (``PlannerSettings.smooth_effort_weight``, dimensionless).
+    fallback
+        Whether a segment that could not be smoothed may be kept as planned.
+    segments
+        One record per velocity segment.
+    """
+
+    time_s: float
+    build_time_s: float
+    effort_weight: float
+    fallback: bool
+    segments: tuple[SmoothedSegment, ...]
+
+    @property
+    def iterations(self) -> int:
+        """IPOPT iterations over the whole plan."""
+        return sum(s.iterations for s in self.segments)
+
+    @property
+    def failed(self) -> tuple[SmoothedSegment, ...]:
+        """The segments that could not be smoothed."""
+        return tuple(s for s in self.segments if s.status != "solved")
 
 
 @dataclass(frozen=True)
@@ -112,7 +263,7 @@ class Plan:
     seed
         The seed the planner ran with.
     planning_time_s
-        Wall time of planning and smoothing (s), without interpreter start-up.
+        Wall time of planning (s), without interpreter start-up and without smoothing.
     object_angle
         The object rotation achieved about the goal axis (rad), when the goal is a rotation.
     progress, goal_length
@@ -121,6 +272,8 @@ class Plan:
         How far the object's last pose is from the goal's (m, rad); None when not measured.
     timings
         Wall time (s) per stage of the planner (``planner.stopwatch``); reports only.
+    smoothing
+        How the velocity segments were smoothed; None when they were not.
     """
 
     status: PlanStatus
@@ -135,6 +288,7 @@ class Plan:
     goal_length: float = 0.0
     goal_error: tuple[float, float] | None = None
     timings: Mapping[str, float] = field(default_factory=dict)
+    smoothing: Smoothing | None = None
 
     @property
     def n_jumps(self) -> int:

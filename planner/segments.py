@@ -20,12 +20,18 @@ FCL for the others).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from hyperjump.models.limits import LimitEvaluator, LimitId, Margin, joint_margins
-from hyperjump.planner.plan import Segment, SegmentKind
+from hyperjump.planner.interpolant import knot_accelerations
+from hyperjump.planner.plan import Segment, SegmentKind, SegmentPath
 from hyperjump.planner.stopwatch import measured
 from hyperjump.problems import Problem
+
+if TYPE_CHECKING:
+    from hyperjump.planner.timelaw import TimeLaw
 
 
 class SegmentBuilder:
@@ -69,6 +75,11 @@ class SegmentBuilder:
         progress: np.ndarray | None = None,
         slowdown: float = 1.0,
         T_PO: np.ndarray | None = None,
+        theta_ddot: np.ndarray | None = None,
+        rest_to_rest: bool = False,
+        path: SegmentPath | None = None,
+        time_law: TimeLaw | None = None,
+        same_as: tuple[Segment, np.ndarray] | None = None,
     ) -> Segment:
         """A segment with every finger in contact.
 
@@ -88,34 +99,81 @@ class SegmentBuilder:
             The smallest fraction of the nominal speed used.
         T_PO : (k, 4, 4), optional
             The object poses (default: through finger 1).
+        theta_ddot : (k, Σ n_i), optional
+            Joint accelerations at the samples (default: the interpolant's,
+            ``planner.interpolant.knot_accelerations``).
+        rest_to_rest
+            At rest at both ends, within the acceleration limits (a smoothed segment).
+        path, time_law
+            The geometric path between the samples, and how a smoothed segment follows it
+            (``Segment``).
+        same_as
+            (another segment, index (k,)): where index[j] >= 0, sample j has that segment's
+            sample index[j]'s configuration, and its object pose, closure residual and
+            limit margins (which depend on the configuration only) are taken from there
+            (a smoothed segment keeps velocity control's samples).
         """
         system = self.problem.system
         q = np.asarray(q, dtype=float)
-        T_PO = self.object_poses(q) if T_PO is None else np.asarray(T_PO, dtype=float)
-        closure = np.array([np.abs(system.closure_compiled(qk)[0]).max(initial=0.0) for qk in q])
+        t = np.asarray(t, dtype=float)
+        q_dot = np.asarray(q_dot, dtype=float)
+        theta_dot = np.asarray(theta_dot, dtype=float)
+        if theta_ddot is None:
+            theta_ddot = knot_accelerations(t, q[:, system.theta_index], theta_dot)
+        source, index = same_as if same_as is not None else (None, np.full(len(q), -1))
+        index = np.asarray(index, dtype=int)
+        if source is not None and not all(
+            np.array_equal(q[j], source.q[i]) for j, i in enumerate(index) if i >= 0
+        ):
+            raise ValueError("same_as: a sample's configuration is not its source's")
+        new = [j for j in range(len(q)) if index[j] < 0]
+        if T_PO is None:
+            T_PO = np.empty((len(q), 4, 4))
+            if new:
+                T_PO[new] = self.object_poses(q[new])
+            old = index >= 0
+            if np.any(old):
+                T_PO[old] = source.T_PO[index[old]]
+        T_PO = np.asarray(T_PO, dtype=float)
+        closure = np.empty(len(q))
+        value = np.empty(len(q))
+        where: list[str] = [""] * len(q)
+        for j, qk in enumerate(q):
+            if index[j] >= 0:
+                i = int(index[j])
+                closure[j], value[j] = source.closure_residual[i], source.min_margin[i]
+                where[j] = source.min_margin_where[i]
+                continue
+            closure[j] = np.abs(system.closure_compiled(qk)[0]).max(initial=0.0)
+            tight = self.margins(qk, T_PO[j])
+            value[j], where[j] = tight.value, str(tight.limit)
         rolling = np.array(
             [
                 np.abs(system.physical_compiled(qk, qd)[0]).max(initial=0.0)
                 for qk, qd in zip(q, q_dot, strict=True)
             ]
         )
-        tight = [self.margins(qk, Tk) for qk, Tk in zip(q, T_PO, strict=True)]
         return Segment(
             kind=SegmentKind.VELOCITY,
-            t=np.asarray(t, dtype=float),
+            t=t,
             q=q,
-            theta_dot=np.asarray(theta_dot, dtype=float),
+            theta_dot=theta_dot,
             T_PO=T_PO,
             in_contact=np.ones(system.m, dtype=bool),
             closure_residual=closure,
             rolling_residual=rolling,
-            min_margin=np.array([m.value for m in tight]),
-            min_margin_where=tuple(str(m.limit) for m in tight),
+            min_margin=value,
+            min_margin_where=tuple(where),
             released=None,
             event=event,
             event_limit=event_limit,
             progress=None if progress is None else np.asarray(progress, dtype=float),
             slowdown=float(slowdown),
+            q_dot=q_dot,
+            theta_ddot=np.asarray(theta_ddot, dtype=float),
+            rest_to_rest=bool(rest_to_rest),
+            path=path,
+            time_law=time_law,
         )
 
     # ---------------------------------------------------------------- jumps
@@ -130,6 +188,8 @@ class SegmentBuilder:
         T_PO: np.ndarray,
         transit: tuple[int, int],
         progress: float | None = None,
+        theta_ddot: np.ndarray | None = None,
+        reengaged: bool = True,
     ) -> Segment:
         """A hyperspace jump of finger ``release`` with the object held at T_PO (4, 4).
 
@@ -137,24 +197,33 @@ class SegmentBuilder:
         coordinates hold their last values but at the last sample (the new contact); every
         other coordinate stays. ``transit`` (i, j): from sample i to sample j the fingertip
         keeps the clearance from the object; before i it lifts off, after j it approaches
-        (it may touch, not penetrate).
+        (it may touch, not penetrate). ``theta_ddot`` (k, Σ n_i): the joint accelerations
+        (``planner.timing.TimedPath.theta_ddot``; default the interpolant's). A jump starts and
+        ends at rest (``rest_to_rest``). ``reengaged``: the last sample is the re-engaged
+        grasp (False for a jump resampled at instants that do not include its end).
         """
         problem, system = self.problem, self.problem.system
         q = np.asarray(q, dtype=float)
+        t = np.asarray(t, dtype=float)
+        theta_dot = np.asarray(theta_dot, dtype=float)
         k = len(q)
+        if theta_ddot is None:
+            theta_ddot = knot_accelerations(t, q[:, system.theta_index], theta_dot)
+        q_dot = np.zeros_like(q)
+        q_dot[:, system.theta_index] = theta_dot
         keep = [i for i in range(system.m) if i != release]
         held = problem.holding_subsystem(keep)
         T_vec = np.asarray(T_PO, dtype=float).ravel(order="F")
         closure = np.array(
             [np.abs(held.pose_compiled(system.restrict(qk, keep), T_vec)[0]).max() for qk in q]
         )
-        # re-engaged: the whole chain closes again
-        closure[-1] = np.abs(system.pose_compiled(q[-1], T_vec)[0]).max()
+        if reengaged:  # the whole chain closes again
+            closure[-1] = np.abs(system.pose_compiled(q[-1], T_vec)[0]).max()
         # the held part does not move: its limits are the same at every sample
         holding = self.holding_evaluator(release)(system.restrict(q[0], keep)).tightest
         tight: list[Margin] = []
         for j, qk in enumerate(q):
-            if j == k - 1:
+            if j == k - 1 and reengaged:
                 tight.append(self.margins(qk, T_PO))
                 continue
             free = [m for m in joint_margins(system, qk) if m.limit.finger == release]
@@ -165,9 +234,9 @@ class SegmentBuilder:
         in_contact[release] = False
         return Segment(
             kind=SegmentKind.JUMP,
-            t=np.asarray(t, dtype=float),
+            t=t,
             q=q,
-            theta_dot=np.asarray(theta_dot, dtype=float),
+            theta_dot=theta_dot,
             T_PO=np.repeat(np.asarray(T_PO, dtype=float)[None], k, axis=0),
             in_contact=in_contact,
             closure_residual=closure,
@@ -177,4 +246,8 @@ class SegmentBuilder:
             released=system.fingers[release].name,
             event="",
             progress=None if progress is None else np.full(k, float(progress)),
+            q_dot=q_dot,
+            theta_ddot=np.asarray(theta_ddot, dtype=float),
+            rest_to_rest=True,
+            transit=(float(t[min(transit[0], k - 1)]), float(t[min(transit[1], k - 1)])),
         )

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hyperjump.models.tolerances import TIMING_SAMPLE_GAP_RTOL
+
 #: Pieces whose directions differ by less than this (cosine from 1) are merged.
 _COLLINEAR_TOL = 1e-12
 
@@ -87,6 +89,21 @@ def _profile(delta: np.ndarray, v_max: np.ndarray, a_max: np.ndarray) -> tuple[f
     return speed, accel, 1.0 / speed + speed / accel
 
 
+def _instants(uniform: np.ndarray, switches: list[float], duration: float) -> np.ndarray:
+    """The sample instants of a piece: the switching instants and the uniform ones that are
+    not within ``TIMING_SAMPLE_GAP_RTOL`` of the duration from one (distinct samples, so
+    that the times stay strictly increasing), the end included."""
+    gap = TIMING_SAMPLE_GAP_RTOL * duration
+    switches = np.clip(np.asarray(switches, dtype=float), 0.0, duration)
+    near = np.min(np.abs(uniform[:, None] - switches[None, :]), axis=1) <= gap
+    local = np.unique(np.r_[uniform[~near], switches])
+    keep = np.r_[True, np.diff(local) > gap]
+    local = local[keep]
+    if local[-1] != duration:  # the end replaces a switching instant just before it
+        local[-1] = duration
+    return local
+
+
 def rest_to_rest(
     path: np.ndarray,
     v_max: np.ndarray,
@@ -129,8 +146,7 @@ def rest_to_rest(
         speed, accel, duration = _profile(delta, v_max, a_max)
         ramp = speed / accel  # time to reach the peak
         switches = [0.0, ramp, duration - ramp, duration]
-        local = np.unique(np.r_[np.linspace(0.0, duration, samples), switches])
-        local = local[(local >= 0) & (local <= duration)]
+        local = _instants(np.linspace(0.0, duration, samples), switches, duration)
         if times:
             local = local[1:]  # the corner is the previous piece's last sample
         for tau in local:
