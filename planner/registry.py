@@ -84,9 +84,18 @@ def plan(
     seed: int | None = None,
     time_limit: float | None = None,
     progress: Callable[[str], None] | None = None,
+    smooth: bool | None = None,
+    smooth_fallback: bool = False,
 ) -> Plan:
-    """Plan a task and check the plan (``planner.verify``): a plan whose samples break a
-    limit of the task or miss its goal is returned infeasible, with what it breaks.
+    """Plan a task, smooth it and check the plan (``planner.verify``): a plan whose samples
+    or trajectory break a limit of the task or miss its goal is returned infeasible, with
+    what it breaks.
+
+    A planned plan is smoothed (``planner.smooth.smooth_plan``: every velocity segment at
+    rest at both ends, the joint velocity and acceleration limits on its whole trajectory)
+    unless ``smooth`` (default the task's ``planner.smooth``) is false; an infeasible one is
+    returned as the planner left it. ``Plan.timings`` has the smoothing's wall time
+    (``smoothing``) besides the planner's stages; ``Plan.planning_time_s`` is the planner's.
 
     Parameters
     ----------
@@ -100,6 +109,11 @@ def plan(
         A safety net (s), default the task's: planning stops there, infeasible.
     progress
         Called with a one-line message after every segment.
+    smooth
+        Smooth the plan; None: the task's setting.
+    smooth_fallback
+        Keep a velocity segment that cannot be smoothed as planned (said in
+        ``Plan.smoothing``) instead of returning the plan infeasible.
     """
     from hyperjump.planner.verify import verify
 
@@ -118,7 +132,15 @@ def plan(
             planning_time_s=time.perf_counter() - started,
         )
     result = chosen.plan(problem, seed=seed, time_limit=limit, progress=progress)
+    timings = dict(result.timings)
+    smooth = problem.settings.smooth if smooth is None else bool(smooth)
+    if smooth and result.status is PlanStatus.PLANNED and result.segments:
+        from hyperjump.planner.smooth import smooth_plan
+
+        smoothing_from = time.perf_counter()
+        result = smooth_plan(problem, result, progress, fallback=smooth_fallback)
+        timings["smoothing"] = time.perf_counter() - smoothing_from
     checked_from = time.perf_counter()
     checked = verify(problem, result)
-    timings = {**checked.timings, "verify": time.perf_counter() - checked_from}
+    timings["verify"] = time.perf_counter() - checked_from
     return dataclasses.replace(checked, timings=timings)

@@ -102,6 +102,13 @@ from hyperjump.models.limits import (
 )
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import CLOSURE_TOL, SMOOTH_MARGIN_TOL
+from hyperjump.planner.interpolant import (
+    cubic_hermite,
+    evaluate,
+    fine_times,
+    interval_accelerations,
+    knot_accelerations,
+)
 from hyperjump.planner.plan import Plan, SegmentKind
 
 #: IPOPT's convergence tolerance (its scaled NLP error, in practice the dual infeasibility:
@@ -150,6 +157,8 @@ class SegmentLimits:
     joint_velocity
         |θ̇| bound (rad/s or m/s): one number for every joint or one per joint (Σ n_i,), in
         the order of θ in q; None for none.
+    joint_acceleration
+        |θ̈| bound (rad/s² or m/s²), the same way; None for none.
     fingertip_patches
         Legal patch per finger name (``models.limits.Patch``, in the fingertip surface's
         coordinates); a finger without one is not bounded.
@@ -160,6 +169,7 @@ class SegmentLimits:
 
     joint_limits: bool = True
     joint_velocity: float | Sequence[float] | None = None
+    joint_acceleration: float | Sequence[float] | None = None
     fingertip_patches: Mapping[str, Patch] | None = None
     object_patch: Patch | None = None
 
@@ -190,6 +200,11 @@ class SmoothResult:
         The joint velocities θ̇ at the nodes (m/s or rad/s).
     cost
         ∫ ‖θ̈‖² dt of the interpolant (m²/s³ or rad²/s³), without the time term.
+    effort
+        The objective's effort term ∫ Σ_j w_j θ̈_j² dt (the ``acceleration_weights`` w_j).
+    theta_ddot : shape (N, Σ n_i)
+        The interpolant's joint accelerations at the nodes (left limits,
+        ``planner.interpolant``).
     max_closure_residual, max_eq45_residual
         Largest entry of the closure residual (m or rad) and of Q~ J~ φ̇ (m/s or rad/s) on the
         fine grid (``CHECK_SAMPLES`` per interval of the Hermite interpolant).
@@ -214,6 +229,8 @@ class SmoothResult:
     qdot: np.ndarray
     theta_dot: np.ndarray
     cost: float
+    effort: float
+    theta_ddot: np.ndarray
     max_closure_residual: float
     max_eq45_residual: float
     node_closure_residual: float
@@ -250,15 +267,10 @@ def hermite(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The cubic Hermite interpolant and its derivative at local fractions s ∈ [0, 1].
 
-    q0, d0, q1, d1 have shape (n,) (values and rates at both ends); returns (len(s), n) twice.
+    q0, d0, q1, d1 have shape (n,) (values and rates at both ends); returns (len(s), n) twice
+    (``planner.interpolant.cubic_hermite`` without the acceleration).
     """
-    s = np.asarray(s, dtype=float)[:, None]
-    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-    value = h00 * q0 + h10 * h * d0 + h01 * q1 + h11 * h * d1
-    g00, g10 = (6 * s**2 - 6 * s) / h, 3 * s**2 - 4 * s + 1
-    g01, g11 = (-6 * s**2 + 6 * s) / h, 3 * s**2 - 2 * s
-    rate = g00 * q0 + g10 * d0 + g01 * q1 + g11 * d1
+    value, rate, _ = cubic_hermite(q0, d0, q1, d1, h, s)
     return value, rate
 
 
@@ -357,6 +369,16 @@ class SegmentSmoother:
         self._expand = bool(expand)
         self.theta_index = system.theta_index
         self.n_theta = len(self.theta_index)
+        #: The coordinates whose bounds hold on the whole interpolant (Bézier coefficients):
+        #: every joint, and u_o, u_f of every contact (the patches); ψ is not bounded.
+        self.hull_index = np.sort(
+            np.r_[
+                self.theta_index,
+                np.concatenate(
+                    [np.arange(system.n_q)[system.phi_slice(i)][:4] for i in range(system.m)]
+                ),
+            ]
+        )
         t0 = time.perf_counter()
         self._build_functions()
         self._build_nlp(max_iter, dict(ipopt_options or {}))
@@ -395,18 +417,25 @@ class SegmentSmoother:
         self.f_twist = ca.Function("object_twist", [q, qd], [twist])
 
     def _build_nlp(self, max_iter: int, extra: dict) -> None:
-        N, n_q = self.n_nodes, self.system.n_q
+        N, n_q, n_th = self.n_nodes, self.system.n_q, self.n_theta
         nx = 2 * n_q * N + (1 if self.free_duration else 0)
         x = ca.MX.sym("x", nx)
         # p = [T (or the time weight), cost_ref, T_ref, L (n_q), T_PO_end (12),
+        #      velocity scale (n_θ), acceleration scale (n_θ), √ effort weights (n_θ),
         #      object poses (12 N), object twists (6 N)]
         self._p_L = 3
         self._p_end = 3 + n_q
-        self._p_path = self._p_end + 12
+        self._p_vel = self._p_end + 12
+        self._p_acc = self._p_vel + n_th
+        self._p_weight = self._p_acc + n_th
+        self._p_path = self._p_weight + n_th
         n_p = self._p_path + (18 * N if self.object_path else 0)
         p = ca.MX.sym("p", n_p)
         T = x[-1] if self.free_duration else p[0]
         cost_ref, T_ref, L = p[1], p[2], p[self._p_L : self._p_end]
+        v_scale = p[self._p_vel : self._p_acc]
+        a_scale = p[self._p_acc : self._p_weight]
+        w_sqrt = p[self._p_weight : self._p_path]
         # the solver sees q / L and q̇ T_ref / L (numbers of order one)
         Q = L * ca.reshape(x[: n_q * N], n_q, N)
         D = L / T_ref * ca.reshape(x[n_q * N : 2 * n_q * N], n_q, N)
@@ -431,7 +460,7 @@ class SegmentSmoother:
         Dm = 1.5 / h * (Qb - Qa) - 0.25 * (Da + Db)
         add("eq45_mid", self.f_phys.map(N - 1)(Qm, Dm))
         if self.end is EndMode.OBJECT_POSE:
-            add("end_pose", self.f_pose(Q[:, N - 1], p[self._p_end : self._p_path]))
+            add("end_pose", self.f_pose(Q[:, N - 1], p[self._p_end : self._p_vel]))
         if self.object_path:
             poses = ca.reshape(p[self._p_path : self._p_path + 12 * N], 12, N)
             twists = ca.reshape(p[self._p_path + 12 * N :], 6, N)
@@ -440,14 +469,37 @@ class SegmentSmoother:
                 "object_twist",
                 self.f_twist.map(len(d_free))(Q[:, d_free], D[:, d_free]) - twists[:, d_free],
             )
-        Th = Q[self.theta_index.tolist(), :]
-        Vh = D[self.theta_index.tolist(), :]
-        cost = _hermite_cost(Th[:, 1:] - Th[:, :-1], Vh[:, :-1], Vh[:, 1:], h)
-        objective = cost
+        self.n_equalities = int(sum(n for _, n in self._g_names))
+        # limits on the whole interpolant, through Bernstein (Bézier) coefficients: a
+        # polynomial on [0, 1] lies between the smallest and largest of its coefficients
+        theta = self.theta_index.tolist()
+        Th, Vh = Q[theta, :], D[theta, :]
+        delta, v0, v1 = Th[:, 1:] - Th[:, :-1], Vh[:, :-1], Vh[:, 1:]
+        # the rate is a quadratic with coefficients v0, c, v1 (c = 3Δ/h - v0 - v1); split at
+        # the middle (de Casteljau) its coefficients are v0, (v0 + c)/2, v(1/2), (c + v1)/2, v1
+        # (the ends are node bounds)
+        c = 3 * delta / h - v0 - v1
+        rate_hull = ca.horzcat(0.5 * (v0 + c), 0.25 * (v0 + 2 * c + v1), 0.5 * (c + v1))
+        add("velocity_hull", rate_hull / ca.repmat(v_scale, 1, 3 * (N - 1)))
+        # the acceleration is linear in each interval: its ends bound it
+        a_start = (6 * delta / h - 4 * v0 - 2 * v1) / h
+        a_end = (-6 * delta / h + 2 * v0 + 4 * v1) / h
+        add("acceleration", ca.horzcat(a_start, a_end) / ca.repmat(a_scale, 1, 2 * (N - 1)))
+        # the values: cubic Bézier coefficients q_k, q_k + h q̇_k / 3, q_k+1 - h q̇_k+1 / 3, q_k+1
+        hull = self.hull_index.tolist()
+        inner = ca.horzcat(Qa[hull, :] + h / 3 * Da[hull, :], Qb[hull, :] - h / 3 * Db[hull, :])
+        add("position_hull", inner / ca.repmat(L[hull], 1, 2 * (N - 1)))
+        effort = _hermite_cost(
+            ca.repmat(w_sqrt, 1, N - 1) * delta,
+            ca.repmat(w_sqrt, 1, N - 1) * v0,
+            ca.repmat(w_sqrt, 1, N - 1) * v1,
+            h,
+        )
+        objective = effort
         if self.free_duration:
             # the time term's weight rides in p[0] (unused as T when the duration is free)
-            objective = cost + p[0] * T
-        self.f_cost = ca.Function("cost", [x, p], [cost])
+            objective = effort + p[0] * T
+        self.f_cost = ca.Function("cost", [x, p], [effort])
         self.n_g = int(sum(n for _, n in self._g_names))
         nlp = {"x": x, "p": p, "f": objective / cost_ref, "g": ca.vertcat(*g)}
         options = {
@@ -461,6 +513,8 @@ class SegmentSmoother:
             "ipopt.constr_viol_tol": IPOPT_CONSTR_VIOL_TOL,
             "ipopt.max_iter": int(max_iter),
             "ipopt.hessian_approximation": self.hessian,
+            # the limits are met by the returned iterate itself, not by a relaxed bound
+            "ipopt.bound_relax_factor": 0.0,
         }
         options.update({f"ipopt.{k}": v for k, v in extra.items()})
         self.solver = ca.nlpsol("smooth", "ipopt", nlp, options)
@@ -471,6 +525,36 @@ class SegmentSmoother:
         self.last_arguments: dict[str, object] = {}
         self._q_fixed, self._d_fixed = q_fixed, d_fixed
         self.n_x, self.n_p = nx, n_p
+
+    def _g_bounds(
+        self,
+        lbq: np.ndarray,
+        ubq: np.ndarray,
+        L: np.ndarray,
+        v_max: np.ndarray | None,
+        a_max: np.ndarray | None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """lbg, ubg: zero for the equalities, the limits for the interpolant's rows."""
+        N = self.n_nodes
+        n_th = self.n_theta
+        lower, upper = [], []
+        for name, n in self._g_names:
+            if name == "velocity_hull":
+                bound = np.full(n_th, np.inf) if v_max is None else np.ones(n_th)
+                lower.append(np.tile(-bound, 3 * (N - 1)))
+                upper.append(np.tile(bound, 3 * (N - 1)))
+            elif name == "acceleration":
+                bound = np.full(n_th, np.inf) if a_max is None else np.ones(n_th)
+                lower.append(np.tile(-bound, 2 * (N - 1)))
+                upper.append(np.tile(bound, 2 * (N - 1)))
+            elif name == "position_hull":
+                hull = self.hull_index
+                lower.append(np.tile(lbq[hull] / L[hull], 2 * (N - 1)))
+                upper.append(np.tile(ubq[hull] / L[hull], 2 * (N - 1)))
+            else:
+                lower.append(np.zeros(n))
+                upper.append(np.zeros(n))
+        return np.concatenate(lower), np.concatenate(upper)
 
     # ------------------------------------------------------------------ solve
     def solve(
@@ -487,6 +571,7 @@ class SegmentSmoother:
         limits: SegmentLimits | None = None,
         object_path: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None,
         warm_start: SmoothResult | None = None,
+        acceleration_weights: Sequence[float] | np.ndarray | None = None,
     ) -> SmoothResult:
         """Smooth the segment whose initial guess is the path (times, q).
 
@@ -508,8 +593,8 @@ class SegmentSmoother:
         duration_bounds
             (T_min, T_max) in s, required with a free duration.
         time_weight
-            Cost per second of duration added to ∫‖θ̈‖² (free duration only); with 0 the
-            optimum lies at T_max.
+            Cost per second of duration added to the effort ∫ Σ_j w_j θ̈_j² dt (free duration
+            only); with 0 the optimum lies at T_max.
         limits
             What to bound (``SegmentLimits``); default the joint limits only.
         object_path
@@ -517,6 +602,9 @@ class SegmentSmoother:
             (6,)) at local time t ∈ [0, T].
         warm_start
             A previous result of this smoother: its nodes and multipliers start IPOPT.
+        acceleration_weights : shape (Σ n_i,), optional
+            w_j, the weight of joint j's squared acceleration in the effort (default 1 each;
+            ``smooth_plan`` uses 1 / a_j², a_j the joint's acceleration limit).
 
         Returns
         -------
@@ -580,6 +668,14 @@ class SegmentSmoother:
         LBQ[0] = UBQ[0] = q[0]
         p = np.zeros(self.n_p)
         p[0] = time_weight if self.free_duration else T
+        v_max = self._per_joint(limits.joint_velocity, "joint_velocity")
+        a_max = self._per_joint(limits.joint_acceleration, "joint_acceleration")
+        p[self._p_vel : self._p_acc] = 1.0 if v_max is None else v_max
+        p[self._p_acc : self._p_weight] = 1.0 if a_max is None else a_max
+        weights = self._per_joint(
+            1.0 if acceleration_weights is None else acceleration_weights, "acceleration_weights"
+        )
+        p[self._p_weight : self._p_path] = np.sqrt(weights)
         if self.end is EndMode.CONFIGURATION:
             q_end = q[-1] if q_end is None else np.asarray(q_end, dtype=float).ravel()
             if q_end.shape != (n_q,):
@@ -597,7 +693,7 @@ class SegmentSmoother:
             LBQ[-1] = UBQ[-1] = Q0[-1] = q_end
         elif self.end is EndMode.OBJECT_POSE:
             T_end = system.object_pose(q[-1]) if T_PO_end is None else T_PO_end
-            p[self._p_end : self._p_path] = _pose_vector(T_end)
+            p[self._p_end : self._p_vel] = _pose_vector(T_end)
         if self.start_at_rest:
             LBD[0] = UBD[0] = D0[0] = 0.0
         if self.end_at_rest:
@@ -633,7 +729,13 @@ class SegmentSmoother:
         p[1] = cost_guess + (time_weight * T if self.free_duration else 0.0)
         if not p[1] > 1e-300:
             p[1] = 1.0
-        args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": 0.0, "ubg": 0.0}
+        # the interpolant's bounds contain the given ends (a segment that ends on a limit
+        # reaches it within the planner's event tolerance, possibly a rounding beyond)
+        ends = [q[0]] + ([LBQ[-1]] if self.end is EndMode.CONFIGURATION else [])
+        lbg, ubg = self._g_bounds(
+            np.minimum.reduce([lbq, *ends]), np.maximum.reduce([ubq, *ends]), L, v_max, a_max
+        )
+        args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if warm_start is not None and warm_start.lam_x is not None:
             args["lam_x0"], args["lam_g0"] = warm_start.lam_x, warm_start.lam_g
 
@@ -654,7 +756,12 @@ class SegmentSmoother:
         if self.end is EndMode.CONFIGURATION:
             Qs[-1] = LBQ[-1]
         Ts = float(xs[-1]) if self.free_duration else T
-        cost = float(self.f_cost(xs, p))
+        effort = float(self.f_cost(xs, p))
+        node_times = times[0] + s_nodes * Ts
+        theta_ddot = knot_accelerations(
+            node_times, Qs[:, self.theta_index], Ds[:, self.theta_index]
+        )
+        cost = acceleration_cost(node_times, Qs[:, self.theta_index], Ds[:, self.theta_index])
         check = self.check(Qs, Ds, Ts, limits)
         if ipopt_status in _SUCCESS and check["ok"]:
             status, message = SmoothStatus.SOLVED, "solved"
@@ -671,11 +778,13 @@ class SegmentSmoother:
             message=message,
             iterations=iterations,
             solve_time=solve_time,
-            times=times[0] + s_nodes * Ts,
+            times=node_times,
             q=Qs,
             qdot=Ds,
             theta_dot=Ds[:, self.theta_index],
             cost=cost,
+            effort=effort,
+            theta_ddot=theta_ddot,
             max_closure_residual=check["closure"],
             max_eq45_residual=check["eq45"],
             node_closure_residual=check["node_closure"],
@@ -737,12 +846,25 @@ class SegmentSmoother:
                 lb[ph[2:4]], ub[ph[2:4]] = (u0, v0), (u1, v1)
         return lb, ub
 
+    def _per_joint(self, value: object, name: str) -> np.ndarray | None:
+        """A positive number or one per joint, as (Σ n_i,); None stays None."""
+        if value is None:
+            return None
+        array = np.asarray(value, dtype=float)
+        if array.ndim > 1 or array.size not in (1, self.n_theta):
+            raise ValueError(
+                f"{name}: expected one number or {self.n_theta} (one per joint), got shape "
+                f"{array.shape}"
+            )
+        array = np.broadcast_to(array.ravel(), (self.n_theta,)).copy()
+        if not np.all(array > 0):
+            raise ValueError(f"{name}: expected positive values, got {array}")
+        return array
+
     def _qdot_bounds(self, limits: SegmentLimits) -> tuple[np.ndarray, np.ndarray]:
         lb, ub = np.full(self.system.n_q, -np.inf), np.full(self.system.n_q, np.inf)
-        if limits.joint_velocity is not None:
-            v = np.broadcast_to(np.asarray(limits.joint_velocity, dtype=float), (self.n_theta,))
-            if np.any(v <= 0):
-                raise ValueError("joint_velocity: expected positive limits")
+        v = self._per_joint(limits.joint_velocity, "joint_velocity")
+        if v is not None:
             lb[self.theta_index], ub[self.theta_index] = -v, v
         return lb, ub
 
@@ -765,6 +887,8 @@ class SegmentSmoother:
             qdot=np.full_like(D0, np.nan),
             theta_dot=np.full((N, self.n_theta), np.nan),
             cost=math.nan,
+            effort=math.nan,
+            theta_ddot=np.full((N, self.n_theta), np.nan),
             max_closure_residual=math.nan,
             max_eq45_residual=math.nan,
             node_closure_residual=math.nan,
@@ -779,21 +903,18 @@ class SegmentSmoother:
     ) -> dict[str, object]:
         """Residuals and margins of the nodes (Q, D (N, n_q), duration T) outside the optimiser.
 
-        The cubic Hermite interpolant is sampled ``CHECK_SAMPLES`` times per interval; on each
-        sample the closure residual (eq. 35), Q~ J~ φ̇ (eq. 45, φ̇ of the interpolant) and the
-        imposed limit margins (``models.limits.joint_margins``/``patch_margins``, and the
-        joint velocity limits) are evaluated.
+        The cubic Hermite interpolant (``planner.interpolant``) is sampled ``CHECK_SAMPLES``
+        times per interval; on each sample the closure residual (eq. 35), Q~ J~ φ̇ (eq. 45, φ̇
+        of the interpolant) and the imposed limit margins (``models.limits.joint_margins``/
+        ``patch_margins``, the joint velocity limits) are evaluated, and the joint
+        acceleration limits at both ends of every interval (where the linear acceleration is
+        largest).
         """
         N = self.n_nodes
         h = T / (N - 1)
-        s = np.linspace(0, 1, CHECK_SAMPLES + 1)[:-1]
-        parts_q, parts_d = [], []
-        for k in range(N - 1):
-            value, rate = hermite(Q[k], D[k], Q[k + 1], D[k + 1], h, s)
-            parts_q.append(value)
-            parts_d.append(rate)
-        Qf = np.vstack([*parts_q, Q[-1:]])
-        Df = np.vstack([*parts_d, D[-1:]])
+        node_times = np.linspace(0.0, T, N)
+        Qf, Df, _ = evaluate(node_times, Q, D, fine_times(node_times, CHECK_SAMPLES))
+        Af = interval_accelerations(node_times, Q, D).reshape(-1, Q.shape[1])
         mids = [hermite(Q[k], D[k], Q[k + 1], D[k + 1], h, [0.5]) for k in range(N - 1)]
         mid_q = np.vstack([m[0] for m in mids])
         mid_d = np.vstack([m[1] for m in mids])
@@ -802,7 +923,7 @@ class SegmentSmoother:
         r_node, e_node = (np.asarray(v) for v in self.f_check.map(N)(Q.T, D.T))
         e_mid = np.asarray(self.f_phys.map(N - 1)(mid_q.T, mid_d.T))
         amax = lambda a: float(np.abs(a).max(initial=0.0))  # noqa: E731
-        margins = self._margins(Qf, Df, limits)
+        margins = self._margins(Qf, Df, limits, Af)
         tightest = min(margins, key=lambda m: m.value) if margins else None
         margin = tightest.value if tightest is not None else math.inf
         node_closure, node_eq45 = amax(r_node), max(amax(e_node), amax(e_mid))
@@ -826,8 +947,15 @@ class SegmentSmoother:
             "why": "; ".join(why),
         }
 
-    def _margins(self, Qf: np.ndarray, Df: np.ndarray, limits: SegmentLimits) -> list[Margin]:
-        """The imposed limits' tightest margin over the samples, one ``Margin`` per limit."""
+    def _margins(
+        self,
+        Qf: np.ndarray,
+        Df: np.ndarray,
+        limits: SegmentLimits,
+        Af: np.ndarray | None = None,
+    ) -> list[Margin]:
+        """The imposed limits' tightest margin over the samples (values Qf and rates Df (k,
+        n_q); accelerations Af (j, n_q) when given), one ``Margin`` per limit."""
         system = self.system
         worst: dict[LimitId, Margin] = {}
 
@@ -848,15 +976,19 @@ class SegmentSmoother:
                     obj = kind is LimitKind.OBJECT_PATCH and limits.object_patch is not None
                     if tip or obj:
                         keep(margin)
-        if limits.joint_velocity is not None:
-            v = np.broadcast_to(np.asarray(limits.joint_velocity, dtype=float), (self.n_theta,))
-            slack = v - np.abs(Df[:, self.theta_index])
-            joints = [(i, j) for i, f in enumerate(system.fingers) for j in f.chain.joints]
+        joints = [(i, j) for i, f in enumerate(system.fingers) for j in f.chain.joints]
+        rates = [(LimitKind.JOINT_VELOCITY, limits.joint_velocity, Df, "/s")]
+        if Af is not None:
+            rates.append((LimitKind.JOINT_ACCELERATION, limits.joint_acceleration, Af, "/s²"))
+        for kind, bound, values, per in rates:
+            v = self._per_joint(bound, kind.value)
+            if v is None:
+                continue
+            slack = v - np.abs(values[:, self.theta_index])
             for k, (finger, joint) in enumerate(joints):
-                value = float(slack[:, k].min())
-                unit = "rad/s" if joint.kind.value == "revolute" else "m/s"
-                limit = LimitId(LimitKind.JOINT_VELOCITY, joint.name, (finger,))
-                keep(Margin(limit, value, unit))
+                unit = ("rad" if joint.kind.value == "revolute" else "m") + per
+                limit = LimitId(kind, joint.name, (finger,))
+                keep(Margin(limit, float(slack[:, k].min()), unit))
         return list(worst.values())
 
 
@@ -915,50 +1047,190 @@ def smooth_segment(
     return smoother.solve(times, q, **solve_options)  # type: ignore[arg-type]
 
 
-def smooth_plan(problem, plan_: Plan, progress: Callable[[str], None] | None = None) -> Plan:
-    """Hand every velocity segment of a plan to the smoother (``smooth_segment``).
+def _shifted(segment, start: float):
+    """The segment with its times moved to begin at ``start`` (s), exactly."""
+    t = segment.t - segment.t[0] + start
+    t[0] = start
+    transit = segment.transit
+    if transit is not None:
+        transit = (transit[0] - segment.t[0] + start, transit[1] - segment.t[0] + start)
+    return dataclasses.replace(segment, t=t, transit=transit)
 
-    Each segment keeps its start and end configurations and its duration; the object's rate
-    is free in between, the joint, joint-velocity and fingertip-patch limits are bounds, and
-    the objective is the integrated squared joint acceleration. A segment the smoother cannot
-    solve is kept as planned and reported through ``progress`` with IPOPT's status, never
-    replaced by the initial guess silently. Jumps are kept as they are. The smoothed segments
-    are built (with their diagnostics) by ``planner.segments.SegmentBuilder``.
+
+def smooth_plan(
+    problem,
+    plan_: Plan,
+    progress: Callable[[str], None] | None = None,
+    *,
+    fallback: bool = False,
+) -> Plan:
+    """Smooth every velocity segment of a plan: at rest at both ends, the joint velocity and
+    acceleration limits on the whole trajectory, the duration free.
+
+    Each velocity segment keeps its path (``Segment.path``: velocity control's, so closure,
+    eq. 45, the joint limits and the contact patches hold at every point of it, and its end
+    configurations are exactly those velocity control found) and gets a time law from rest to
+    rest (``planner.timelaw``): the joint rates and accelerations within their limits
+    (``Problem.joint_velocity_limits``, ``Problem.joint_acceleration_limits``), never faster
+    than the goal's nominal speed, the duration at most ``smooth_max_stretch`` (T_planned +
+    t_r) (t_r: the time the joints need to reach their planned rates at their acceleration
+    limits), minimising T + w ∫ Σ_j (θ̈_j / a_j)² dt (w = ``smooth_effort_weight``). The
+    time law's grid is the segment's own samples, each interval cut in equal parts so that
+    there are at least ``smooth_nodes`` intervals: its grid points are the new samples (the
+    old ones keep their diagnostics, being the same configurations). A segment
+    without a path (read from a file) is timed along the cubic spline of its samples
+    (``planner.interpolant.SplinePath``).
+
+    Why not the collocation of ``SegmentSmoother``: its cubic interpolant between nodes
+    closes the chain only to O(h⁴); with the ends at rest, 20 nodes left closure residuals
+    of 3e-8 (baton, §3.5) and 2e-6 (the ball's first segment) between nodes, and the baton
+    needed 77 nodes (44 s) for 1e-9. Velocity control's path closes everywhere, and its time
+    law is an NLP of one variable per interior grid point.
+
+    Jumps are at rest at both ends already (``planner.timing``): they are kept, moved in time
+    as the segments before them change duration. ``planner.verify`` then checks the whole
+    trajectory on a fine grid.
+
+    A segment whose time law IPOPT does not find makes the plan infeasible, with IPOPT's
+    status in the reason; it is never replaced by its unsmoothed samples unless ``fallback``
+    is true, and then its record says it was kept.
+
+    Parameters
+    ----------
+    problem
+        The task (``problems.Problem``).
+    plan_
+        A plan of it (``planner.registry.plan``).
+    progress
+        Called with one line per velocity segment.
+    fallback
+        Keep a segment that cannot be smoothed as planned (the plan is then not at rest at
+        its ends; ``Plan.smoothing`` says which).
+
+    Returns
+    -------
+    Plan
+        The smoothed plan, with ``smoothing`` filled in; infeasible when a segment could not
+        be smoothed and ``fallback`` is false.
     """
+    from hyperjump.planner.interpolant import SplinePath
+    from hyperjump.planner.plan import PlanStatus, SmoothedSegment, Smoothing
     from hyperjump.planner.segments import SegmentBuilder
+    from hyperjump.planner.timelaw import rest_guess, timing_nlp
 
     report = progress or (lambda message: None)
-    system = problem.system
-    builder = SegmentBuilder(problem)
-    limits = SegmentLimits(
-        joint_velocity=np.asarray(problem.joint_velocity_limits),
-        fingertip_patches=dict(problem.fingertip_patches),
-    )
     started = time.perf_counter()
-    segments = []
+    settings = problem.settings
+    theta_index = problem.system.theta_index
+    v_max = np.asarray(problem.joint_velocity_limits, dtype=float)
+    a_max = np.asarray(problem.joint_acceleration_limits, dtype=float)
+    weight = float(settings.smooth_effort_weight)
+    fewest = int(settings.smooth_nodes)
+    build_time = 0.0
+    builder = SegmentBuilder(problem)
+    segments, records, failures = [], [], []
+    clock = plan_.segments[0].t[0] if plan_.segments else 0.0
     for k, segment in enumerate(plan_.segments):
         if segment.kind is not SegmentKind.VELOCITY:
-            segments.append(segment)
+            segments.append(_shifted(segment, clock))
+            clock = segments[-1].t[-1]
             continue
-        result = smooth_segment(
-            system, segment.t, segment.q, n_nodes=problem.settings.smooth_nodes, limits=limits
+        solve_started = time.perf_counter()
+        path = segment.path or SplinePath.through(segment.t, segment.q)
+        # the grid: the segment's own samples (their diagnostics stay valid: the same
+        # configurations), each interval cut in equal parts so that there are at least
+        # smooth_nodes intervals
+        knots = np.asarray(path.knots, dtype=float)
+        parts = max(1, math.ceil(fewest / (len(knots) - 1)))
+        fractions = np.arange(parts) / parts
+        grid = np.r_[(knots[:-1, None] + np.diff(knots)[:, None] * fractions).ravel(), knots[-1]]
+        raw_index = np.full(grid.size, -1)
+        raw_index[::parts] = np.arange(len(knots))
+        intervals = grid.size - 1
+        built = time.perf_counter()
+        nlp = timing_nlp(intervals, theta_index.size)  # built once per process and size
+        build_time += time.perf_counter() - built
+        points = nlp.points(grid)
+        q_points, d1_all, d2_all = path(points)
+        d1, d2 = d1_all[:, theta_index], d2_all[:, theta_index]
+        # the fastest the path may go by the velocity limits, and the time to get there
+        peak = np.abs(d1).max(axis=0)
+        moving = peak > 0
+        cruise = min([path.speed, *(v_max[moving] / peak[moving])])
+        ramp = float(np.max(peak * cruise / a_max, initial=0.0))
+        result = nlp.solve(
+            grid,
+            path.speed,
+            d1,
+            d2,
+            v_max,
+            a_max,
+            weight,
+            settings.smooth_max_stretch * (segment.duration + ramp),
+            rest_guess(grid, cruise, ramp),
         )
-        if not result.success:
-            report(f"segment {k + 1}: smoothing failed ({result.ipopt_status}): kept as planned")
-            segments.append(segment)
-            continue
-        segments.append(
-            builder.velocity(
-                t=result.times,
-                q=result.q,
-                q_dot=result.qdot,
-                theta_dot=result.theta_dot,
-                event=segment.event,
-                event_limit=segment.event_limit,
+        law = result.law
+        record = SmoothedSegment(
+            segment=k,
+            status="solved" if result.success else "failed",
+            ipopt_status=result.ipopt_status,
+            message="solved" if result.success else f"IPOPT: {result.ipopt_status}",
+            iterations=result.iterations,
+            nodes=intervals + 1,
+            solve_time_s=time.perf_counter() - solve_started,
+            duration_before_s=segment.duration,
+            duration_after_s=law.duration if result.success else segment.duration,
+            effort=result.effort if result.success else math.nan,
+            kept=not result.success and fallback,
+        )
+        if result.success:
+            on_grid = slice(0, 2 * intervals + 1, 2)
+            q, D1, D2 = q_points[on_grid], d1_all[on_grid], d2_all[on_grid]
+            rate = law.rate
+            left = np.r_[law.accel[:1], law.accel]  # s̈ with which each grid point is reached
+            q_dot = D1 * rate[:, None]
+            q_ddot = D2 * (rate**2)[:, None] + D1 * left[:, None]
+            s_progress = None
+            if segment.progress is not None:
+                s_progress = np.interp(law.s, knots, segment.progress)
+            segments.append(
+                builder.velocity(
+                    t=clock + law.t,
+                    q=q,
+                    q_dot=q_dot,
+                    theta_dot=q_dot[:, theta_index],
+                    theta_ddot=q_ddot[:, theta_index],
+                    event=segment.event,
+                    event_limit=segment.event_limit,
+                    progress=s_progress,
+                    slowdown=segment.slowdown,
+                    rest_to_rest=True,
+                    path=path,
+                    time_law=law,
+                    same_as=(segment, raw_index),
+                )
             )
-        )
-        report(f"segment {k + 1}: smoothed, ∫|θ̈|² = {result.cost:.3g}")
-    elapsed = time.perf_counter() - started
-    return dataclasses.replace(
-        plan_, segments=tuple(segments), planning_time_s=plan_.planning_time_s + elapsed
+            report(
+                f"segment {k + 1}: smoothed, at rest at both ends: {segment.duration:.3g} s -> "
+                f"{law.duration:.3g} s ({result.iterations} IPOPT iterations, "
+                f"{record.solve_time_s:.2f} s)"
+            )
+        else:
+            why = f"segment {k + 1}: smoothing failed (IPOPT: {result.ipopt_status})"
+            failures.append(why)
+            report(why + (": kept as planned (--smooth-fallback)" if fallback else ""))
+            segments.append(_shifted(segment, clock))
+        clock = segments[-1].t[-1]
+        records.append(record)
+    smoothing = Smoothing(
+        time_s=time.perf_counter() - started,
+        build_time_s=build_time,
+        effort_weight=weight,
+        fallback=fallback,
+        segments=tuple(records),
     )
+    smoothed = dataclasses.replace(plan_, segments=tuple(segments), smoothing=smoothing)
+    if failures and not fallback and smoothed.status is PlanStatus.PLANNED:
+        reason = "smoothing failed: " + "; ".join(failures)
+        smoothed = dataclasses.replace(smoothed, status=PlanStatus.INFEASIBLE, reason=reason)
+    return smoothed

@@ -12,7 +12,14 @@ read back equal):
 * the contact patches of the fingers in contact (recomputed), and the smallest margin of every
   generalized joint limit per sample (form closure and solidity included, as
   ``planner.segments`` evaluated it from the same arrays);
-* the goal: the object's last pose is the goal's within ``GOAL_POSE_TOL``.
+* the goal: the object's last pose is the goal's within ``GOAL_POSE_TOL``;
+* every segment that claims to go from rest to rest (``Segment.rest_to_rest``: jumps,
+  smoothed velocity segments) does so, and its trajectory between the samples
+  (``planner.interpolant``) keeps, on a fine grid (``FINE_SAMPLES`` instants per interval,
+  both one-sided ends of each, where the accelerations jump), the joint limits, the joint
+  velocity and acceleration limits, the contact patches of the fingers in contact and, for
+  a velocity segment, closure (``CLOSURE_TOL``) and eq. 45 (``ROLLING_TOL``). The other
+  generalized joint limits (form closure, solidity) are checked on the samples.
 """
 
 from __future__ import annotations
@@ -24,17 +31,23 @@ import numpy as np
 from hyperjump.models.limits import joint_margins, patch_margins
 from hyperjump.models.motion import pose_error
 from hyperjump.models.tolerances import (
+    ACCELERATION_LIMIT_RTOL,
     CLOSURE_TOL,
     GOAL_POSE_TOL,
     PLAN_MARGIN_TOL,
     ROLLING_TOL,
     VELOCITY_LIMIT_RTOL,
 )
-from hyperjump.planner.plan import Plan, PlanStatus, SegmentKind
+from hyperjump.planner.interpolant import fine_states
+from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
 from hyperjump.problems import Problem
 
 #: At most this many violations are named in a reason (count).
 SHOWN = 3
+
+#: Instants per interval between samples at which a rest-to-rest segment's trajectory is
+#: checked, besides both ends of the interval (count).
+FINE_SAMPLES = 4
 
 
 def violations(problem: Problem, plan: Plan) -> list[str]:
@@ -73,6 +86,10 @@ def violations(problem: Problem, plan: Plan) -> list[str]:
             rolling = float(segment.rolling_residual.max(initial=0.0))
             if rolling > ROLLING_TOL:
                 found.append(f"{where}: eq. 45 residual {rolling:.3g} above {ROLLING_TOL:g}")
+        if segment.rest_to_rest:
+            found += [f"{where}: {p}" for p in trajectory_violations(problem, segment)]
+            if len(found) > SHOWN:
+                return found
     if plan.status is PlanStatus.PLANNED:
         if not plan.segments:
             found.append("the plan has no segments")
@@ -85,6 +102,93 @@ def violations(problem: Problem, plan: Plan) -> list[str]:
                     f"(tolerance {GOAL_POSE_TOL:g})"
                 )
     return found
+
+
+def trajectory_violations(problem: Problem, segment: Segment) -> list[str]:
+    """What a rest-to-rest segment breaks between (and at) its samples (module docstring):
+    at most one line per kind of limit, at its worst instant."""
+    system = problem.system
+    theta = system.theta_index
+    out: list[str] = []
+    ends = segment.theta_dot[[0, -1]]
+    if np.any(ends != 0):
+        out.append(f"the joints are not at rest at its ends (|θ̇| up to {np.abs(ends).max():.3g})")
+    if segment.q_dot is not None and np.any(segment.q_dot[[0, -1]] != 0):
+        out.append("the contact coordinates are not at rest at its ends")
+    released = None
+    if segment.kind is SegmentKind.JUMP and segment.released is not None:
+        released = [f.name for f in system.fingers].index(segment.released)
+    try:
+        times, q, q_dot, q_ddot = fine_states(
+            segment, FINE_SAMPLES, None if released is None else system.phi_slice(released)
+        )
+    except ValueError as error:
+        return [*out, f"its trajectory cannot be checked: {error}"]
+    times = times.ravel()
+    q, q_dot, q_ddot = (a.reshape(-1, system.n_q) for a in (q, q_dot, q_ddot))
+    joints = [j for f in system.fingers for j in f.chain.joints]
+    lower = np.array([j.lower for j in joints])
+    upper = np.array([j.upper for j in joints])
+    th = q[:, theta]
+    excess = np.maximum(lower - th, th - upper)
+    _worst(out, times, excess, PLAN_MARGIN_TOL, "beyond its joint limit", joints)
+    v_max = np.asarray(problem.joint_velocity_limits, dtype=float)
+    a_max = np.asarray(problem.joint_acceleration_limits, dtype=float)
+    fast = np.abs(q_dot[:, theta]) - v_max * (1 + VELOCITY_LIMIT_RTOL)
+    _worst(out, times, fast, 0.0, "above its velocity limit", joints)
+    if segment.time_law is None and segment.theta_ddot is not None:
+        # a timed jump's acceleration is constant between samples, each interval's the left
+        # limit at its end: the samples hold every value it takes (and differences of
+        # samples microseconds apart would not)
+        when, accelerations = segment.t, np.asarray(segment.theta_ddot)
+    else:
+        when, accelerations = times, q_ddot[:, theta]
+    hard = np.abs(accelerations) - a_max * (1 + ACCELERATION_LIMIT_RTOL)
+    _worst(out, when, hard, 0.0, "above its acceleration limit", joints)
+    touching = [i for i in range(system.m) if segment.in_contact[i]]
+    obj = system.object_surface
+    object_patch = problem.object_patch or (obj.u_range, obj.v_range)
+    for i in touching:
+        finger = system.fingers[i]
+        phi = q[:, system.phi_slice(i)]
+        tip = problem.fingertip_patches.get(finger.name, (finger.tip.u_range, finger.tip.v_range))
+        for name, coords, ((u0, u1), (v0, v1)) in (
+            ("object_patch", phi[:, 0:2], object_patch),
+            ("fingertip_patch", phi[:, 2:4], tip),
+        ):
+            cross = np.max(
+                [u0 - coords[:, 0], coords[:, 0] - u1, v0 - coords[:, 1], coords[:, 1] - v1],
+                axis=0,
+            )
+            k = int(np.argmax(cross))
+            if cross[k] > PLAN_MARGIN_TOL:
+                out.append(
+                    f"t = {times[k]:.6g} s: {name}:{finger.name} crossed by {cross[k]:.3g} "
+                    "between samples"
+                )
+    if segment.kind is SegmentKind.VELOCITY:
+        closure = np.array([np.abs(system.closure_compiled(x)[0]).max(initial=0.0) for x in q])
+        rolling = np.array(
+            [
+                np.abs(system.physical_compiled(x, v)[0]).max(initial=0.0)
+                for x, v in zip(q, q_dot, strict=True)
+            ]
+        )
+        for label, values, tol in (
+            ("closure residual", closure, CLOSURE_TOL),
+            ("eq. 45 residual", rolling, ROLLING_TOL),
+        ):
+            k = int(np.argmax(values))
+            if values[k] > tol:
+                out.append(f"t = {times[k]:.6g} s: {label} {values[k]:.3g} above {tol:g}")
+    return out
+
+
+def _worst(out: list[str], times, excess: np.ndarray, tol: float, what: str, joints) -> None:
+    """Name the worst of ``excess`` (instants x joints) when it is above ``tol``."""
+    k, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    if excess[k, j] > tol:
+        out.append(f"t = {times[k]:.6g} s: joint {joints[j].name} {what} by {excess[k, j]:.3g}")
 
 
 def _joint_name(problem: Problem, j: int) -> str:

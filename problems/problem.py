@@ -60,8 +60,26 @@ class PlannerSettings:
         Samples of the look-ahead integration that scores a candidate (count).
     space
         OMPL's constrained state space for sampling re-engagements (``planner.manifold``).
+    smooth
+        Smooth every velocity segment (``planner.smooth.smooth_plan``): at rest at both ends,
+        the joint velocity and acceleration limits on the whole trajectory, the duration
+        free. False: the velocity-control plan as found (its joint rates jump at every mode
+        switch).
     smooth_nodes
-        Collocation nodes per smoothed velocity segment (count).
+        The fewest intervals of a smoothed velocity segment's time law (``planner.timelaw``;
+        count): its grid is the segment's samples, their intervals cut in equal parts until
+        there are at least this many.
+    smooth_effort_weight
+        w in the time law's objective T + w ∫ Σ_j (θ̈_j / a_j)² dt (dimensionless; T the
+        segment's duration in s, a_j joint j's acceleration limit): the seconds of duration
+        that one second of one joint at its full acceleration limit is worth. Small (0.1):
+        close to the shortest duration, accelerations at their limits; 1: about half the
+        limits; large (10): gentle and slower.
+    smooth_max_stretch
+        The longest a smoothed segment may last, as a multiple of its planned duration plus
+        the time its joints need to reach their planned rates at their acceleration limits
+        (dimensionless, >= 1). A smoothed segment never moves faster than the goal's nominal
+        speed.
     max_segments
         Most segments a plan may have (count).
     max_stalls
@@ -83,7 +101,10 @@ class PlannerSettings:
     refined: int = 2
     lookahead_samples: int = 16
     space: str = "projected"
+    smooth: bool = True
     smooth_nodes: int = 20
+    smooth_effort_weight: float = 1.0
+    smooth_max_stretch: float = 4.0
     max_segments: int = 400
     max_stalls: int = 3
     length_scale: float | None = None

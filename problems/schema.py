@@ -25,6 +25,7 @@ from pydantic import (
     ConfigDict,
     Field,
     PlainValidator,
+    StrictBool,
     ValidationInfo,
     model_validator,
 )
@@ -540,8 +541,23 @@ class PlannerSpec(_Strict):
     space: Literal["projected", "atlas", "tangent_bundle"] = Field(
         "projected", description="OMPL's constrained space for re-engagement sampling"
     )
+    smooth: StrictBool = Field(
+        True,
+        description="smooth every velocity segment: at rest at both ends, the joint velocity "
+        "and acceleration limits on the whole trajectory (false: the raw velocity-control plan)",
+    )
     smooth_nodes: Annotated[NonNegativeInt, Field(ge=2, le=10_000)] = Field(
-        20, description="collocation nodes per smoothed velocity segment (count)"
+        20, description="the fewest intervals of a smoothed velocity segment's time law (count)"
+    )
+    smooth_effort_weight: Annotated[float, BeforeValidator(_number), Field(ge=0, le=1e6)] = Field(
+        1.0,
+        description="w in the smoother's objective T + w ∫ Σ_j (θ̈_j / a_j)² dt "
+        "(dimensionless, >= 0): small is quick, large is gentle",
+    )
+    smooth_max_stretch: Annotated[float, BeforeValidator(_number), Field(ge=1, le=1e3)] = Field(
+        4.0,
+        description="the longest a smoothed segment may last, in multiples of its planned "
+        "duration plus the time its joints take to reach their rates (dimensionless, >= 1)",
     )
     max_segments: Annotated[NonNegativeInt, Field(ge=1, le=100_000)] = Field(
         400, description="the most segments a plan may have (count)"
