@@ -2,7 +2,7 @@
 processes or on Ray, one results table.
 
 A run *is* ``hyperjump plan TASK --set NAME=VALUE ... [--seed N] [--planner NAME]
-[--time-limit S] [--smooth] --out plan.csv --json summary.json --quiet`` in a fresh
+[--time-limit S] [--smooth | --no-smooth] --out plan.csv --json summary.json --quiet`` in a fresh
 interpreter (``execute``): its outputs are those of the single-run command by construction,
 and a crash or a hang (killed at the run's timeout) stays inside its process and becomes a
 row. That process boundary is ``execute`` alone. It was needed when OMPL was seeded once per
@@ -91,6 +91,7 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("samples", "int"),
     ("duration_s", "float"),
     ("planning_time_s", "float"),
+    ("smoothing_time_s", "float"),
     ("max_closure_residual", "float"),
     ("max_rolling_residual", "float"),
     ("min_margin", "float"),
@@ -106,7 +107,7 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("host", "string"),
 )
 #: Columns that differ between two batches of the same sweep (times and places).
-VOLATILE_COLUMNS = frozenset({"planning_time_s", "wall_time_s", "host"})
+VOLATILE_COLUMNS = frozenset({"planning_time_s", "smoothing_time_s", "wall_time_s", "host"})
 #: Summary keys copied into a row as they are.
 _SUMMARY_KEYS = (
     "segments",
@@ -183,8 +184,8 @@ def plan_arguments(run: Run, plan_csv: str | Path, summary_json: str | Path) -> 
         arguments += ["--planner", str(run.settings["planner"])]
     if run.settings.get("time_limit") is not None:
         arguments += ["--time-limit", repr(float(run.settings["time_limit"]))]
-    if run.settings.get("smooth"):
-        arguments.append("--smooth")
+    if run.settings.get("smooth") is not None:
+        arguments.append("--smooth" if run.settings["smooth"] else "--no-smooth")
     return [*arguments, "--out", str(plan_csv), "--json", str(summary_json), "--quiet"]
 
 
@@ -445,6 +446,7 @@ def record(out: Path, run: Run, result: RunResult) -> dict[str, Any]:
     if result.outcome == "planned" and result.plan_csv is not None and result.summary_json:
         summary = json.loads(result.summary_json)
         row.update({key: summary.get(key) for key in _SUMMARY_KEYS})
+        row["smoothing_time_s"] = (summary.get("smoothing") or {}).get("time_s")
         row["seed"] = summary.get("seed", run.seed)
         for path, data in ((plan_csv, result.plan_csv), (summary_json, result.summary_json)):
             atomic_write(path, lambda stream, data=data: stream.write(data), binary=True)

@@ -102,8 +102,23 @@ def _parser() -> argparse.ArgumentParser:
     )
     plan.add_argument(
         "--smooth",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="smooth every velocity segment: at rest at both ends, the joint velocity and "
+        "acceleration limits on the whole trajectory (default: the task's planner.smooth, "
+        "true unless it says otherwise); --no-smooth: the raw velocity-control plan",
+    )
+    plan.add_argument(
+        "--smooth-fallback",
         action="store_true",
-        help="smooth every velocity segment with CasADi (same ends and durations)",
+        help="keep a segment that cannot be smoothed as planned (the summary says so) "
+        "instead of failing",
+    )
+    plan.add_argument(
+        "--sample-rate",
+        type=_rate,
+        metavar="HZ",
+        help="write the trajectory at this uniform rate (its own values between the samples)",
     )
 
     plot = commands.add_parser(
@@ -132,6 +147,16 @@ def _positive(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"expected a positive time in s, got {text!r}")
+    return value
+
+
+def _rate(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected samples per second, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive rate in Hz, got {text!r}")
     return value
 
 
@@ -308,12 +333,9 @@ def _plan(args: argparse.Namespace) -> int:
         seed=args.seed,
         time_limit=args.time_limit,
         progress=progress,
+        smooth=args.smooth,
+        smooth_fallback=args.smooth_fallback,
     )
-    if args.smooth and result.segments:
-        from hyperjump.planner.smooth import smooth_plan
-        from hyperjump.planner.verify import verify
-
-        result = verify(problem, smooth_plan(problem, result, progress))
     elapsed = time.perf_counter() - start
     info = trajectory.summary(result)
     _print_summary(problem, info, elapsed)
@@ -321,10 +343,21 @@ def _plan(args: argparse.Namespace) -> int:
 
     if result.status is not PlanStatus.PLANNED:
         raise Infeasible(f"{result.reason or 'no plan found'} (no output written)")
+    written = result
+    if args.sample_rate is not None and out is not None:
+        from hyperjump.planner.resample import ResampleError, resample
+
+        try:
+            written = resample(problem, result, args.sample_rate)
+        except ResampleError as error:
+            raise BadInput(f"--sample-rate {args.sample_rate:g}: {error}") from None
+        info["sample_rate_hz"] = args.sample_rate
+        info["samples_written"] = int(sum(s.t.shape[0] for s in written.segments))
+        print(f"  written at        {args.sample_rate:g} Hz ({info['samples_written']} rows)")
     # Everything is rendered in memory first: a failure here writes nothing.
     texts: list[tuple[Path, Any, bool]] = []
     if out is not None:
-        texts.append((out, trajectory.csv_text(result), False))
+        texts.append((out, trajectory.csv_text(written), False))
     if summary_path is not None:
         texts.append((summary_path, trajectory.json_text(info), False))
     if figure is not None:
@@ -376,15 +409,34 @@ def _print_summary(problem: Any, info: dict[str, Any], elapsed: float) -> None:
             f"  speed             down to {info['slowest']:.1%} of the goal's rate "
             "(joint velocity limits)"
         )
+    smoothing = info["smoothing"]
+    if smoothing is None:
+        print(
+            "  smoothing         off (--no-smooth or planner.smooth: false): the joint rates "
+            "jump at every mode switch"
+        )
+    else:
+        failed = smoothing["failed"]
+        kept = sum(s["kept"] for s in smoothing["segments"])
+        print(
+            f"  smoothing         {len(smoothing['segments']) - failed} of "
+            f"{len(smoothing['segments'])} velocity segments at rest at both ends, "
+            f"{smoothing['time_s']:.2f} s ({smoothing['iterations']} IPOPT iterations)"
+            + (f"; {kept} kept as planned (--smooth-fallback)" if kept else "")
+        )
+    print(f"  duration          {info['duration_s']:.4g} s")
     print(f"  closure residual  {info['max_closure_residual']:.3g} m|rad (eq. 35, largest)")
     print(f"  eq. 45 residual   {info['max_rolling_residual']:.3g} m/s|rad/s (largest)")
     if info["min_margin"] is None:
         print("  smallest margin   (no samples)")
     else:
         print(f"  smallest margin   {info['min_margin']:.3g} at {info['min_margin_where']}")
+    smoothed = ""
+    if info["smoothing"] is not None:
+        smoothed = f", smoothing {info['smoothing']['time_s']:.2f} s"
     print(
-        f"  time              {elapsed:.2f} s (planning {info['planning_time_s']:.2f} s, "
-        f"seed {info['seed']})"
+        f"  time              {elapsed:.2f} s (planning {info['planning_time_s']:.2f} s"
+        f"{smoothed}, seed {info['seed']})"
     )
 
 

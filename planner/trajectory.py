@@ -5,7 +5,9 @@ CSV layout (one header row, comma-separated, SI units, every value finite, float
 
 * ``t`` (s), ``segment`` (0, 1, …), ``kind`` (``velocity`` / ``jump``);
 * per finger F (system order), its joints j = 0, 1, … (task order): first every
-  ``theta_F_j`` (m or rad), then every ``thetadot_F_j`` (m/s or rad/s);
+  ``theta_F_j`` (m or rad), then every ``thetadot_F_j`` (m/s or rad/s), then every
+  ``thetaddot_F_j`` (m/s² or rad/s²: the trajectory's acceleration at the sample, its left
+  limit where it jumps, ``planner.interpolant``);
 * per finger F: ``contact_F`` (1 touching, 0 free), ``uo1_F``, ``uo2_F``, ``uf1_F``,
   ``uf2_F`` (the surfaces' coordinate units: m for cylinders and planes, rad for spheres),
   ``psi_F`` (rad): φ_F = [u_o; u_f; ψ], the last contact values held while the finger is free;
@@ -22,7 +24,11 @@ writing what was read gives the same file but for the last digit of a quaternion
 CSV does not hold (status, reason, seed, planning time, object angle, the goal's progress and
 error, events, slowdowns, joint names) comes from the JSON summary (``summary``) when it is
 passed to ``read_csv``, else it is defaulted there. Neither holds a segment's ``event_limit``
-(the search's typed identity of the limit; its text is the event) nor its ``progress`` samples.
+(the search's typed identity of the limit; its text is the event), its ``progress`` samples,
+nor what makes its trajectory between the samples (``planner.interpolant``): the contact
+coordinates' rates (``q_dot``), the path and time law, the ``rest_to_rest`` claim and a
+jump's ``transit`` times. A plan read back is its samples (the joints' Hermite interpolant
+between them is known from θ and θ̇).
 
 Writing is atomic (``atomic_write``): a temporary file in the target's directory, renamed
 over the target only when complete; on any error the temporary file is removed and an
@@ -46,6 +52,7 @@ from typing import IO, Any
 import numpy as np
 
 from hyperjump.models import se3
+from hyperjump.planner.interpolant import knot_accelerations
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
 
 _PHI_NAMES = ("uo1", "uo2", "uf1", "uf2", "psi")
@@ -108,6 +115,7 @@ def csv_header(finger_names: Sequence[str], joint_counts: Sequence[int]) -> list
     for finger, n in zip(finger_names, joint_counts, strict=True):
         names += [f"theta_{finger}_{j}" for j in range(n)]
         names += [f"thetadot_{finger}_{j}" for j in range(n)]
+        names += [f"thetaddot_{finger}_{j}" for j in range(n)]
     for finger in finger_names:
         names += [f"contact_{finger}"] + [f"{p}_{finger}" for p in _PHI_NAMES]
     return names + list(_OBJECT_NAMES) + list(_TAIL_NAMES)
@@ -128,7 +136,7 @@ def _check_plan(plan: Plan) -> None:
     m = len(plan.finger_names)
     if len(plan.joint_names) != m:
         raise ValueError(f"plan: {m} finger names but {len(plan.joint_names)} joint-name groups")
-    _, _, n_q = _layout(plan)
+    theta, _, n_q = _layout(plan)
     n_theta = sum(len(n) for n in plan.joint_names)
     for s, seg in enumerate(plan.segments):
         k = np.asarray(seg.t).shape[0] if np.ndim(seg.t) == 1 else -1
@@ -141,9 +149,13 @@ def _check_plan(plan: Plan) -> None:
             "closure_residual": (k,),
             "rolling_residual": (k,),
             "min_margin": (k,),
+            "theta_ddot": (k, n_theta),  # last: from t, q and theta_dot when not given
         }
         for name, shape in expected.items():
-            value = np.asarray(getattr(seg, name))
+            if name == "theta_ddot":
+                value = _accelerations(seg, theta)
+            else:
+                value = np.asarray(getattr(seg, name))
             if value.shape != shape or k < 1:
                 raise ValueError(f"segment {s}: {name}: expected shape {shape}, got {value.shape}")
             if name != "in_contact" and not np.all(np.isfinite(value)):
@@ -164,12 +176,14 @@ def _rows(plan: Plan) -> Iterator[list[str]]:
     joints = np.cumsum([0] + [len(n) for n in plan.joint_names])
     for s, seg in enumerate(plan.segments):
         contact = ["1" if on else "0" for on in np.asarray(seg.in_contact, dtype=bool)]
+        accelerations = _accelerations(seg, theta)
         for k in range(seg.t.shape[0]):
-            q, qd, T = seg.q[k], seg.theta_dot[k], seg.T_PO[k]
+            q, qd, qdd, T = seg.q[k], seg.theta_dot[k], accelerations[k], seg.T_PO[k]
             row = [repr(float(seg.t[k])), str(s), seg.kind.value]
             for i in range(len(plan.finger_names)):
                 row += [repr(float(x)) for x in q[theta[i]]]
                 row += [repr(float(x)) for x in qd[joints[i] : joints[i + 1]]]
+                row += [repr(float(x)) for x in qdd[joints[i] : joints[i + 1]]]
             for i in range(len(plan.finger_names)):
                 row.append(contact[i])
                 row += [repr(float(x)) for x in q[phi[i]]]
@@ -182,6 +196,17 @@ def _rows(plan: Plan) -> Iterator[list[str]]:
                 str(seg.min_margin_where[k]),
             ]
             yield row
+
+
+def _accelerations(segment: Segment, theta: Sequence[slice]) -> np.ndarray:
+    """The joint accelerations at the samples: the segment's, or its Hermite interpolant's
+    (``planner.interpolant.knot_accelerations``) when it has none; ``theta`` are the joints'
+    slices of q per finger."""
+    if segment.theta_ddot is not None:
+        return np.asarray(segment.theta_ddot, dtype=float)
+    q = np.asarray(segment.q, dtype=float)
+    index = np.concatenate([np.arange(q.shape[1])[s] for s in theta])
+    return knot_accelerations(segment.t, q[:, index], segment.theta_dot)
 
 
 def write_csv(plan: Plan, path: str | Path) -> None:
@@ -341,11 +366,13 @@ def _segment(
     col = 1
     q = np.empty((k, n_q))
     theta_dot = np.empty((k, n_theta))
+    theta_ddot = np.empty((k, n_theta))
     start, joint = 0, 0
     for n in counts:
         q[:, start : start + n] = numbers[:, col : col + n]
         theta_dot[:, joint : joint + n] = numbers[:, col + n : col + 2 * n]
-        col += 2 * n
+        theta_ddot[:, joint : joint + n] = numbers[:, col + 2 * n : col + 3 * n]
+        col += 3 * n
         start += n + 5
         joint += n
     contact = np.empty((k, m))
@@ -377,6 +404,7 @@ def _segment(
         min_margin_where=tuple(row[-1] for row in rows),
         released=free[0] if kind is SegmentKind.JUMP and free else None,
         event=str(event),
+        theta_ddot=theta_ddot,
     )
 
 
@@ -400,7 +428,13 @@ def summary(plan: Plan) -> dict[str, Any]:
     measured), ``slowest`` (the smallest fraction of the goal's nominal speed any segment
     moved at: below 1 where joint velocity limits slowed the object), ``finger_names``,
     ``joint_names``, ``events``, ``released`` and ``slowdowns`` (per segment), ``timings_s``
-    (wall time per stage of the planner, ``planner.stopwatch``).
+    (wall time per stage of the planner, ``planner.stopwatch``, and ``smoothing``),
+    ``smoothed`` (whether the velocity segments were smoothed) and ``smoothing`` (None, or
+    ``time_s``, ``build_time_s``, ``effort_weight``, ``fallback``, ``iterations``,
+    ``failed`` (count) and per velocity segment ``segments``: ``segment`` (index),
+    ``status``, ``ipopt_status``, ``message``, ``iterations``, ``nodes``, ``solve_time_s``,
+    ``duration_before_s``, ``duration_after_s``, ``effort`` (s; None when not solved),
+    ``kept``).
     """
     low, where = plan.min_margin()
     rotation = translation = 0.0
@@ -438,6 +472,38 @@ def summary(plan: Plan) -> dict[str, Any]:
         "released": [s.released for s in plan.segments],
         "slowdowns": [float(s.slowdown) for s in plan.segments],
         "timings_s": {k: float(v) for k, v in plan.timings.items()},
+        "smoothed": plan.smoothing is not None,
+        "smoothing": _smoothing(plan),
+    }
+
+
+def _smoothing(plan: Plan) -> dict[str, Any] | None:
+    record = plan.smoothing
+    if record is None:
+        return None
+    return {
+        "time_s": float(record.time_s),
+        "build_time_s": float(record.build_time_s),
+        "effort_weight": float(record.effort_weight),
+        "fallback": bool(record.fallback),
+        "iterations": int(record.iterations),
+        "failed": len(record.failed),
+        "segments": [
+            {
+                "segment": int(s.segment),
+                "status": s.status,
+                "ipopt_status": s.ipopt_status,
+                "message": s.message,
+                "iterations": int(s.iterations),
+                "nodes": int(s.nodes),
+                "solve_time_s": float(s.solve_time_s),
+                "duration_before_s": float(s.duration_before_s),
+                "duration_after_s": float(s.duration_after_s),
+                "effort": _finite_or_none(s.effort),
+                "kept": bool(s.kept),
+            }
+            for s in record.segments
+        ],
     }
 
 

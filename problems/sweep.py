@@ -14,7 +14,7 @@ its key path, like a task file)::
     seeds: [0, 1]                # or {count: 20, start: 0}; default: each task's own seed
     settings:                    # planner settings, one entry per configuration: planner
       - {time_limit: 10}         #   (a name), time_limit (s), smooth (bool); default the task's
-      - {time_limit: 10, smooth: true, planner: gaiting}
+      - {time_limit: 10, smooth: false, planner: gaiting}
     timeout: 600                 # wall-clock limit of one run (s), then it is killed
 
 Parameter values are what ``hyperjump plan --set NAME=VALUE`` takes: an expression string over
@@ -137,7 +137,7 @@ def _planner_name(value: Any) -> str:
 
 class SettingsSpec(_Strict):
     """One planner configuration: what ``hyperjump plan`` takes besides the task and seed
-    (``--planner``, ``--time-limit``, ``--smooth``)."""
+    (``--planner``, ``--time-limit``, ``--smooth`` / ``--no-smooth``)."""
 
     planner: Annotated[str, PlainValidator(_planner_name)] | None = Field(
         None, description="the planner by name (plan --planner; default: the task's)"
@@ -145,8 +145,10 @@ class SettingsSpec(_Strict):
     time_limit: Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)] | None = Field(
         None, description="the planning time limit (s), > 0 (default: the task's)"
     )
-    smooth: StrictBool = Field(
-        False, description="true to smooth every velocity segment with CasADi (plan --smooth)"
+    smooth: StrictBool | None = Field(
+        None,
+        description="true or false: smooth every velocity segment or not (plan --smooth, "
+        "--no-smooth); default: the task's planner.smooth",
     )
 
 
