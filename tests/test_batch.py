@@ -131,6 +131,16 @@ def test_pool_and_ray_give_the_same_table(pool_results, ray_results):
     assert all(r["host"] for r in pool + ray)
 
 
+def _without_wall_times(summary):
+    """A summary without the smoothing's wall times (each run measures its own)."""
+    smoothing = summary.get("smoothing")
+    if smoothing is None:
+        return summary
+    segments = [{k: v for k, v in s.items() if k != "solve_time_s"} for s in smoothing["segments"]]
+    kept = {k: v for k, v in smoothing.items() if k not in ("time_s", "build_time_s")}
+    return {**summary, "smoothing": {**kept, "segments": segments}}
+
+
 @pytest.mark.parametrize("results", ["pool_results", "ray_results"])
 def test_each_run_writes_what_the_single_run_cli_writes(results, single_runs, request):
     out = request.getfixturevalue(results)
@@ -141,7 +151,7 @@ def test_each_run_writes_what_the_single_run_cli_writes(results, single_runs, re
         assert written.pop("planning_time_s") > 0
         written.pop("timings_s")  # wall time per stage
         timeless = {k: v for k, v in reference_json.items() if k not in WALL_TIMES}
-        assert written == timeless
+        assert _without_wall_times(written) == _without_wall_times(timeless)
 
 
 def test_a_second_batch_skips_every_run_done(pool_results, tmp_path, capsys):

@@ -162,8 +162,23 @@ def fake_search(monkeypatch, baton_plan):
 
     calls = {"result": baton_plan, "kwargs": None}
 
-    def plan(problem, *, planner=None, seed=None, time_limit=None, progress=None):
-        calls["kwargs"] = {"seed": seed, "time_limit": time_limit, "problem": problem}
+    def plan(
+        problem,
+        *,
+        planner=None,
+        seed=None,
+        time_limit=None,
+        progress=None,
+        smooth=None,
+        smooth_fallback=False,
+    ):
+        calls["kwargs"] = {
+            "seed": seed,
+            "time_limit": time_limit,
+            "problem": problem,
+            "smooth": smooth,
+            "smooth_fallback": smooth_fallback,
+        }
         if progress is not None:
             progress("segment 1: velocity (stand-in)")
         result = calls["result"]

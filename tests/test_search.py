@@ -196,30 +196,6 @@ def test_five_half_turns_in_a_fresh_process(tmp_path):
     assert info["max_closure_residual"] < 1e-9
 
 
-def test_smoothing_every_velocity_segment_keeps_ends_and_residuals(baton_problem, baton_plan):
-    """The planner hands each velocity segment to the CasADi smoother (issue 6): same ends
-    and durations, lower joint-acceleration cost, residuals still below tolerance."""
-    from hyperjump.planner.smooth import acceleration_cost, smooth_plan
-
-    messages = []
-    smoothed = smooth_plan(baton_problem, baton_plan, messages.append)
-    assert all("smoothed" in m for m in messages), messages
-    assert len(smoothed.segments) == len(baton_plan.segments)
-    system = baton_problem.system
-    theta = system.theta_index
-    for before, after in zip(baton_plan.segments, smoothed.segments, strict=True):
-        np.testing.assert_allclose(after.q[0], before.q[0], atol=1e-12)
-        np.testing.assert_allclose(after.q[-1], before.q[-1], atol=1e-9)
-        assert after.t[0] == pytest.approx(before.t[0])
-        assert after.t[-1] == pytest.approx(before.t[-1])
-        if after.kind is SegmentKind.VELOCITY:
-            planned = acceleration_cost(before.t, before.q[:, theta], before.theta_dot)
-            assert acceleration_cost(after.t, after.q[:, theta], after.theta_dot) < planned
-    assert smoothed.max_closure_residual < 1e-9
-    assert smoothed.max_rolling_residual < 1e-9
-    assert smoothed.min_margin()[0] >= -1e-9
-
-
 def test_a_turn_the_fingertips_cannot_follow_is_infeasible_with_the_reason(tmp_path):
     """About palm z the cylindrical fingertips cannot roll: f2 starts on the edge of its patch
     and spins about its contact normal without leaving it, so the baton turns a little, until

@@ -263,19 +263,33 @@ def test_the_nlp_is_built_once_and_a_warm_start_converges_at_once(phase):
     np.testing.assert_allclose(again.q, first.q, atol=1e-9)
 
 
-def test_joint_velocity_limits_hold_on_the_nodes(phase):
-    """A |θ̇| bound below the constant-rate peak (eqs. 66-68): the nodes respect it and the
-    fine-grid margin is reported (the interpolant may exceed it slightly between nodes)."""
+def test_joint_velocity_and_acceleration_limits_hold_on_the_whole_interpolant(phase):
+    """Bounds below the constant-rate peaks (eqs. 66-68), the ends at rest, the duration free:
+    the limits hold on the fine grid of the interpolant, not only on the nodes (Bernstein
+    coefficients of the rate, the ends of the linear acceleration), and bind."""
     peak = np.abs(phase.qdot[:, phase.theta_index]).max()
     limits = SegmentLimits(
-        fingertip_patches=phase.limits.fingertip_patches, joint_velocity=0.97 * peak
+        fingertip_patches=phase.limits.fingertip_patches,
+        joint_velocity=0.97 * peak,
+        joint_acceleration=5 * peak / phase.T,
     )
-    smoother = smoother_for(phase.system, N_NODES, end=EndMode.CONFIGURATION)
-    result = smoother.solve(phase.times, phase.q, limits=limits)
+    smoother = smoother_for(
+        phase.system,
+        N_NODES,
+        end=EndMode.CONFIGURATION,
+        free_duration=True,
+        start_at_rest=True,
+        end_at_rest=True,
+    )
+    result = smoother.solve(
+        phase.times, phase.q, limits=limits, duration_bounds=(phase.T, 3 * phase.T), time_weight=1e3
+    )
     assert result.success, result.message
+    assert np.all(result.qdot[[0, -1]] == 0)
     assert np.abs(result.theta_dot).max() <= 0.97 * peak * (1 + 1e-9)
-    assert result.tightest is not None
-    assert result.min_margin > -0.01 * peak
+    assert result.min_margin >= -1e-12, result.tightest
+    assert result.min_margin < 1e-3 * peak  # a limit binds somewhere
+    assert np.abs(result.theta_ddot).max() <= 5 * peak / phase.T * (1 + 1e-9)
 
 
 def test_a_solver_failure_is_reported_with_the_last_iterate_not_the_guess(phase):

@@ -77,7 +77,8 @@ def test_csv_header_order():
     assert csv_header(["a", "b_c"], [2, 1]) == [
         "t", "segment", "kind",
         "theta_a_0", "theta_a_1", "thetadot_a_0", "thetadot_a_1",
-        "theta_b_c_0", "thetadot_b_c_0",
+        "thetaddot_a_0", "thetaddot_a_1",
+        "theta_b_c_0", "thetadot_b_c_0", "thetaddot_b_c_0",
         "contact_a", "uo1_a", "uo2_a", "uf1_a", "uf2_a", "psi_a",
         "contact_b_c", "uo1_b_c", "uo2_b_c", "uf1_b_c", "uf2_b_c", "psi_b_c",
         "obj_x", "obj_y", "obj_z", "obj_qw", "obj_qx", "obj_qy", "obj_qz",
@@ -96,7 +97,9 @@ def test_csv_round_trip_is_exact(baton_plan, tmp_path):
     assert len(back.segments) == len(baton_plan.segments)
     for field in ("progress", "goal_length", "goal_error"):
         assert getattr(back, field) == getattr(baton_plan, field), field
-    not_in_files = {"event_limit", "progress"}  # the search's bookkeeping (read_csv says so)
+    # the search's bookkeeping, and the trajectory between the samples (read_csv says so)
+    not_in_files = {"event_limit", "progress", "q_dot", "rest_to_rest", "transit"}
+    not_in_files |= {"path", "time_law"}
     for a, b in zip(baton_plan.segments, back.segments, strict=True):
         for f in dataclasses.fields(a):
             if f.name in not_in_files:

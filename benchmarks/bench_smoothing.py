@@ -1,0 +1,136 @@
+"""Benchmark: what smoothing a plan costs against planning it (issue 17).
+
+For each case (the baton's half turn, §3.5; the ball's 1/6 turn), in one process and after a
+warm-up plan (compiled kernels, the time-law NLPs built):
+
+* planning: ``planner.registry.plan(..., smooth=False)``'s ``planning_time_s`` (the search);
+* smoothing: ``planner.smooth.smooth_plan`` on that plan (wall time: the paths' derivatives,
+  the IPOPT solves, the new segments' diagnostics), per segment its IPOPT iterations and solve
+  time, and the segment's duration before and after;
+* the final check: ``planner.verify.verify`` of the smoothed plan (its fine-grid check of the
+  trajectory is new with smoothing; of the raw plan, for comparison);
+* the alternative that was not taken: the Hermite-Simpson collocation of
+  ``planner.smooth.SegmentSmoother`` with both ends at rest and a free duration, on the first
+  velocity segment: NLP construction, solve, and the closure residual of its interpolant
+  between nodes (the chain must close within 1e-9).
+
+Medians over ``--repeats`` seeds; the figure to read is the ratio smoothing / planning
+(target: below 1).
+
+Run: ``python benchmarks/bench_smoothing.py [--repeats 3] [--cases baton ball] [--nodes 20]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from hyperjump import problems
+from hyperjump.planner.interpolant import segment_states
+from hyperjump.planner.plan import SegmentKind
+from hyperjump.planner.registry import plan
+from hyperjump.planner.smooth import SegmentLimits, SegmentSmoother, smooth_plan
+from hyperjump.planner.verify import verify
+from tests.paths import BALL, BATON
+
+CASES = {
+    "baton half turn": (BATON, {}),
+    "ball 1/6 turn": (BALL, {"turns": "1/6"}),
+}
+
+
+def one_run(problem, seed):
+    raw = plan(problem, seed=seed, smooth=False)
+    started = time.perf_counter()
+    smoothed = smooth_plan(problem, raw)
+    smoothing = time.perf_counter() - started
+    started = time.perf_counter()
+    verify(problem, raw)
+    verify_raw = time.perf_counter() - started
+    started = time.perf_counter()
+    checked = verify(problem, smoothed)
+    verify_smoothed = time.perf_counter() - started
+    return raw, checked, smoothing, verify_raw, verify_smoothed
+
+
+def collocation(problem, segment, nodes):
+    """The at-rest collocation of one segment: build, solve, closure between nodes."""
+    started = time.perf_counter()
+    smoother = SegmentSmoother(
+        problem.system,
+        nodes,
+        end="configuration",
+        free_duration=True,
+        start_at_rest=True,
+        end_at_rest=True,
+    )
+    build = time.perf_counter() - started
+    a_max = np.asarray(problem.joint_acceleration_limits)
+    limits = SegmentLimits(
+        joint_velocity=np.asarray(problem.joint_velocity_limits),
+        joint_acceleration=a_max,
+        fingertip_patches=dict(problem.fingertip_patches),
+        object_patch=problem.object_patch,
+    )
+    result = smoother.solve(
+        segment.t,
+        segment.q,
+        qdot=segment.q_dot,
+        duration_bounds=(segment.duration, 4 * segment.duration),
+        time_weight=1.0,
+        limits=limits,
+        acceleration_weights=1 / a_max**2,
+    )
+    return build, result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--repeats", type=int, default=3, help="seeds per case")
+    parser.add_argument("--cases", nargs="*", default=["baton", "ball"], help="baton, ball")
+    parser.add_argument("--nodes", type=int, default=20, help="collocation nodes (the alternative)")
+    args = parser.parse_args()
+    chosen = {k: v for k, v in CASES.items() if any(k.startswith(c) for c in args.cases)}
+    for name, (task, overrides) in chosen.items():
+        problem = problems.load(task, overrides=overrides)
+        one_run(problem, 0)  # warm-up: kernels compiled, the time-law NLP built
+        rows = [one_run(problem, seed) for seed in range(args.repeats)]
+        planning = [r[0].planning_time_s for r in rows]
+        smoothing = [r[2] for r in rows]
+        print(f"\n{name} ({args.repeats} seeds, medians)")
+        print(f"  planning            {statistics.median(planning):7.3f} s")
+        ratio = statistics.median(s / p for s, p in zip(smoothing, planning, strict=True))
+        print(f"  smoothing           {statistics.median(smoothing):7.3f} s   ratio {ratio:.2f}")
+        print(
+            f"  verify              {statistics.median(r[3] for r in rows):7.3f} s raw, "
+            f"{statistics.median(r[4] for r in rows):.3f} s smoothed (fine-grid check)"
+        )
+        raw, smoothed = rows[0][0], rows[0][1]
+        print(
+            f"  outcome             {smoothed.status.value}; duration "
+            f"{raw.segments[-1].t[-1]:.3f} s -> {smoothed.segments[-1].t[-1]:.3f} s"
+        )
+        for record in smoothed.smoothing.segments:
+            print(
+                f"  segment {record.segment + 1:2d}          {record.solve_time_s:7.3f} s, "
+                f"{record.iterations:3d} IPOPT iterations ({record.ipopt_status}), "
+                f"{record.duration_before_s:.3f} s -> {record.duration_after_s:.3f} s"
+            )
+        k = next(k for k, s in enumerate(raw.segments) if s.kind is SegmentKind.VELOCITY)
+        build, result = collocation(problem, raw.segments[k], args.nodes)
+        timed = smoothed.segments[k]
+        q, _, _ = segment_states(timed, np.linspace(timed.t[0], timed.t[-1], 1001))
+        closure = max(np.abs(problem.system.closure_compiled(x)[0]).max() for x in q)
+        print(
+            f"  collocation N={args.nodes:<3d}   build {build:.2f} s, solve "
+            f"{result.solve_time:.2f} s ({result.iterations} iterations, {result.ipopt_status}); "
+            f"closure between nodes {result.max_closure_residual:.2g} (the time law's: "
+            f"{closure:.2g})"
+        )
+
+
+if __name__ == "__main__":
+    main()
