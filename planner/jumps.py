@@ -34,7 +34,7 @@ import dataclasses
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cache, cmp_to_key
 
@@ -221,6 +221,12 @@ class _Run:
         return self.x[k]
 
 
+def _grid(problem: Problem, horizon: float) -> np.ndarray:
+    """The look-ahead's samples of progress, the same for every run (so that runs of different
+    fingers can be put together sample by sample), ``lookahead_samples`` of them."""
+    return np.linspace(0.0, horizon, problem.settings.lookahead_samples)
+
+
 def _run(
     problem: Problem, fingers: tuple[int, ...], x0: np.ndarray, motion: Motion, horizon: float
 ) -> _Run | None:
@@ -235,7 +241,7 @@ def _run(
         x0,
         motion.twist_ahead,
         horizon,
-        samples=problem.settings.lookahead_samples,
+        samples=_grid(problem, horizon),
         rtol=LOOKAHEAD_RTOL,
         atol=LOOKAHEAD_ATOL,
     )
@@ -304,7 +310,7 @@ def _run_to_limit(
         motion.twist_ahead,
         horizon,
         limits=limits,
-        samples=problem.settings.lookahead_samples,
+        samples=_grid(problem, horizon),
         rtol=LOOKAHEAD_RTOL,
         atol=LOOKAHEAD_ATOL,
     )
@@ -349,6 +355,7 @@ def lookahead(
     motion: Motion,
     horizon: float,
     runs: Sequence[_Run | None] | None = None,
+    coupled: Callable[[np.ndarray], float] | None = None,
 ) -> Lookahead | None:
     """Run velocity control from q along the motion for ``horizon`` (progress) without stopping
     at limits, and find where each finger's limits are crossed. None when the motion cannot be
@@ -358,6 +365,8 @@ def lookahead(
 
     ``runs``: the look-ahead in groups of fingers (``_run``), when some are known already (a
     jump's holding fingers are the same for every candidate); default one run of every finger.
+    ``coupled``: a margin of the whole grasp (q -> m or N/N; form closure, solidity) checked at
+    the samples up to the first finger's room: where it is crossed, every room ends there.
     A ranking estimate: looser ODE tolerances (``LOOKAHEAD_RTOL``) than a planned segment."""
     system = problem.system
     if runs is None:
@@ -375,15 +384,30 @@ def lookahead(
     first = min(rooms)
     if any(run.singular and run.end <= end for run in runs) and first >= end:
         return None  # velocity control turns singular before any limit ends the next segment
-    q_end = np.array(q, dtype=float)
-    for run in runs:
-        x = run.at(first)
-        start = 0
-        for i in run.fingers:
-            n = system.finger_slice(i).stop - system.finger_slice(i).start
-            q_end[system.finger_slice(i)] = x[start : start + n]
-            start += n
-    return Lookahead(tuple(rooms), q_end, tuple(limiting))
+
+    def assembled(s: float) -> np.ndarray:
+        out = np.array(q, dtype=float)
+        for run in runs:
+            x, start = run.at(s), 0
+            for i in run.fingers:
+                width = system.finger_slice(i).stop - system.finger_slice(i).start
+                out[system.finger_slice(i)] = x[start : start + width]
+                start += width
+        return out
+
+    if coupled is not None:  # limits of the whole grasp (form closure, solidity) on the way
+        before, s_before = None, 0.0
+        for s in _grid(problem, horizon):
+            if s > first:
+                break
+            value = coupled(assembled(s))
+            if value < -CROSSING_TOL and before is not None:
+                crossing = s_before + (s - s_before) * before / (before - value)
+                rooms = [min(r, crossing) for r in rooms]
+                first = crossing
+                break
+            before, s_before = value, s
+    return Lookahead(tuple(rooms), assembled(first), tuple(limiting))
 
 
 def _mirror_seeds(
@@ -709,6 +733,10 @@ class _Reengagement:
         tip = self.chain.forward_compiled(x[: self.chain.n_joints])[0][:3, 3]
         return float(np.linalg.norm(tip - self.p_before))
 
+    def coupled(self, q_full: np.ndarray) -> float:
+        """The margins that couple the fingers (form closure of the whole grasp, solidity)."""
+        return min(_closure(self.evaluator, q_full), self.problem.solidity(q_full).value)
+
     def own_room(self, x: np.ndarray) -> float:
         """The released finger's room to its limits along the motion at its present rates."""
         rate = self.rates(x, self.twist)[0]
@@ -739,6 +767,7 @@ class _Reengagement:
             anchors=[self.q[self.slice]],
             space=settings.space,
             max_attempts=settings.candidate_attempts,
+            interior=True,  # the refinement takes a candidate to a patch's edge where it helps
         )
         states = np.vstack([np.array(seeds), samples.states]) if seeds else samples.states
         return states, samples.attempts
@@ -756,7 +785,7 @@ class _Reengagement:
         x = q_new[self.slice]
         own = _run_to_limit(problem, self.release, x, self.motion, self.horizon, self.own_limits)
         runs = [*self.others, own]
-        ahead = lookahead(problem, q_new, self.motion, self.horizon, runs)
+        ahead = lookahead(problem, q_new, self.motion, self.horizon, runs, self.coupled)
         if ahead is None:
             log.debug("candidate rejected: velocity control cannot start from it")
             return None

@@ -138,6 +138,7 @@ def sample_manifold(
     anchors: Sequence[np.ndarray] = (),
     space: str = "projected",
     max_attempts: int | None = None,
+    interior: bool = False,
 ) -> ManifoldSamples:
     """Sample valid states of the constraint manifold inside a box, with OMPL.
 
@@ -158,6 +159,9 @@ def sample_manifold(
         One of ``SPACES``.
     max_attempts
         Stop after this many draws (default 50 n_samples).
+    interior
+        Keep only states strictly inside the box: OMPL's projected sampler clamps a projected
+        state onto the box, and a state left exactly on the box's boundary is its artefact.
 
     Returns
     -------
@@ -202,6 +206,8 @@ def sample_manifold(
         attempts += 1
         sampler.sampleUniform(state)
         x = np.array([state[i] for i in range(n)])
+        if interior and (np.any(x <= lower) or np.any(x >= upper)):
+            continue
         constraint.function(x, residual)
         error = float(np.abs(residual).max())
         if error > PROJECTION_TOL * 1e3 or not checker(state):

@@ -16,6 +16,7 @@ import pytest
 from hyperjump import problems
 from hyperjump.planner.plan import PlanStatus, SegmentKind
 from hyperjump.planner.registry import plan
+from hyperjump.planner.verify import violations
 from tests.paths import BATON
 
 PI = math.pi
@@ -220,26 +221,38 @@ def test_smoothing_every_velocity_segment_keeps_ends_and_residuals(baton_problem
     assert smoothed.min_margin()[0] >= -1e-9
 
 
-def test_a_turn_the_fingertips_cannot_follow_is_infeasible_with_the_reason(tmp_path):
-    """About palm z the cylindrical fingertips cannot roll: f2 starts on the edge of its patch
-    and spins about its contact normal without leaving it, so the baton turns a little, until
-    the fingertips meet or no finger can be released (the others do not hold it) or re-engaged.
-    The plan ends infeasible, says why (the limit, or why for every finger) and how far the
-    object got."""
+def test_a_turn_about_palm_z_is_planned_by_spinning_the_contacts(tmp_path):
+    """About palm z the cylindrical fingertips cannot roll the baton round: after the first
+    segment (the upper fingertips meet) f2 re-engages where the contacts spin about their
+    normals (point contacts with friction allow it), and the baton turns the rest of the half
+    turn; every sample is checked by the planner."""
     text = BATON.read_text().replace("rotate: {axis: [0, 1, 0]", "rotate: {axis: [0, 0, 1]")
     path = tmp_path / "baton_z.yaml"
     path.write_text(text)
-    result = plan(problems.load(path), time_limit=60)
+    problem = problems.load(path)
+    result = plan(problem)
+    assert result.status is PlanStatus.PLANNED, result.reason
+    assert result.n_jumps >= 1
+    assert result.object_angle == pytest.approx(-PI, abs=1e-9)
+    assert violations(problem, result) == []
+
+
+def test_a_goal_beyond_the_fingers_reach_is_infeasible_with_the_reason(tmp_path):
+    """The baton carried 0.5 m along its axis, its fingers' joints reaching ±0.1 m: the plan
+    ends infeasible, says why for every finger and how far the object got."""
+    text = BATON.read_text().replace(
+        "rotate: {axis: [0, 1, 0], angle: -pi*half_turns, rate: omega}",
+        "pose: {position: [0.5, 0, 0], quaternion: [sqrt(1/2), 0, sqrt(1/2), 0], "
+        "linear_rate: 0.05}",
+    )
+    text = text.replace("planner: {seed: 0,", "planner: {candidates: 4, rounds: 1, seed: 0,")
+    path = tmp_path / "baton_far.yaml"
+    path.write_text(text)
+    result = plan(problems.load(path))
     assert result.status is PlanStatus.INFEASIBLE
-    blocked = re.search(r"no room to move: (\S+) is on its boundary", result.reason)
-    if blocked:  # a limit blocks the next segment right after a jump
-        assert blocked.group(1).split(":")[0] in ("solidity", "fingertip_patch", "object_patch")
-    else:  # or no finger can be released: each says why
-        assert "no finger can jump:" in result.reason
-        for name in ("f1:", "f2:", "f3:"):
-            assert name in result.reason
-    turned = float(re.search(r"the object turned by ([0-9.e-]+) rad", result.reason).group(1))
-    assert 0 < turned < PI / 2
+    assert "no finger can jump:" in result.reason or "no progress:" in result.reason
+    made = float(re.search(r"the object made ([0-9.e-]+) of", result.reason).group(1))
+    assert 0 < made < 3  # of 9.8: 0.5 m is 9.8 length scales (radian-equivalents)
     assert result.min_margin()[0] >= -1e-12
 
 
