@@ -1,7 +1,7 @@
 """Contact kinematics (paper §2.3): the contact chain (Theorem 1) and J~ (Theorem 2).
 
 Body 1 of the paper's contact formulas is the **object**, body 2 the **fingertip**, and the
-contact coordinates are ``phi = [u_o (2), u_f (2), psi]`` (ERRATA item B). Then
+contact coordinates are ``phi = [u_o (2), u_f (2), psi]`` (correction B). Then
 
 * ``T_FO = T_f(u_f) · T_psi(psi) · T_o(u_o)^{-1}`` (eq. 19) is the transformation from the
   fingertip body frame to the object body frame (the pose of the object in the fingertip);

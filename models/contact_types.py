@@ -1,10 +1,10 @@
 """Contact types and their kinematic physical constraints (paper §3.3.2, eq. 43).
 
 The contact velocity ṽ = [v_x, v_y, v_z, ω_x, ω_y, ω_z] (eq. 25) is the velocity of the object
-relative to the fingertip, written in the object contact frame C_co (ERRATA item B). Its third
+relative to the fingertip, written in the object contact frame C_co (correction B). Its third
 component v_z is zero for every motion that keeps contact: Theorem 2 gives a zero third row
 of J~. In eq. 45 the contact velocities are free 6-vectors, so the *contact-maintenance* row
-v_z = 0 must be added explicitly for the rank count of ERRATA item 6.
+v_z = 0 must be added explicitly for the rank count of correction 6.
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ def virtual_joint_basis(contact_type: ContactType) -> np.ndarray:
 
     A basis of the contact velocities that satisfy eq. 43 *and* keep contact (v_z = 0):
     the unit vectors of the unconstrained components of ṽ, in increasing order.
-    Point contact with friction gives [e4, e5, e6] (ω_x, ω_y, ω_z, ERRATA item 16), a soft
+    Point contact with friction gives [e4, e5, e6] (ω_x, ω_y, ω_z, correction 16), a soft
     finger [e4, e5] (eq. 48).
 
     Returns

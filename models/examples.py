@@ -1,7 +1,7 @@
 """The paper's example systems built in code: the baton of §3.5 and the planar manipulator of
-Example 3 (Figure 8, reconstructed in ERRATA item 17).
+Example 3 (Figure 8, reconstructed in correction 17).
 
-The baton geometry is ERRATA section D.9: palm x right, y out of the page, z down; object axis
+The baton geometry is correction 9: palm x right, y out of the page, z down; object axis
 along palm +x; fingertip axes along palm +y; fingertip body-x axes (the centres of the legal
 half-cylinders) 120° apart; Cartesian fingers with prismatic joints along palm x, y, z.
 """
@@ -22,11 +22,11 @@ from hyperjump.models.system import Finger, GraspedSystem
 SQRT3 = math.sqrt(3)
 PI = math.pi
 
-#: The paper's baton parameters and the second set of ERRATA item 10: (r_o, r_f, h, omega0).
+#: The paper's baton parameters and the second set of correction 10: (r_o, r_f, h, omega0).
 BATON_DEFAULT = (0.01, 0.008, 0.1, 1.0)
 BATON_SECOND = (0.013, 0.0061, 0.05, 2.3)
 
-#: Body x of fingertips 1-3 in the palm frame at configuration (a) (ERRATA item 9).
+#: Body x of fingertips 1-3 in the palm frame at configuration (a) (correction 9).
 BATON_TIP_X = (
     np.array([0.5, 0.0, -SQRT3 / 2]),
     np.array([-1.0, 0.0, 0.0]),
@@ -54,7 +54,7 @@ def baton_system(r_o: float, r_f: float, h: float, contact_type=ContactType.POIN
 
 
 def baton_configuration_a(system: GraspedSystem, r_o: float, r_f: float) -> np.ndarray:
-    """Configuration (a): eqs. 53-56, θ(a) of ERRATA item 9 (palm origin at the object centre)."""
+    """Configuration (a): eqs. 53-56, θ(a) of correction 9 (palm origin at the object centre)."""
     theta = [
         (-PI * r_f / 6, 0.0, r_o + r_f),
         (PI * r_f / 2, 0.0, -(r_o + r_f)),
@@ -68,7 +68,7 @@ def baton_configuration_a(system: GraspedSystem, r_o: float, r_f: float) -> np.n
     return system.join(theta, phi)
 
 
-#: J_f of Example 3 as printed (eq. 41), for the configuration of ERRATA item 17.
+#: J_f of Example 3 as printed (eq. 41), for the configuration of correction 17.
 EQ41_J_F = np.array(
     [
         [-4, -7, 0, 3],
@@ -82,7 +82,7 @@ EQ41_J_F = np.array(
 
 
 def planar_finger(name: str, base_x: float, axis_sign: float, l1: float, l2: float) -> Finger:
-    """A finger of Example 3 (ERRATA item 17): Trans(base) Rot(a, θ1) Trans(0,0,l1) Rot(a, θ2)
+    """A finger of Example 3 (correction 17): Trans(base) Rot(a, θ1) Trans(0,0,l1) Rot(a, θ2)
     Trans(0,0,l2), with a flat pad facing the fingertip's body z."""
     a = np.array([0.0, axis_sign, 0.0])
     j1 = Joint(JointType.REVOLUTE, a, se3.transform(np.eye(3), [base_x, 0, 0]), name=f"{name}_1")

@@ -4,7 +4,7 @@ Bodies (fingertips, finger links, the object, the palm) are lists of shapes, eac
 pose ``T_BS`` (the pose of the shape frame S in the body frame B). A :class:`CollisionScene`
 places the bodies with ``set_poses({name: T_WB})`` and answers distance queries in metres.
 
-What we rely on in python-fcl 0.7 (see shared/notes/libraries.md, re-checked in the tests):
+What we rely on in python-fcl 0.7 (re-checked in the tests):
 
 * unsigned distance between primitives (and ``fcl.Convex``) is exact when separated; signed
   distance is right for the penetration depth but capsule-capsule ``signed=True`` is wrong

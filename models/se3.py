@@ -1,6 +1,6 @@
 """Rigid motion (paper §2.1): the Hodge star, γ1, γ2, ad, inverse, exp and log.
 
-Conventions (DESIGN.md, pinned by ``tests/test_se3.py``):
+Conventions (docs/design.md, pinned by ``tests/test_se3.py``):
 
 * ``T_ab`` (4x4) is the transformation from frame a to frame b, i.e. the pose of b in a;
   ``T_ab @ T_bc = T_ac``.
@@ -24,7 +24,7 @@ from hyperjump.models.symbolic import as_column, as_matrix, numeric_or_symbolic
 
 @numeric_or_symbolic
 def hodge(w: Any) -> Any:
-    """The Hodge star * : R^3 -> so(3) (§2.1; ERRATA item 1), ``hodge(w) @ x = w × x``.
+    """The Hodge star * : R^3 -> so(3) (§2.1; correction 1), ``hodge(w) @ x = w × x``.
 
     Parameters
     ----------

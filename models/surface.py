@@ -226,7 +226,7 @@ class Sphere(ParametricSurface):
 class Cylinder(ParametricSurface):
     """Lateral surface of a cylinder of radius r and height h, axis = body z (eq. 51).
 
-    The printed eq. 51 is left-handed (ERRATA item 8); this is the right-handed form
+    The printed eq. 51 is left-handed (correction 8); this is the right-handed form
     f(u, v) = (r cos(v/r), -r sin(v/r), u) on U = (-h/2, h/2) × (-π r, π r): u is the axial
     coordinate and v the arc length, both in metres. K = diag(0, 1/r), Q = 0, M = I (eq. 52).
     """
@@ -281,7 +281,7 @@ class Torus(ParametricSurface):
 class Ellipsoid(ParametricSurface):
     """Ellipsoid x²/a² + y²/b² + z²/c² = 1 in orthogonal coordinates.
 
-    Latitude/longitude is not orthogonal on a triaxial ellipsoid (DESIGN.md), so:
+    Latitude/longitude is not orthogonal on a triaxial ellipsoid (docs/design.md), so:
 
     * a == b (a spheroid about body z, any c): latitude/longitude as eq. 14,
       f(u, v) = (a cos u cos v, -a cos u sin v, c sin u), U = (-π/2, π/2) × (-π, π);

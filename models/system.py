@@ -6,7 +6,7 @@ Frames: P the palm, O the object, F_i the body frame of fingertip i. Finger i is
 seen through finger i. The Fundamental Theorem (eq. 35) says T_e1 = ... = T_em.
 
 State layout (fixed, pinned by a test): ``q = [θ_1; φ_1; θ_2; φ_2; …; θ_m; φ_m]`` with
-``φ_i = [u_oi; u_fi; ψ_i]`` (ERRATA item B).
+``φ_i = [u_oi; u_fi; ψ_i]`` (correction B).
 
 Closure residual (eq. 35): for i = 2..m, ``E_i = T_e1^{-1} T_ei`` and
 ``r_i = [d(E_i); 2 sin(θ_i/2) a_i]`` (metres; the doubled vector part of E_i's rotation
@@ -344,7 +344,7 @@ class GraspedSystem:
     # ------------------------------------------------------------------ eqs. 38-39
     @numeric_or_symbolic
     def contact_closure_matrices(self, q: Any) -> tuple[Any, Any]:
-        """J~_c and J_f of eqs. 38-39, with the corrected diagonal blocks (ERRATA item 4).
+        """J~_c and J_f of eqs. 38-39, with the corrected diagonal blocks (correction 4).
 
         ``J~_c ṽ_c = J_f θ̇``; row block i-1 (i = 2..m), written in C_bfi:
 
@@ -435,7 +435,7 @@ class GraspedSystem:
         q : shape (n_q,)
             A configuration (numbers).
         maintain_contact
-            Include the contact-maintenance rows v_z = 0 (ERRATA item 6).
+            Include the contact-maintenance rows v_z = 0 (correction 6).
         """
         if self.m == 1:
             J_c = np.zeros((0, 6))

@@ -19,7 +19,7 @@ rotation angle, time), and a closure check (and Gauss-Newton projection) of the 
 Conventions: SI units, radians. Twists are ``[v; ω]``. The object velocity is the body
 velocity of T_PO in the object frame, ``v = γ1(T_PO^{-1} dT_PO/dt)`` (what eqs. 49-50 give).
 Contact velocities ``ṽ_ci = [v_x, v_y, v_z, ω_x, ω_y, ω_z]`` are the object's velocity
-relative to fingertip i in the object contact frame C_coi (ERRATA item B). The configuration
+relative to fingertip i in the object contact frame C_coi (correction B). The configuration
 is ``q = [θ_1; φ_1; …; θ_m; φ_m]`` with ``φ_i = [u_oi; u_fi; ψ_i]``.
 
 Least squares mixes units: the residual of eq. 50 is the Euclidean norm of a twist (m/s and

@@ -1,11 +1,11 @@
 # The baton of Montana, "The Kinematics of Multi-Fingered Manipulation", Section 3.5: three
 # Cartesian fingers with cylindrical fingertips turn a cylinder (the baton) about its middle.
-# Geometry as reconstructed in ERRATA section D (item 9) and built by models/examples.py.
+# Geometry as reconstructed in correction 9 and built by models/examples.py.
 #
 # Frames: palm x to the right, y out of the page, z down (Fig. 9). The palm origin is the
 # object centre at configuration (a). Units SI (m, rad, s); quaternions (w, x, y, z).
-# Contact coordinates per finger: [u_o1, u_o2, u_f1, u_f2, psi] (object first, ERRATA item B);
-# on a cylinder u is axial and v the arc length (eq. 51, right-handed: ERRATA item 8).
+# Contact coordinates per finger: [u_o1, u_o2, u_f1, u_f2, psi] (object first, correction B);
+# on a cylinder u is axial and v the arc length (eq. 51, right-handed: correction 8).
 name: baton
 description: Montana 1995, Section 3.5 (the baton), configuration (a) of eqs. 53-56
 
@@ -20,7 +20,7 @@ object:
   # The object's body z is its axis, along palm +x (see grasp.object_pose).
   surface: {type: cylinder, radius: r_o, height: h}
   # Along the axis inside the baton; around it unbounded: v is periodic (period 2 pi r_o), and
-  # contact 1 at (a) sits at v = pi r_o, the edge of the surface's own box (ERRATA item 8).
+  # contact 1 at (a) sits at v = pi r_o, the edge of the surface's own box (correction 8).
   patch: {u: [-h/2, h/2], v: [-.inf, .inf]}
   collision:
     - {type: capsule, radius: r_o, length: h}    # along the body z, the axis
@@ -41,7 +41,7 @@ hand:
         - {name: f1_z, type: prismatic, axis: [0, 0, 1], limits: [-0.1, 0.1]}
       tip: {quaternion: [sqrt(3/8), -sqrt(3/8), sqrt(1/8), sqrt(1/8)]}
       tip_surface: &tip_surface {type: cylinder, radius: r_f, height: 2*r_f}
-      # The legal half-cylinder: |v| <= pi r_f / 2 around body x (ERRATA item 9).
+      # The legal half-cylinder: |v| <= pi r_f / 2 around body x (correction 9).
       tip_patch: &tip_patch {u: [-r_f, r_f], v: [-pi*r_f/2, pi*r_f/2]}
       collision: &tip_collision
         - {type: capsule, radius: r_f, length: 2*r_f, attach: tip}   # along the body z
@@ -69,7 +69,7 @@ grasp:
   # z_o = (1, 0, 0) (the axis, to the right): Rot(palm y, pi/2).
   object_pose: {position: [0, 0, 0], quaternion: [sqrt(1/2), 0, sqrt(1/2), 0]}
   # Point contact with friction while all three fingers roll; the two fingers that stay on
-  # during a jump hold as soft fingers (ERRATA item 16).
+  # during a jump hold as soft fingers (correction 16).
   contact_type: point_with_friction
   holding_contact_type: soft_finger
   fingers:      # eqs. 53-55, psi from eq. 56; the joints follow from closure
@@ -84,7 +84,7 @@ friction:
   characteristic_length: r_o
 
 goal:
-  # Clockwise in Fig. 9 (y out of the page) is negative about palm +y (ERRATA item 9).
+  # Clockwise in Fig. 9 (y out of the page) is negative about palm +y (correction 9).
   rotate: {axis: [0, 1, 0], angle: -pi*half_turns, rate: omega}
 
 joint_velocity_limits: 1.0   # m/s, every joint (our choice)

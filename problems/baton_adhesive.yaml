@@ -4,7 +4,7 @@
 # carry it out of the page (palm +y) by `travel`, past a bar placed across the straight path;
 # the planner searches the closure manifold (OMPL), not velocity control.
 #
-# Everything else is problems/baton.yaml (geometry of ERRATA section D).
+# Everything else is problems/baton.yaml (geometry of the corrections of section D).
 name: baton_adhesive
 description: the baton hand with adhesive contacts carries the baton around a bar
 
@@ -19,7 +19,7 @@ object:
   # The object's body z is its axis, along palm +x (see grasp.object_pose).
   surface: {type: cylinder, radius: r_o, height: h}
   # Along the axis inside the baton; around it unbounded: v is periodic (period 2 pi r_o), and
-  # contact 1 at (a) sits at v = pi r_o, the edge of the surface's own box (ERRATA item 8).
+  # contact 1 at (a) sits at v = pi r_o, the edge of the surface's own box (correction 8).
   patch: {u: [-h/2, h/2], v: [-.inf, .inf]}
   collision:
     - {type: capsule, radius: r_o, length: h}    # along the body z, the axis
@@ -40,7 +40,7 @@ hand:
         - {name: f1_z, type: prismatic, axis: [0, 0, 1], limits: [-0.1, 0.1]}
       tip: {quaternion: [sqrt(3/8), -sqrt(3/8), sqrt(1/8), sqrt(1/8)]}
       tip_surface: &tip_surface {type: cylinder, radius: r_f, height: 2*r_f}
-      # The legal half-cylinder: |v| <= pi r_f / 2 around body x (ERRATA item 9).
+      # The legal half-cylinder: |v| <= pi r_f / 2 around body x (correction 9).
       tip_patch: &tip_patch {u: [-r_f, r_f], v: [-pi*r_f/2, pi*r_f/2]}
       collision: &tip_collision
         - {type: capsule, radius: r_f, length: 2*r_f, attach: tip}   # along the body z
@@ -68,7 +68,7 @@ grasp:
   # z_o = (1, 0, 0) (the axis, to the right): Rot(palm y, pi/2).
   object_pose: {position: [0, 0, 0], quaternion: [sqrt(1/2), 0, sqrt(1/2), 0]}
   # Point contact with friction while all three fingers roll; the two fingers that stay on
-  # during a jump hold as soft fingers (ERRATA item 16).
+  # during a jump hold as soft fingers (correction 16).
   contact_type: adhesive
   holding_contact_type: adhesive
   fingers:      # eqs. 53-55, psi from eq. 56; the joints follow from closure

@@ -1,6 +1,6 @@
 # Example 3 of Montana, "The Kinematics of Multi-Fingered Manipulation" (eq. 41): a planar
 # two-finger manipulator with flat pads holding a sphere. Figure 8 is missing from the text;
-# this is the reconstruction of ERRATA item 17, as built by models/examples.py::example3_system.
+# this is the reconstruction of correction 17, as built by models/examples.py::example3_system.
 #
 # UNITS: the paper's dimensionless lengths (l1 = 6, l2 = 3, base offset 2, radius 2), NOT
 # metres; angles in radians. Everything that is a length below (friction.torsional_mu, the
@@ -11,7 +11,7 @@
 # mirrored axes a = -y (finger 1) and a = +y (finger 2); link 1 leans 30 deg outwards and
 # link 2 comes back horizontally, so the pads lie in x = -2 and x = +2 and face each other.
 name: planar_sphere
-description: Montana 1995, Example 3 (eq. 41), reconstructed in ERRATA item 17
+description: Montana 1995, Example 3 (eq. 41), reconstructed in correction 17
 
 parameters:
   l1: 6                            # link 1, joint 1 to joint 2

@@ -1,6 +1,6 @@
 """What a loaded task is: the built system, the initial configuration, the goal and the settings.
 
-Conventions (DESIGN.md): SI units, radians; ``T_ab`` is the pose of frame b in frame a;
+Conventions (docs/design.md): SI units, radians; ``T_ab`` is the pose of frame b in frame a;
 ``q = [θ_1; φ_1; …; θ_m; φ_m]`` with ``φ_i = [u_oi; u_fi; ψ_i]``.
 """
 

@@ -2,7 +2,7 @@
 out-of-range values are errors).
 
 Units are SI (m, rad, s), quaternions (w, x, y, z) of unit norm, poses ``T_ab`` (the pose of
-frame b in frame a, DESIGN.md). Every numeric field takes a number or an expression string
+frame b in frame a, docs/design.md). Every numeric field takes a number or an expression string
 over the file's ``parameters``, ``pi``, ``e`` and the functions of ``models.expression``
 (parsed, never ``eval``'d). The expressions are evaluated during validation: pass the final
 parameter values as ``context={"parameters": {...}}`` to ``TaskFile.model_validate``.

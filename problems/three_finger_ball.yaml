@@ -5,7 +5,7 @@
 #
 # Frames: palm z up (the vertical axis the ball turns about), x towards finger f1. The ball
 # centre sits on the palm z axis at height H. Units SI (m, rad, s); quaternions (w, x, y, z).
-# Contact coordinates per finger: [u_o1, u_o2, u_f1, u_f2, psi] (object first, ERRATA item B);
+# Contact coordinates per finger: [u_o1, u_o2, u_f1, u_f2, psi] (object first, correction B);
 # on a sphere u is the latitude and v the longitude (eq. 14),
 # f(u, v) = r (cos u cos v, -cos u sin v, sin u), so a point at azimuth a about the body z has
 # v = -a.

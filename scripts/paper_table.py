@@ -1,5 +1,5 @@
 """Print a Markdown table: the baton's printed values (Montana §3.5, as corrected in
-../shared/paper/ERRATA.md) next to the values this code computes.
+docs/corrections.md) next to the values this code computes.
 
 The computed values come from a plan's CSV: by default the planner's own half turn
 (``planner.search.plan`` on ``problems/baton.yaml``), written with
@@ -8,7 +8,7 @@ The computed values come from a plan's CSV: by default the planner's own half tu
 
 Rows: the contacts at the end of each phase (eqs. 69-71, 76-78, 83-85) as (u_o, u_f) in units
 of π r_f and π r_o, and the joint translations of the jumps (b->c, d->e, f->a') in units of
-r_o + r_f (ERRATA items 10-11).
+r_o + r_f (corrections 10-11).
 
     python scripts/paper_table.py [--set r_o=0.013 --set r_f=0.0061 ...] [--csv PLAN.csv]
 """
@@ -38,11 +38,11 @@ END_CONTACTS = {
     "c->d": ("eqs. 76-78", ((1 / 2, 1, 1 / 2), (-1 / 6, 0, 1 / 6), (-1 / 6, 1, -1 / 6))),
     "e->f": ("eqs. 83-85", ((1 / 6, 0, -1 / 6), (-1 / 2, 0, 1 / 2), (1 / 6, 1, 1 / 6))),
 }
-#: Jump translations of the released finger's joints, in units of r_o + r_f (ERRATA 10-11).
+#: Jump translations of the released finger's joints, in units of r_o + r_f (corrections 10-11).
 JUMPS = {
-    "b->c": ("f3", "ERRATA 10 (printed)", (-S3, 0, 1)),
-    "d->e": ("f1", "ERRATA 11 (derived)", (S3, 0, 1)),
-    "f->a'": ("f2", "ERRATA 11 (derived)", (0, 0, -2)),
+    "b->c": ("f3", "correction 10 (printed)", (-S3, 0, 1)),
+    "d->e": ("f1", "correction 11 (derived)", (S3, 0, 1)),
+    "f->a'": ("f2", "correction 11 (derived)", (0, 0, -2)),
 }
 
 

@@ -1,7 +1,7 @@
 """The baton grasp through the kinematics core: configuration b of eqs. 69-71 and form closure.
 
 Configuration b is built from the paper's numbers alone: the object turned by -π/3 about palm y
-(ERRATA item 9), the contact coordinates of eqs. 69-71 and ψ unchanged (ψ̇ = 0, eq. 59). The
+(correction 9), the contact coordinates of eqs. 69-71 and ψ unchanged (ψ̇ = 0, eq. 59). The
 Cartesian fingertips cannot rotate, so the chain closes only if eqs. 69-71 are right.
 """
 
@@ -52,7 +52,7 @@ def configuration_b(system, q_a, r_o, r_f):
 
 
 def configuration_d(system, q_a, r_o, r_f):
-    """d: turned by -2π/3, eqs. 76-78; ψ_3 = -π/2 since finger 3 re-engaged at c (ERRATA 11)."""
+    """d: turned by -2π/3, eqs. 76-78; ψ_3 = -π/2 since finger 3 re-engaged at c (correction 11)."""
     contacts = [
         ((PI * r_f / 2, r_o * PI), (0, PI * r_f / 2)),  # eq. 76
         ((-PI * r_f / 6, 0), (0, PI * r_f / 6)),  # eq. 77
@@ -62,7 +62,7 @@ def configuration_d(system, q_a, r_o, r_f):
 
 
 def configuration_f(system, q_a, r_o, r_f):
-    """f: turned by -π, eqs. 83-85; ψ_1 = +π/2 since finger 1 re-engaged at e (ERRATA 11)."""
+    """f: turned by -π, eqs. 83-85; ψ_1 = +π/2 since finger 1 re-engaged at e (correction 11)."""
     contacts = [
         ((PI * r_f / 6, 0), (0, -PI * r_f / 6)),  # eq. 83
         ((-PI * r_f / 2, 0), (0, PI * r_f / 2)),  # eq. 84
@@ -113,7 +113,7 @@ def test_three_point_contacts_are_force_closure_at_a_and_b(baton):
 def test_two_soft_fingers_hold_the_baton_during_each_jump(baton, build, holding):
     """§3.5: while one finger jumps the other two hold; soft contacts with torsional friction
     are force closure, point contacts are not (the torque about the line through them), and
-    the object is immobilised: rank 12 with the v_z rows (ERRATA items 6, 16)."""
+    the object is immobilised: rank 12 with the v_z rows (corrections 6 and 16)."""
     system, q_a, _, r_o = baton
     q = build(system, q_a, r_o, system.fingers[0].tip.radius)
     frames = object_contact_frames(system, q, holding)

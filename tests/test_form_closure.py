@@ -45,7 +45,7 @@ def random_rotation(rng: np.random.Generator) -> np.ndarray:
 
 
 def cylinder_frame(u: float, v: float, r: float = R_O) -> np.ndarray:
-    """Gauss frame of f(u, v) = (r cos(v/r), -r sin(v/r), u) (ERRATA item 8), object body frame."""
+    """Gauss frame of f(u, v) = (r cos(v/r), -r sin(v/r), u) (correction 8), object body frame."""
     c, s = np.cos(v / r), np.sin(v / r)
     T = np.eye(4)
     T[:3, 0] = [0.0, 0.0, 1.0]  # f_u: axial
@@ -263,7 +263,7 @@ def test_non_rotation_frame_raises():
         force_closure(T, [PWF] * 3, 0.5, characteristic_length=RADIUS)
 
 
-# --- the baton (paper §3.5, ERRATA section D) -----------------------------------------------
+# --- the baton (paper §3.5, corrections of section D) ----------------------------------
 
 
 def baton_frames(t_omega: float) -> np.ndarray:
@@ -279,7 +279,7 @@ def baton_frames(t_omega: float) -> np.ndarray:
 
 
 def test_baton_frames_match_the_palm_reconstruction():
-    # Object body x = palm -z, y = palm y, z = palm x (ERRATA item 9); object at palm origin.
+    # Object body x = palm -z, y = palm y, z = palm x (correction 9); object at palm origin.
     R_PO = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
     T = baton_frames(0.0)
     p_palm = (R_PO @ T[:, :3, 3].T).T

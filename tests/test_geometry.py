@@ -146,7 +146,7 @@ def test_fingertip_against_fingertip():
 
 
 def baton_scene(push: float = 0.0) -> CollisionScene:
-    """Configuration a of the baton (ERRATA item 9): palm x right, y out, z down."""
+    """Configuration a of the baton (correction 9): palm x right, y out, z down."""
     scene = CollisionScene(penetration_tol=PENETRATION_TOL, clearance=1e-4)
     scene.add_body("object", [Capsule(R_O, H, T_BS=pose(Z_TO_X))])
     centres = {

@@ -30,7 +30,7 @@ FCL_DEPTH_ACCURACY = 1e-6
 
 
 def _legal_half_cylinders(system, r_f):
-    """The baton's legal fingertip patch: |v| ≤ π r_f / 2 (ERRATA item 9)."""
+    """The baton's legal fingertip patch: |v| ≤ π r_f / 2 (correction 9)."""
     return {f.name: (f.tip.u_range, (-PI * r_f / 2, PI * r_f / 2)) for f in system.fingers}
 
 

@@ -92,7 +92,7 @@ def test_constraint_callbacks_write_the_kernel_values(reengagement):
 
 
 def test_the_papers_reengagement_c_is_on_the_manifold_and_valid(reengagement):
-    """Eq. 72 with ψ_3 = -π/2 (ERRATA item 11) closes onto the object held at b."""
+    """Eq. 72 with ψ_3 = -π/2 (correction 11) closes onto the object held at b."""
     case = reengagement
     system = case["system"]
     contacts = [
@@ -106,7 +106,7 @@ def test_the_papers_reengagement_c_is_on_the_manifold_and_valid(reengagement):
     x_c = system.restrict(q_c, [2])
     assert np.abs(case["finger3"].pose_residual(x_c, case["T_PO"])).max() < 1e-15
     assert case["valid"](x_c)
-    translation = x_c[:3] - case["x_b"][:3]  # ERRATA item 10: [-√3, 0, 1](r_o + r_f)
+    translation = x_c[:3] - case["x_b"][:3]  # correction 10: [-√3, 0, 1](r_o + r_f)
     np.testing.assert_allclose(translation, np.array([-np.sqrt(3), 0, 1]) * (R_O + R_F), atol=1e-15)
 
 

@@ -64,7 +64,7 @@ def _failure(path: Path, overrides=None) -> str:
 @pytest.mark.parametrize("params", [BATON_DEFAULT, BATON_SECOND], ids=["paper", "second"])
 def test_baton_yaml_equals_the_baton_built_in_code(params):
     """Two routes to one result: contacts from the file, joints solved, against eqs. 53-56 and
-    θ(a) of ERRATA item 9 written into models/examples.py."""
+    θ(a) of correction 9 written into models/examples.py."""
     r_o, r_f, h, omega = params
     overrides = None
     if params != BATON_DEFAULT:

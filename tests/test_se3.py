@@ -1,4 +1,4 @@
-"""Rigid motion (§2.1): the conventions of DESIGN.md and eqs. 1-5, 10."""
+"""Rigid motion (§2.1): the conventions of docs/design.md and eqs. 1-5, 10."""
 
 import numpy as np
 import pytest

@@ -25,7 +25,7 @@ SECOND = {"r_o": 0.013, "r_f": 0.0061, "h": 0.05, "omega": 2.3}
 
 
 def paper_contacts(r_o, r_f):
-    """(u_o, u_f) of every finger at a, b, c, d, e, f, a' (eqs. 53-86, ERRATA item 11)."""
+    """(u_o, u_f) of every finger at a, b, c, d, e, f, a' (eqs. 53-86, correction 11)."""
     a, b = PI * r_f, PI * r_o
     return {
         "a": [(-a / 6, b, 0, -a / 6), (a / 2, 0, 0, -a / 2), (-a / 6, 0, 0, a / 6)],
@@ -75,7 +75,7 @@ def test_every_configuration_has_the_papers_contact_coordinates(half_turn):
 
 
 def test_jump_translations_and_joints_back_at_a(half_turn):
-    """ERRATA items 10-11: [-√3, 0, 1], [√3, 0, 1], [0, 0, -2] (r_o + r_f)."""
+    """corrections 10-11: [-√3, 0, 1], [√3, 0, 1], [0, 0, -2] (r_o + r_f)."""
     problem, result = half_turn
     system = problem.system
     scale = problem.parameters["r_o"] + problem.parameters["r_f"]

@@ -84,7 +84,7 @@ class Phase:
         qdot[:, self.theta_index] = [self.theta_dot(t) for t in self.times]
         self.qdot = qdot
         half = PI * self.r_f / 2
-        # the legal half-cylinders of the fingertips (ERRATA item 9): |v| <= π r_f / 2
+        # the legal half-cylinders of the fingertips (correction 9): |v| <= π r_f / 2
         self.limits = SegmentLimits(
             fingertip_patches={
                 f.name: ((-self.r_f, self.r_f), (-half, half)) for f in self.system.fingers

@@ -123,7 +123,7 @@ def test_eq39_against_eq37_on_a_random_closed_three_finger_system(random_system)
 
 
 def test_eq39_negative_control_printed_diagonal_blocks_fail(random_system):
-    """ERRATA item 4: -γ2(T_cio T_ci^{-1}) as printed breaks eq. 38."""
+    """correction 4: -γ2(T_cio T_ci^{-1}) as printed breaks eq. 38."""
     system, q = random_system
     J_c, _ = system.contact_closure_matrices(q)
     kin = system._finger_kinematics(q, 1)
@@ -162,7 +162,7 @@ def baton(request):
 
 
 def test_baton_configuration_a_closes_the_chain(baton):
-    """Eqs. 53-56 with θ(a) of ERRATA item 9 satisfy the Fundamental Theorem (eq. 35)."""
+    """Eqs. 53-56 with θ(a) of correction 9 satisfy the Fundamental Theorem (eq. 35)."""
     system, q, (r_o, _, _, _) = baton
     assert np.abs(system.closure_residual(q)).max() < 1e-15
     T_PO = system.object_pose(q)
@@ -301,7 +301,7 @@ def test_example3_J_f_second_parameter_sets_against_finite_differences(theta1, t
 
 @pytest.mark.parametrize(("theta1", "theta2"), [(PI / 6, -2 * PI / 3), (0.35, -PI / 2 - 0.35)])
 def test_example4_rank_with_and_without_contact_maintenance_rows(theta1, theta2):
-    """ERRATA item 6: two soft fingers give rank 12 only with the v_z rows, 11 without."""
+    """correction 6: two soft fingers give rank 12 only with the v_z rows, 11 without."""
     system, q = example3_system(theta1, theta2, contact_type=ContactType.SOFT_FINGER)
     with_vz = system.kinematic_determination(q, maintain_contact=True)
     without = system.kinematic_determination(q, maintain_contact=False)

@@ -2,9 +2,9 @@
 
 The baton phases a->b, c->d and e->f are integrated from configurations a, c and e (built from
 the paper's contact coordinates and closure alone, like ``tests/test_baton_grasp.py``) with a
-constant body twist (rotation about palm y at -ω0, the centre at the palm origin, ERRATA
-item 9) and the legal fingertip patches |v_f| <= π r_f/2 as terminal events. Nothing stops a
-phase but the event. Both parameter sets of ERRATA item 10 run.
+constant body twist (rotation about palm y at -ω0, the centre at the palm origin, correction
+9) and the legal fingertip patches |v_f| <= π r_f/2 as terminal events. Nothing stops a
+phase but the event. Both parameter sets of correction 10 run.
 """
 
 import math
@@ -60,12 +60,12 @@ EQ72 = (-1 / 2, 1, -1 / 2)
 EQ76, EQ77, EQ78 = (1 / 2, 1, 1 / 2), (-1 / 6, 0, 1 / 6), (-1 / 6, 1, -1 / 6)
 EQ79 = (1 / 2, 0, -1 / 2)
 EQ83, EQ84, EQ85 = (1 / 6, 0, -1 / 6), (-1 / 2, 0, 1 / 2), (1 / 6, 1, 1 / 6)
-# ψ: eq. 56 at a; ERRATA item 11: +π/2 on object side v = 0, -π/2 on side v = π r_o.
+# ψ: eq. 56 at a; correction 11: +π/2 on object side v = 0, -π/2 on side v = π r_o.
 PSI_A = (-PI / 2, PI / 2, PI / 2)
 PSI_C = (-PI / 2, PI / 2, -PI / 2)
 PSI_E = (PI / 2, PI / 2, -PI / 2)
 # Joint velocities as (s, c, k): θ̇ = [s r_o ω cos τ + ω w sin τ, 0, s r_o ω sin τ - ω w cos τ]
-# with w = c π r_f + k t r_f ω: eqs. 66-68, 73-75 and 80-82 (ERRATA items 14-15).
+# with w = c π r_f + k t r_f ω: eqs. 66-68, 73-75 and 80-82 (corrections 14-15).
 EQ66_68 = ((-1, 1 / 6, -1), (1, -1 / 2, 1), (1, 1 / 6, 1))
 EQ73_75 = ((-1, -1 / 6, -1), (1, -1 / 6, 1), (-1, 1 / 2, -1))
 EQ80_82 = ((1, -1 / 2, 1), (1, 1 / 6, 1), (-1, 1 / 6, -1))
@@ -103,7 +103,7 @@ def baton_configuration(system, q_a, angle, contacts, psis, r_o, r_f):
 
 
 def expected_theta_dot(table, t, offset, r_o, r_f, omega):
-    tau = omega * t + offset  # ERRATA item 14: ω0 t + π/3, not ω0 (t + π/3)
+    tau = omega * t + offset  # correction 14: ω0 t + π/3, not ω0 (t + π/3)
     rows = []
     for s, c, k in table:
         w = c * PI * r_f + k * t * r_f * omega
@@ -174,7 +174,7 @@ def phases(baton):
 @pytest.mark.parametrize("phase", list(PHASES))
 def test_phase_ends_by_the_patch_event_at_rotation_pi_3(baton, phases, phase):
     """Only the patch event stops the motion: at t = π/(3ω0), rotation π/3, on the fingertip
-    patch edge of the finger that jumps next (3, 1, 2: ERRATA item 9)."""
+    patch edge of the finger that jumps next (3, 1, 2: correction 9)."""
     _, traj = phases[phase]
     finger = PHASES[phase][5]
     assert traj.status is Status.LIMIT
@@ -239,7 +239,7 @@ def test_later_phase_contacts_move_linearly(baton, phases, phase):
 
 @pytest.mark.parametrize("phase", list(PHASES))
 def test_joint_velocities_follow_the_printed_equations(baton, phases, phase):
-    """Eqs. 66-68, 73-75, 80-82 (corrected argument ω0 t + kπ/3, ERRATA items 14-15)."""
+    """Eqs. 66-68, 73-75, 80-82 (corrected argument ω0 t + kπ/3, corrections 14-15)."""
     _, traj = phases[phase]
     offset = -PHASES[phase][0]
     table = PHASES[phase][4]
@@ -251,7 +251,7 @@ def test_joint_velocities_follow_the_printed_equations(baton, phases, phase):
 
 
 def test_printed_argument_of_eqs_73_75_is_wrong_for_omega_not_1():
-    """ERRATA item 14, negative control: ω0 (t + π/3) as printed fails when ω0 = 2.3."""
+    """correction 14, negative control: ω0 (t + π/3) as printed fails when ω0 = 2.3."""
     b = Baton(BATON_SECOND)
     angle, start, psis, _, _, _ = PHASES["c->d"]
     t = 0.5 * b.duration
@@ -316,7 +316,7 @@ def test_object_velocity_control_at_a_gives_eq57_and_eq59(baton):
         rtol=1e-12,
         atol=1e-12 * baton.r_o * w,
     )
-    np.testing.assert_allclose(  # ṽ_cr are ṽ's ω components (point contacts, ERRATA 16)
+    np.testing.assert_allclose(  # ṽ_cr are ṽ's ω components (point contacts, correction 16)
         np.array(result.virtual_joint_rates), np.array(expected_v)[:, 3:], atol=1e-14 * w
     )
 
@@ -505,7 +505,7 @@ def test_contact_velocity_q_dot_against_finite_differences_random_system(random_
     system, q = random_system
     rng = np.random.default_rng(8)
     v_c = np.zeros((3, 6))
-    v_c[:, 3:] = rng.normal(size=(3, 3)) * 0.5  # point contacts roll and spin (ERRATA 16)
+    v_c[:, 3:] = rng.normal(size=(3, 3)) * 0.5  # point contacts roll and spin (correction 16)
     result = contact_velocity_control(system, q, v_c)
     assert result.rank == 12
     assert result.achievable
