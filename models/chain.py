@@ -21,7 +21,7 @@ import numpy as np
 
 from hyperjump.models import se3
 from hyperjump.models.checks import check_transform, check_unit_vector
-from hyperjump.models.compiled import CompiledFunction, compile_function
+from hyperjump.models.compiled import CompiledFunction, compile_cached, structure_digest
 from hyperjump.models.pose_solve import solve_pose
 from hyperjump.models.symbolic import as_column, numeric_or_symbolic
 from hyperjump.models.tolerances import POSE_SOLVE_ITERATIONS, POSE_SOLVE_TOL
@@ -169,12 +169,21 @@ class Chain:
         return ca.horzcat(*reversed(columns))
 
     @cached_property
+    def structure_key(self) -> str:
+        """What the chain's kernels are built from (joint kinds, axes and origins, base, end;
+        not the limits): the key of their compiled libraries (``compile_cached``)."""
+        joints = tuple((j.kind.value, j.axis, j.origin) for j in self.joints)
+        return structure_digest(joints, self.base, self.end)
+
+    @cached_property
     def forward_compiled(self) -> CompiledFunction:
         """Compiled θ -> (T_0n (4, 4), J (6, n)): forward kinematics and eq. 9 for hot paths."""
-        theta = ca.SX.sym("theta", self.n_joints)
-        return compile_function(
-            ca.Function("chain", [theta], [self.forward(theta), self.jacobian(theta)])
-        )
+
+        def build() -> ca.Function:
+            theta = ca.SX.sym("theta", self.n_joints)
+            return ca.Function("chain", [theta], [self.forward(theta), self.jacobian(theta)])
+
+        return compile_cached("chain", self.structure_key, build)
 
     @numeric_or_symbolic
     def frames(self, theta: Any) -> Any:
@@ -192,8 +201,12 @@ class Chain:
     @cached_property
     def frames_compiled(self) -> CompiledFunction:
         """Compiled θ -> ``frames(θ)`` (4, 4 (n + 1)) for hot paths (collision bodies)."""
-        theta = ca.SX.sym("theta", self.n_joints)
-        return compile_function(ca.Function("chain_frames", [theta], [self.frames(theta)]))
+
+        def build() -> ca.Function:
+            theta = ca.SX.sym("theta", self.n_joints)
+            return ca.Function("chain_frames", [theta], [self.frames(theta)])
+
+        return compile_cached("chain_frames", self.structure_key, build)
 
     def inverse_kinematics(self, T_target: Any, theta0: Any) -> tuple[np.ndarray, float]:
         """θ with T_0n(θ) = T_target (Gauss-Newton on eqs. 6 and 9, ``models.pose_solve``).

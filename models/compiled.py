@@ -6,6 +6,13 @@ times. ``compile_function`` turns a CasADi function into C (``Function.generate`
 it with the system C compiler into a shared library cached by the hash of its source, and
 returns a ``CompiledFunction`` whose call costs a few µs.
 
+``compile_cached(name, key, build)`` goes one step further for the kernels of a system: the
+library is found by a *structural* key (what the expression is built from: the chains' joints,
+the surfaces' expressions, the contact types, and a hash of the source code of the modules
+that build kernels), so that a fresh process loads it without building the expression or
+generating its code at all; ``build`` runs only when the library is not in the cache. The
+library's own entry points give the inputs' and outputs' shapes.
+
 The cache lives in ``$HYPERJUMP_CACHE`` or ``~/.cache/hyperjump``. When no C compiler is
 available the ``casadi.Function`` itself is used (same results, slower) and a warning is
 logged once.
@@ -20,6 +27,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
@@ -59,18 +67,35 @@ class CompiledFunction:
         The CasADi function (SX or MX). Outputs are densified before generation.
     """
 
-    def __init__(self, function: ca.Function) -> None:
+    def __init__(self, function: ca.Function, library: Path | None = None) -> None:
         self.name = function.name()
         self._in_shapes = [function.size_in(i) for i in range(function.n_in())]
         self._out_shapes = [function.size_out(i) for i in range(function.n_out())]
         self._dense = _densified(function)
-        self._lib = _load(self._dense)
+        self._lib = _load(self._dense, library)
         if self._lib is None:
             self._call = self._dense
             return
-        symbol = getattr(self._lib, self._dense.name())
+        self._bind(self._lib, self._dense.name())
+
+    @classmethod
+    def from_library(cls, library: Path, name: str) -> CompiledFunction:
+        """The function ``name`` of a library ``compile_cached`` made, its shapes read from the
+        library's own entry points (``<symbol>_n_in``, ``_sparsity_in``, …)."""
+        self = cls.__new__(cls)
+        self.name = name
+        self._dense = None
+        self._lib = ctypes.CDLL(str(library))
+        symbol = "hj_" + name
+        self._in_shapes = _shapes(self._lib, symbol, "in")
+        self._out_shapes = _shapes(self._lib, symbol, "out")
+        self._bind(self._lib, symbol)
+        return self
+
+    def _bind(self, lib: ctypes.CDLL, symbol_name: str) -> None:
+        symbol = getattr(lib, symbol_name)
         symbol.restype = ctypes.c_int
-        work = getattr(self._lib, self._dense.name() + "_work")
+        work = getattr(lib, symbol_name + "_work")
         sizes = [_casadi_int() for _ in range(4)]
         work(*[ctypes.byref(s) for s in sizes])
         n_arg, n_res, n_iw, n_w = (max(int(s.value), 1) for s in sizes)
@@ -136,7 +161,23 @@ def _densified(function: ca.Function) -> ca.Function:
     return ca.Function("hj_" + function.name(), inputs, [ca.densify(o) for o in outputs])
 
 
-def _load(function: ca.Function) -> ctypes.CDLL | None:
+def _shapes(lib: ctypes.CDLL, symbol: str, side: str) -> list[tuple[int, int]]:
+    """(rows, columns) of each input or output of a generated function, from its library."""
+    count = getattr(lib, f"{symbol}_n_{side}")
+    count.restype = _casadi_int
+    sparsity = getattr(lib, f"{symbol}_sparsity_{side}")
+    sparsity.restype = ctypes.POINTER(_casadi_int)
+    sparsity.argtypes = [_casadi_int]
+    out = []
+    for i in range(int(count())):
+        pattern = sparsity(i)
+        out.append((int(pattern[0]), int(pattern[1])))
+    return out
+
+
+def _load(function: ca.Function, library: Path | None = None) -> ctypes.CDLL | None:
+    """Generate and compile ``function`` into ``library`` (default: a name from the hash of
+    its source) unless it is there, and load it; None without a working compiler."""
     global _warned_no_compiler
     compiler = _compiler()
     if compiler is None:
@@ -144,17 +185,18 @@ def _load(function: ca.Function) -> ctypes.CDLL | None:
             log.warning("no C compiler found: kinematics run through CasADi (slower)")
             _warned_no_compiler = True
         return None
-    with tempfile.TemporaryDirectory() as tmp:
-        source_name = function.name() + ".c"
-        cg = ca.CodeGenerator(source_name, {"with_header": False})
-        cg.add(function)
-        cg.generate(tmp + os.sep)
-        source = Path(tmp, source_name).read_text()
+    cg = ca.CodeGenerator(function.name() + ".c", {"with_header": False})
+    cg.add(function)
+    source = cg.dump()
+    if library is None:
         digest = hashlib.sha256((source + " ".join(_CFLAGS)).encode()).hexdigest()[:20]
         library = cache_dir() / f"{function.name()}_{digest}.so"
-        if not library.exists():
+    if not library.exists():
+        with tempfile.TemporaryDirectory() as tmp:
+            source_path = Path(tmp, function.name() + ".c")
+            source_path.write_text(source)
             partial = library.with_suffix(f".{os.getpid()}.tmp")
-            command = [compiler, *_CFLAGS, "-o", str(partial), str(Path(tmp, source_name)), "-lm"]
+            command = [compiler, *_CFLAGS, "-o", str(partial), str(source_path), "-lm"]
             log.info("compiling %s", function.name())
             result = subprocess.run(command, capture_output=True, text=True, check=False)
             if result.returncode != 0:
@@ -168,3 +210,65 @@ def _load(function: ca.Function) -> ctypes.CDLL | None:
 def compile_function(function: ca.Function) -> CompiledFunction:
     """Generate, compile (or take from the cache) and load ``function`` (``CompiledFunction``)."""
     return CompiledFunction(function)
+
+
+def _code_version() -> str:
+    """A hash of the source of every module that builds kernels (``models``, ``planner``): a
+    change there gives every structural key a new library."""
+    root = Path(__file__).resolve().parent.parent
+    digest = hashlib.sha256(ca.__version__.encode())
+    for folder in ("models", "planner"):
+        for path in sorted((root / folder).glob("*.py")):
+            digest.update(path.name.encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+_CODE_VERSION = _code_version()
+
+
+def structure_digest(*parts: object) -> str:
+    """A short hash of ``parts`` (strings, bytes, numpy arrays, numbers or nested tuples of
+    them) for a structural key: arrays by their exact bytes, so two keys agree only when the
+    numbers are the same to the last bit."""
+    digest = hashlib.sha256()
+
+    def add(part: object) -> None:
+        if isinstance(part, tuple | list):
+            digest.update(b"(")
+            for item in part:
+                add(item)
+            digest.update(b")")
+        elif isinstance(part, bytes):
+            digest.update(part)
+        elif hasattr(part, "tobytes"):
+            array = np.ascontiguousarray(part, dtype=float)
+            digest.update(repr(array.shape).encode() + array.tobytes())
+        else:
+            digest.update(repr(part).encode())
+        digest.update(b"|")
+
+    add(parts)
+    return digest.hexdigest()[:24]
+
+
+def compile_cached(name: str, key: str, build: Callable[[], ca.Function]) -> CompiledFunction:
+    """The compiled function ``name`` whose expression is determined by ``key`` (a string of
+    everything it is built from), loaded from the cache without building it when it is there;
+    otherwise ``build()`` (a ``casadi.Function`` called ``name``) is generated, compiled and
+    cached under the key. Without a compiler, ``build()``'s CasADi function is used."""
+    if _compiler() is None:
+        return CompiledFunction(build())
+    text = "\n".join((name, key, _CODE_VERSION, " ".join(_CFLAGS)))
+    digest = hashlib.sha256(text.encode()).hexdigest()[:20]
+    library = cache_dir() / f"hj_{name}_k{digest}.so"
+    if library.exists():
+        try:
+            return CompiledFunction.from_library(library, name)
+        except (OSError, AttributeError) as error:  # a damaged file: build it again
+            log.warning("cached %s is not usable (%s): building it again", library.name, error)
+            library.unlink(missing_ok=True)
+    function = build()
+    if function.name() != name:
+        raise ValueError(f"build: expected a function named {name!r}, got {function.name()!r}")
+    return CompiledFunction(function, library)

@@ -31,16 +31,18 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import fcl
 import numpy as np
-import trimesh
 from numpy.typing import ArrayLike
 
 from hyperjump.models.checks import check_transform
 from hyperjump.models.tolerances import CLEARANCE as DEFAULT_CLEARANCE
 from hyperjump.models.tolerances import PENETRATION_TOL as DEFAULT_PENETRATION_TOL
+
+if TYPE_CHECKING:  # trimesh takes about a second to import: only a mesh needs it
+    import trimesh
 
 logger = logging.getLogger(__name__)
 
@@ -191,6 +193,8 @@ class Mesh(Shape):
     source: str | Path | trimesh.Trimesh
 
     def __post_init__(self) -> None:
+        import trimesh
+
         super().__post_init__()
         mesh = self.source
         if not isinstance(mesh, trimesh.Trimesh):

@@ -25,7 +25,6 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from hyperjump.models.compiled import compile_function
 from hyperjump.models.form_closure import MARGIN_UNIT, force_closure
 from hyperjump.models.geometry import CollisionScene
 from hyperjump.models.system import GraspedSystem
@@ -293,11 +292,16 @@ class LimitEvaluator:
         self.characteristic_length = characteristic_length
         self.fingertip_patches = fingertip_patches
         self.object_patch = object_patch
-        q = ca.SX.sym("q", system.n_q)
-        frames = [
-            system.object_surface.gauss_frame(q[system.phi_slice(i)][:2]) for i in range(system.m)
-        ]
-        self._frames = compile_function(ca.Function("contact_frames", [q], [ca.horzcat(*frames)]))
+
+        def build() -> ca.Function:
+            q = ca.SX.sym("q", system.n_q)
+            frames = [
+                system.object_surface.gauss_frame(q[system.phi_slice(i)][:2])
+                for i in range(system.m)
+            ]
+            return ca.Function("contact_frames", [q], [ca.horzcat(*frames)])
+
+        self._frames = system.compile("contact_frames", build)
         self._support: tuple[int, ...] | None = None
 
     def contact_frames(self, q: np.ndarray) -> np.ndarray:

@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from functools import cached_property
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from hyperjump.models.compiled import structure_digest
 from hyperjump.models.expression import evaluate
 from hyperjump.models.symbolic import as_column, numeric_or_symbolic
 from hyperjump.models.tolerances import DEGENERACY_TOL, ORTHOGONALITY_TOL
@@ -158,6 +160,12 @@ class ParametricSurface:
                     f"{point}: f_u·f_v/(|f_u||f_v|) = {cos_angle[k]:.3g}, expected 0 "
                     f"(tolerance {ORTHOGONALITY_TOL})"
                 )
+
+    @cached_property
+    def structure_key(self) -> str:
+        """What the surface's kernels are built from (its geometry function, serialized): the
+        key of their compiled libraries (``models.compiled.compile_cached``)."""
+        return structure_digest(self._geometry.serialize())
 
     def _u(self, u: Any) -> Any:
         return as_column(u, 2, f"{self.name}: u")

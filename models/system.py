@@ -28,7 +28,7 @@ import scipy.linalg
 from hyperjump.models import se3
 from hyperjump.models.chain import Chain
 from hyperjump.models.checks import numerical_rank
-from hyperjump.models.compiled import CompiledFunction, compile_function
+from hyperjump.models.compiled import CompiledFunction, compile_cached, structure_digest
 from hyperjump.models.contact import contact_kinematics
 from hyperjump.models.contact_types import ContactType, constraint_rows, virtual_joint_basis
 from hyperjump.models.surface import ParametricSurface
@@ -310,9 +310,24 @@ class GraspedSystem:
         return self._closure_function(self._q(q))[1]
 
     @cached_property
+    def structure_key(self) -> str:
+        """What every kernel of the system is built from (the object surface; each finger's
+        chain and tip; the contact types): the key of their compiled libraries, so that a fresh
+        process loads them without building an expression (``models.compiled.compile_cached``)."""
+        fingers = tuple((f.chain.structure_key, f.tip.structure_key) for f in self.fingers)
+        types = tuple(c.name for c in self.contact_types)
+        return structure_digest(self.object_surface.structure_key, fingers, types)
+
+    def compile(self, name: str, build: Any, *extra: object) -> CompiledFunction:
+        """``compile_cached`` under this system's structure key (plus ``extra`` parts): the one
+        route by which the system's kernels, and the planners' kernels of it, are compiled."""
+        key = structure_digest(self.structure_key, *extra) if extra else self.structure_key
+        return compile_cached(name, key, build)
+
+    @cached_property
     def closure_compiled(self) -> CompiledFunction:
         """Compiled q -> (r (6(m-1),), dr/dq (6(m-1), n_q)): the hot path for OMPL and Newton."""
-        return compile_function(self._closure_function)
+        return self.compile("closure", lambda: self._closure_function)
 
     @numeric_or_symbolic
     def pose_residual(self, q: Any, T_PO: Any) -> Any:
@@ -336,10 +351,14 @@ class GraspedSystem:
 
         ``vec(T_PO)`` is the 4x4 pose flattened column by column (``T.ravel(order="F")``).
         """
-        q = ca.SX.sym("q", self.n_q)
-        T = ca.SX.sym("T_PO", 16)
-        r = self.pose_residual(q, ca.reshape(T, 4, 4))
-        return compile_function(ca.Function("pose", [q, T], [r, ca.jacobian(r, q)]))
+
+        def build() -> ca.Function:
+            q = ca.SX.sym("q", self.n_q)
+            T = ca.SX.sym("T_PO", 16)
+            r = self.pose_residual(q, ca.reshape(T, 4, 4))
+            return ca.Function("pose", [q, T], [r, ca.jacobian(r, q)])
+
+        return self.compile("pose", build)
 
     # ------------------------------------------------------------------ eqs. 38-39
     @numeric_or_symbolic
@@ -378,17 +397,23 @@ class GraspedSystem:
     @cached_property
     def contact_closure_compiled(self) -> CompiledFunction:
         """Compiled q -> (J~_c, J_f) of eqs. 38-39 (``contact_closure_matrices``)."""
-        q = ca.SX.sym("q", self.n_q)
-        return compile_function(
-            ca.Function("contact_closure", [q], list(self.contact_closure_matrices(q)))
-        )
+
+        def build() -> ca.Function:
+            q = ca.SX.sym("q", self.n_q)
+            return ca.Function("contact_closure", [q], list(self.contact_closure_matrices(q)))
+
+        return self.compile("contact_closure", build)
 
     @cached_property
     def extended_compiled(self) -> CompiledFunction:
         """Compiled q -> [T_e1, …, T_em] (4, 4m): every extended finger's object pose (eq. 30)."""
-        q = ca.SX.sym("q", self.n_q)
-        poses = [self.extended_transform(q, i) for i in range(self.m)]
-        return compile_function(ca.Function("extended", [q], [ca.horzcat(*poses)]))
+
+        def build() -> ca.Function:
+            q = ca.SX.sym("q", self.n_q)
+            poses = [self.extended_transform(q, i) for i in range(self.m)]
+            return ca.Function("extended", [q], [ca.horzcat(*poses)])
+
+        return self.compile("extended", build)
 
     # ------------------------------------------------------------------ eqs. 43-50
     def physical_constraints(self, maintain_contact: bool = True) -> np.ndarray:
@@ -420,10 +445,12 @@ class GraspedSystem:
     @cached_property
     def physical_compiled(self) -> CompiledFunction:
         """Compiled (q, q̇) -> ``physical_residual`` (the eq. 45 residual of a motion)."""
-        q, q_dot = ca.SX.sym("q", self.n_q), ca.SX.sym("q_dot", self.n_q)
-        return compile_function(
-            ca.Function("physical", [q, q_dot], [self.physical_residual(q, q_dot)])
-        )
+
+        def build() -> ca.Function:
+            q, q_dot = ca.SX.sym("q", self.n_q), ca.SX.sym("q_dot", self.n_q)
+            return ca.Function("physical", [q, q_dot], [self.physical_residual(q, q_dot)])
+
+        return self.compile("physical", build)
 
     def kinematic_determination(
         self, q: Any, maintain_contact: bool = True

@@ -45,7 +45,6 @@ from ompl import geometric as og
 
 from hyperjump.models import se3
 from hyperjump.models.chain import JointType
-from hyperjump.models.compiled import compile_function
 from hyperjump.models.contact import contact_equations, contact_guess
 from hyperjump.models.contact_types import virtual_joint_basis
 from hyperjump.models.form_closure import force_closure
@@ -531,7 +530,6 @@ def _pattern(
 
 
 @cache
-@cache
 def _rates(system: GraspedSystem, release: int) -> tuple[ca.Function, ca.Function]:
     """The released finger's coordinate rates under object-velocity control, as CasADi
     functions (x = [θ; φ] of the finger, v the object body twist) -> ẋ: eq. 50 solved for
@@ -547,7 +545,7 @@ def _rates(system: GraspedSystem, release: int) -> tuple[ca.Function, ca.Functio
     v_c = ca.mtimes(basis, z[finger.n_joints :])
     phi_dot = contact_equations(system.object_surface, finger.tip, x[finger.n_joints :], v_c)
     rates = ca.Function("rates", [x, v], [ca.vertcat(z[: finger.n_joints], phi_dot)])
-    return rates, compile_function(rates)
+    return rates, single.compile("rates", lambda: rates)
 
 
 @cache

@@ -39,7 +39,7 @@ import casadi as ca
 import numpy as np
 import scipy.integrate
 
-from hyperjump.models.compiled import CompiledFunction, compile_function
+from hyperjump.models.compiled import CompiledFunction
 from hyperjump.models.contact import contact_equations
 from hyperjump.models.contact_types import virtual_joint_basis
 from hyperjump.models.limits import LimitId, Patch, patch_margins
@@ -324,38 +324,46 @@ class VelocityKinematics:
     def __init__(self, system: GraspedSystem) -> None:
         self.system = system
         m = system.m
-        q = ca.SX.sym("q", system.n_q)
-        v_c = ca.SX.sym("v_c", 6 * m)
-        self.reduced_extended: CompiledFunction = compile_function(
-            ca.Function(
-                "velocity_reduced_extended",
-                [q],
-                [system.reduced_extended_jacobian(q, i) for i in range(m)],
-            )
+
+        def symbols() -> tuple[ca.SX, ca.SX]:
+            return ca.SX.sym("q", system.n_q), ca.SX.sym("v_c", 6 * m)
+
+        def reduced_extended() -> ca.Function:
+            q, _ = symbols()
+            jacobians = [system.reduced_extended_jacobian(q, i) for i in range(m)]
+            return ca.Function("velocity_reduced_extended", [q], jacobians)
+
+        def phi_dot() -> ca.Function:
+            q, v_c = symbols()
+            rates = [
+                contact_equations(
+                    system.object_surface,
+                    system.fingers[i].tip,
+                    q[system.phi_slice(i)],
+                    v_c[6 * i : 6 * i + 6],
+                )
+                for i in range(m)
+            ]
+            return ca.Function("velocity_phi_dot", [q, v_c], [ca.vertcat(*rates)])
+
+        def closure_matrices() -> ca.Function:
+            q, _ = symbols()
+            J_c, J_f = system.contact_closure_matrices(q)
+            J_e1 = system.extended_jacobian_tilde(q, 0)
+            return ca.Function("velocity_closure_matrices", [q], [J_c, J_f, J_e1])
+
+        def object_pose() -> ca.Function:
+            q, _ = symbols()
+            return ca.Function("velocity_object_pose", [q], [system.object_pose(q)])
+
+        self.reduced_extended: CompiledFunction = system.compile(
+            "velocity_reduced_extended", reduced_extended
         )
-        phi_dot = [
-            contact_equations(
-                system.object_surface,
-                system.fingers[i].tip,
-                q[system.phi_slice(i)],
-                v_c[6 * i : 6 * i + 6],
-            )
-            for i in range(m)
-        ]
-        self.phi_dot: CompiledFunction = compile_function(
-            ca.Function("velocity_phi_dot", [q, v_c], [ca.vertcat(*phi_dot)])
+        self.phi_dot: CompiledFunction = system.compile("velocity_phi_dot", phi_dot)
+        self.closure_matrices: CompiledFunction = system.compile(
+            "velocity_closure_matrices", closure_matrices
         )
-        J_c, J_f = system.contact_closure_matrices(q)
-        self.closure_matrices: CompiledFunction = compile_function(
-            ca.Function(
-                "velocity_closure_matrices",
-                [q],
-                [J_c, J_f, system.extended_jacobian_tilde(q, 0)],
-            )
-        )
-        self.object_pose: CompiledFunction = compile_function(
-            ca.Function("velocity_object_pose", [q], [system.object_pose(q)])
-        )
+        self.object_pose: CompiledFunction = system.compile("velocity_object_pose", object_pose)
         self.bases = [virtual_joint_basis(c) for c in system.contact_types]
         self.n_joints = [f.n_joints for f in system.fingers]
         self.theta_index = system.theta_index

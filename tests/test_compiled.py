@@ -48,3 +48,48 @@ def test_wrong_input_size_is_a_value_error(tmp_path, monkeypatch):
     fast = compiled.compile_function(_function())
     with pytest.raises(ValueError, match=r"expected an input of shape \(3,\)"):
         fast(np.zeros(4))
+
+
+def test_a_structural_key_loads_the_library_without_building(tmp_path, monkeypatch):
+    monkeypatch.setenv("HYPERJUMP_CACHE", str(tmp_path))
+    built = []
+
+    def build():
+        built.append(1)
+        return _function()
+
+    first = compiled.compile_cached("demo", "key-a", build)
+    again = compiled.compile_cached("demo", "key-a", build)
+    other = compiled.compile_cached("demo", "key-b", build)
+    assert len(built) == 2  # key-a once, key-b once; the second key-a came from the cache
+    assert again.is_compiled
+    x = np.array([0.3, -0.4, 0.5])
+    for a, b in zip(first(x), again(x), strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert again(x)[1].shape == (3, 3)  # shapes read from the library's entry points
+    assert other(x)[0][1] == pytest.approx(0.25)
+
+
+def test_a_damaged_cached_library_is_built_again(tmp_path, monkeypatch):
+    monkeypatch.setenv("HYPERJUMP_CACHE", str(tmp_path))
+    compiled.compile_cached("demo", "key", _function)
+    (library,) = tmp_path.glob("hj_demo_k*.so")
+    library.unlink()  # a new file, not the loaded one's pages rewritten under it
+    library.write_bytes(b"not a shared library")
+    fast = compiled.compile_cached("demo", "key", _function)
+    assert fast(np.array([0.3, -0.4, 0.5]))[0][1] == pytest.approx(0.25)
+
+
+def test_a_build_with_another_name_is_an_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("HYPERJUMP_CACHE", str(tmp_path))
+    with pytest.raises(ValueError, match="expected a function named 'other'"):
+        compiled.compile_cached("other", "key", _function)
+
+
+def test_structure_digest_tells_arrays_apart_to_the_last_bit():
+    a = np.eye(4)
+    b = a.copy()
+    b[0, 3] = np.nextafter(0.0, 1.0)
+    assert compiled.structure_digest(a) == compiled.structure_digest(a.copy())
+    assert compiled.structure_digest(a) != compiled.structure_digest(b)
+    assert compiled.structure_digest(("x", a)) != compiled.structure_digest(("x",), a)

@@ -365,3 +365,17 @@ def test_theta_and_phi_index_pick_the_layout(random_system):
         q[system.phi_index], np.concatenate([q[system.phi_slice(i)] for i in range(3)])
     )
     assert sorted([*system.theta_index, *system.phi_index]) == list(range(system.n_q))
+
+
+def test_structure_keys_follow_what_the_kernels_are_built_from():
+    from hyperjump.models.examples import baton_system
+
+    one, two = baton_system(0.01, 0.005, 0.1), baton_system(0.01, 0.005, 0.1)
+    assert one.structure_key == two.structure_key  # two builds, one key (and one library)
+    assert baton_system(0.013, 0.005, 0.1).structure_key != one.structure_key
+    assert baton_system(0.01, 0.004, 0.1).structure_key != one.structure_key
+    soft = baton_system(0.01, 0.005, 0.1, ContactType.SOFT_FINGER)
+    assert soft.structure_key != one.structure_key
+    np.testing.assert_array_equal(
+        one.closure_compiled(np.zeros(one.n_q))[0], two.closure_compiled(np.zeros(two.n_q))[0]
+    )
