@@ -1,0 +1,41 @@
+"""The public interface (``import hyperjump as hj``): cheap to import, the documented names,
+and one route to the same plan as the command line."""
+
+import subprocess
+import sys
+from importlib import metadata
+
+import numpy as np
+import pytest
+
+import hyperjump as hj
+from tests.paths import BATON
+
+
+def test_importing_the_package_loads_no_numerics():
+    code = "import sys, hyperjump; print(sorted({'casadi', 'ompl', 'fcl'} & set(sys.modules)))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_every_public_name_resolves_and_is_listed():
+    for name in hj.__all__:
+        assert getattr(hj, name) is not None
+        assert name in dir(hj)
+    assert hj.__version__ == metadata.version("hyperjump")
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        hj.nothing
+
+
+def test_plan_through_the_interface_round_trips_through_csv(tmp_path):
+    problem = hj.load(BATON, overrides={"half_turns": 1})
+    plan = hj.plan(problem, seed=0)
+    assert plan.status is hj.PlanStatus.PLANNED
+    assert [s.kind for s in plan.segments][:2] == [hj.SegmentKind.VELOCITY, hj.SegmentKind.JUMP]
+    path = tmp_path / "baton.csv"
+    hj.write_csv(plan, path)
+    back = hj.read_csv(path, summary=hj.summary(plan))
+    assert len(back.segments) == len(plan.segments)
+    for a, b in zip(back.segments, plan.segments, strict=True):
+        np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
+    assert hj.summary(plan)["outcome"] == "planned"
