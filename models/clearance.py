@@ -20,7 +20,7 @@ after joint k, or the fingertip frame), or by the palm (fixed). Conventions: pal
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import casadi as ca
@@ -96,6 +96,8 @@ class RoundClearance:
         The grasped system (its chains carry the finger bodies).
     bodies
         (name, carrier, shapes) per body; non-round shapes are skipped.
+    excluded
+        Body-name pairs left out (they touch by construction: a link and its parent).
 
     Attributes
     ----------
@@ -109,6 +111,7 @@ class RoundClearance:
         self,
         system: GraspedSystem,
         bodies: Sequence[tuple[str, Carrier, Sequence[Shape]]],
+        excluded: Iterable[tuple[str, str]] = (),
     ) -> None:
         q = ca.SX.sym("q", system.n_q)
         T_vec = ca.SX.sym("T_PO", 16)
@@ -138,9 +141,10 @@ class RoundClearance:
                 fixed = carrier.kind == "palm"
                 start, end = T[:3, 3] - axis, T[:3, 3] + axis
                 entries.append((name, fixed, start, end, radius, half == 0))
+        skip = {frozenset(pair) for pair in excluded}
         distances, pairs, radii = [], [], []
         for a, b in itertools.combinations(entries, 2):
-            if a[0] == b[0] or (a[1] and b[1]):
+            if a[0] == b[0] or (a[1] and b[1]) or frozenset((a[0], b[0])) in skip:
                 continue
             d = segment_distance(a[2], a[3], b[2], b[3], a[5], b[5])
             distances.append(d - a[4] - b[4])

@@ -315,6 +315,7 @@ class CollisionScene:
         self._by_geometry: dict[int, _Entry] = {}
         self._allowed: set[frozenset[str]] = set()
         self._round_pairs: list[tuple[_Entry, _Entry]] | None = None
+        self._excluded: set[frozenset[str]] = set()
         self._manager = fcl.DynamicAABBTreeCollisionManager()
         self._dirty = True
         self._request = fcl.DistanceRequest(enable_nearest_points=True)
@@ -354,6 +355,8 @@ class CollisionScene:
         self._check_body(body_b)
         if body_a == body_b:
             raise ValueError(f"expected two different bodies, got {body_a!r} twice")
+        if frozenset((body_a, body_b)) in self._excluded:
+            raise ValueError(f"the pair {body_a!r}, {body_b!r} is excluded from the checks")
         self._allowed.add(frozenset((body_a, body_b)))
 
     def disallow_contact(self, body_a: str, body_b: str) -> None:
@@ -364,6 +367,24 @@ class CollisionScene:
     def is_allowed(self, body_a: str, body_b: str) -> bool:
         """Whether the pair is an intended contact."""
         return frozenset((body_a, body_b)) in self._allowed
+
+    def exclude_pair(self, body_a: str, body_b: str) -> None:
+        """Leave a pair out of every check (``min_distance``, ``solidity``): bodies that touch by
+        construction, such as a link and its parent at their joint, or two bodies fixed to
+        each other. ``distance`` still answers for the pair when asked."""
+        self._check_body(body_a)
+        self._check_body(body_b)
+        if body_a == body_b:
+            raise ValueError(f"expected two different bodies, got {body_a!r} twice")
+        pair = frozenset((body_a, body_b))
+        if pair in self._allowed:
+            raise ValueError(f"the pair {body_a!r}, {body_b!r} is an allowed contact")
+        self._excluded.add(pair)
+        self._round_pairs = None
+
+    def is_excluded(self, body_a: str, body_b: str) -> bool:
+        """Whether the pair is left out of the checks (``exclude_pair``)."""
+        return frozenset((body_a, body_b)) in self._excluded
 
     def _check_body(self, name: str) -> list[_Entry]:
         try:
@@ -443,14 +464,15 @@ class CollisionScene:
 
     def gap(self, bodies_a: Sequence[str], bodies_b: Sequence[str]) -> float:
         """The smallest signed distance (m) between any body of ``bodies_a`` and any other body
-        of ``bodies_b`` (pairs of one body with itself are skipped). Round shapes (spheres,
-        capsules) are measured together in one vectorised pass; other pairs one by one."""
+        of ``bodies_b`` (pairs of one body with itself, and excluded pairs, are skipped). Round
+        shapes (spheres, capsules) are measured together in one vectorised pass; other pairs
+        one by one."""
         entries_a = [e for name in bodies_a for e in self._check_body(name)]
         entries_b = [e for name in bodies_b for e in self._check_body(name)]
         round_pairs, other_pairs = [], []
         for ea in entries_a:
             for eb in entries_b:
-                if ea.body == eb.body:
+                if ea.body == eb.body or frozenset((ea.body, eb.body)) in self._excluded:
                     continue
                 (round_pairs if ea.round and eb.round else other_pairs).append((ea, eb))
         best = math.inf
@@ -471,20 +493,27 @@ class CollisionScene:
     def min_distance(self, include_allowed: bool = False) -> PairDistance | None:
         """The closest pair of different bodies through the broad phase (FCL AABB tree).
 
-        Pairs declared with ``allow_contact`` are skipped unless ``include_allowed``. The
-        distance is signed (negative when penetrating). Returns None when fewer than two
-        bodies (or only allowed pairs) exist.
+        Pairs declared with ``allow_contact`` are skipped unless ``include_allowed``; pairs
+        declared with ``exclude_pair`` always. The distance is signed (negative when
+        penetrating). Returns None when fewer than two bodies (or only allowed or excluded
+        pairs) exist.
         """
         self._update()
         state: dict[str, object] = {"best": np.inf, "pair": None}
         lookup = self._by_geometry
         request = self._request
+        excluded = self._excluded
 
         def callback(o1: fcl.CollisionObject, o2: fcl.CollisionObject, _data: object):
             result = fcl.DistanceResult()
             d = fcl.distance(o1, o2, request, result)
             ea, eb = lookup[id(result.o1)], lookup[id(result.o2)]
-            if ea.body == eb.body or (not include_allowed and self.is_allowed(ea.body, eb.body)):
+            pair = frozenset((ea.body, eb.body))
+            if (
+                ea.body == eb.body
+                or pair in excluded
+                or (not include_allowed and pair in self._allowed)
+            ):
                 return False, state["best"]
             if ea.shape.is_mesh or eb.shape.is_mesh or (ea.round and eb.round):
                 d = self._shape_pair(ea, eb)[0]
@@ -514,7 +543,7 @@ class CollisionScene:
                 (ea, eb)
                 for k, ea in enumerate(entries)
                 for eb in entries[k + 1 :]
-                if ea.body != eb.body
+                if ea.body != eb.body and frozenset((ea.body, eb.body)) not in self._excluded
             ]
         return self._round_pairs
 

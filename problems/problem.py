@@ -96,9 +96,10 @@ class CollisionBody:
     Attributes
     ----------
     name
-        ``object``, a finger name (its fingertip) or ``<finger>_link<j>``.
+        ``object``, a finger name (its fingertip), ``<finger>_link<j>`` (a URDF hand: the
+        link's name) or an obstacle's or static link's name.
     finger
-        Index of the finger it belongs to; None for the object.
+        Index of the finger it belongs to; None for the object and static bodies.
     link
         For a link body, the index j of the joint whose frame carries it (the frame after
         joint j, ``base · T_1 ⋯ T_{j+1}``); None for the object and the fingertips.
@@ -146,6 +147,9 @@ class Problem:
         The planner's settings (``PlannerSettings``).
     bodies
         The collision bodies (see ``collision_scene``).
+    excluded_pairs
+        Body-name pairs left out of the collision checks: bodies that touch by construction
+        (a link and its parent link at their joint) or are fixed to each other.
     """
 
     name: str
@@ -165,6 +169,7 @@ class Problem:
     joint_acceleration_limits: np.ndarray
     settings: PlannerSettings
     bodies: tuple[CollisionBody, ...]
+    excluded_pairs: tuple[tuple[str, str], ...] = ()
 
     @property
     def seed(self) -> int:
@@ -237,13 +242,13 @@ class Problem:
             else:
                 carrier = Carrier("finger", body.finger, body.link)
             carriers.append((body.name, carrier, body.shapes))
-        return RoundClearance(self.system, carriers)
+        return RoundClearance(self.system, carriers, self.excluded_pairs)
 
     @cached_property
     def _solidity_tables(self) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str]]]:
         """Per round pair: the finger whose fingertip-object contact it is (-1: none), and
         whether it involves each body; and the body pairs FCL must measure (a shape that is not
-        round, not both fixed)."""
+        round, not both fixed, not excluded)."""
         kernel = self.round_clearance
         tip_of = {f.name: i for i, f in enumerate(self.system.fingers)}
         contact = np.full(len(kernel), -1)
@@ -255,11 +260,14 @@ class Problem:
         involves = np.array([[name in pair for pair in kernel.pairs] for name in names], bool)
         rough = {b.name for b in self.bodies if any(round_shape(s) is None for s in b.shapes)}
         static = {b.name for b in self.bodies if b.static}
+        excluded = {frozenset(pair) for pair in self.excluded_pairs}
         fcl_pairs = [
             (a, b)
             for k, a in enumerate(names)
             for b in names[k + 1 :]
-            if (a in rough or b in rough) and not (a in static and b in static)
+            if (a in rough or b in rough)
+            and not (a in static and b in static)
+            and frozenset((a, b)) not in excluded
         ]
         return contact, involves.reshape(len(names), len(kernel)), fcl_pairs
 
@@ -348,9 +356,10 @@ class Problem:
     ) -> CollisionScene:
         """A new collision scene with every body of the task, at the identity pose.
 
-        Bodies: ``object``, each fingertip ``<finger>`` and the links ``<finger>_link<j>`` that
-        have shapes. Each fingertip's contact with the object is allowed (an intended contact).
-        Place the bodies with ``pose_scene``.
+        Bodies: ``object``, each fingertip ``<finger>``, the links that have shapes
+        (``<finger>_link<j>``, or a URDF hand's link names) and the static bodies. Each
+        fingertip's contact with the object is allowed (an intended contact); the
+        ``excluded_pairs`` are left out. Place the bodies with ``pose_scene``.
         """
         scene = CollisionScene(penetration_tol=penetration_tol, clearance=clearance)
         for body in self.bodies:
@@ -360,6 +369,9 @@ class Problem:
             for finger in self.system.fingers:
                 if finger.name in names:
                     scene.allow_contact(finger.name, OBJECT_BODY)
+        for a, b in self.excluded_pairs:
+            if a in names and b in names:
+                scene.exclude_pair(a, b)
         return scene
 
     def body_poses(
