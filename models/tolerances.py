@@ -155,3 +155,28 @@ SMOOTH_MARGIN_TOL = -1e-9
 #: position, dimensionless for the rotation matrix's entries). A drawing, not a check of the
 #: plan: loose, yet a plan of another task misses by the size of a finger.
 VIEW_POSE_TOL = 1e-6
+
+#: Grid points of a surface mesh (``models.surface_mesh``) closer than this fraction of the
+#: surface's size are one vertex (a seam, a pole, a fold). Dimensionless.
+MESH_MERGE_RTOL = 1e-9
+
+#: A surface mesh's vertex lies on the hull of the vertices (the patch bounds a convex solid)
+#: when it is within this fraction of the surface's size of the hull. Dimensionless.
+MESH_HULL_RTOL = 1e-9
+
+#: A point set is flat (bounds no solid) when its hull's volume is below this fraction of
+#: its size cubed, or its spread across some direction below this fraction of its size.
+#: Dimensionless.
+MESH_FLAT_RTOL = 1e-9
+
+#: ``models.reach``: the least-squares solver's xtol, ftol and gtol (relative, dimensionless)
+#: on the closure of a finger's extended chain.
+REACH_LSQ_TOL = 1e-15
+
+#: ``models.reach``: a start is moved this fraction of a bounded variable's range inside its
+#: bounds (the solver needs a strictly feasible start). Dimensionless.
+REACH_INTERIOR_RTOL = 1e-9
+
+#: ``models.reach.nearest_point``: an unbounded solution outside the coordinate box by at most
+#: this fraction of the box's size is rounding and is clipped onto the box. Dimensionless.
+REACH_BOX_RTOL = 1e-12

@@ -15,6 +15,7 @@ file's ``T_PO`` and the closure residual (eq. 35) must be zero, both within ``CL
 
 from __future__ import annotations
 
+import logging
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -24,7 +25,7 @@ from typing import Annotated, Any, Union, get_args, get_origin
 import casadi as ca
 import numpy as np
 import yaml
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel, Tag, ValidationError
 
 from hyperjump.models import geometry, se3
 from hyperjump.models.chain import Chain, Joint, JointType
@@ -32,6 +33,7 @@ from hyperjump.models.contact import contact_body_jacobian, contact_guess, conta
 from hyperjump.models.expression import ExpressionError, evaluate
 from hyperjump.models.limits import Patch
 from hyperjump.models.pose_solve import solve_pose
+from hyperjump.models.reach import Reach, nearest_point, reach
 from hyperjump.models.surface import (
     Cylinder,
     Ellipsoid,
@@ -40,15 +42,18 @@ from hyperjump.models.surface import (
     Sphere,
     Torus,
 )
+from hyperjump.models.surface_mesh import surface_shape
 from hyperjump.models.system import Finger, GraspedSystem
 from hyperjump.models.tolerances import CLOSURE_TOL
-from hyperjump.problems import schema
+from hyperjump.problems import schema, urdf
 from hyperjump.problems.errors import InfeasibleTaskError, TaskFileError
 from hyperjump.problems.goals import Goal, OrientGoal, PoseGoal, RotateGoal, WaypointsGoal
 from hyperjump.problems.problem import OBJECT_BODY, CollisionBody, PlannerSettings, Problem
 
 #: Without ``joint_acceleration_limits`` a joint may reach its velocity limit in this time (s).
 DEFAULT_ACCELERATION_TIME = 0.1
+
+logger = logging.getLogger(__name__)
 
 #: Longest rendering of a value in an error message (characters).
 _MAX_SHOWN = 80
@@ -95,7 +100,13 @@ def load(path: str | Path, overrides: Mapping[str, float] | None = None) -> Prob
     lines = _cross_check(spec, file)
     if lines:
         raise TaskFileError(path, lines)
-    return _Builder(spec, path, parameters).build()
+    hand = None
+    if isinstance(spec.hand, schema.UrdfHandSpec):
+        hand = urdf.read_hand(spec.hand, path)
+        lines = _cross_check(spec, file, hand)
+        if lines:
+            raise TaskFileError(path, lines)
+    return _Builder(spec, path, parameters, hand).build()
 
 
 # ---------------------------------------------------------------------------- reading
@@ -224,6 +235,8 @@ def _locate(data: Any, loc: Sequence[Any]) -> tuple[list[Any], Any, bool]:
             current = current[elem]
         elif isinstance(current, dict) and current.get("type") == elem and k < len(loc) - 1:
             continue  # the tag of a discriminated union, not a key of the file
+        elif elem in schema.HAND_TAGS and k < len(loc) - 1:
+            continue  # the hand's kind (fingers listed or from a URDF)
         else:
             return [*parts, *loc[k:]], None, False
     return parts, current, True
@@ -245,6 +258,9 @@ def _strip(annotation: Any) -> Any:
 
 
 def _tag(model: Any) -> Any:
+    if get_origin(model) is Annotated:  # a member of a union with a callable discriminator
+        tags = [m.tag for m in get_args(model)[1:] if isinstance(m, Tag)]
+        return tags[0] if tags else None
     field = getattr(model, "model_fields", {}).get("type")
     return get_args(field.annotation)[0] if field is not None else None
 
@@ -362,10 +378,19 @@ def _format_errors(
 # ---------------------------------------------------------------------------- cross-checks
 
 
-def _cross_check(spec: schema.TaskFile, file: str) -> list[str]:
-    """Checks that relate fields to each other, with their key paths."""
+def _joint_names(spec: schema.TaskFile, hand: urdf.UrdfHand | None) -> dict[str, list[str]]:
+    """Per finger name, its joints' names (a URDF hand: its chains' movable joints)."""
+    if hand is None:
+        return {f.name: [j.name for j in f.joints] for f in spec.hand.fingers}
+    return {f.name: [j.name for j in f.chain.joints] for f in hand.fingers}
+
+
+def _cross_check(spec: schema.TaskFile, file: str, hand: urdf.UrdfHand | None = None) -> list[str]:
+    """Checks that relate fields to each other, with their key paths (``hand``: the URDF hand
+    read for the task, whose joints the grasp and the velocity limits name)."""
     lines: list[str] = []
     fingers = spec.hand.fingers
+    listed = isinstance(spec.hand, schema.HandSpec)
     seen: dict[str, str] = {}
     joint_names: dict[str, str] = {}
     for i, finger in enumerate(fingers):
@@ -381,6 +406,14 @@ def _cross_check(spec: schema.TaskFile, file: str) -> list[str]:
                 f"{OBJECT_BODY!r} and not ending in _link<j> (collision body names)"
             )
         seen.setdefault(finger.name, key)
+        if not listed:
+            for s, shape in enumerate(finger.tip_collision or []):
+                if shape.attach is not None:
+                    lines.append(
+                        f"{file}: {key}.tip_collision[{s}].attach = {shape.attach!r}: expected no "
+                        "'attach' (tip_collision shapes are on the fingertip)"
+                    )
+            continue
         for j, joint in enumerate(finger.joints):
             joint_key = f"{key}.joints[{j}]"
             if joint.name in joint_names:
@@ -401,9 +434,16 @@ def _cross_check(spec: schema.TaskFile, file: str) -> list[str]:
                 f"{file}: object.collision[{s}].attach = {shape.attach!r}: "
                 "expected no 'attach' on an object shape (it moves with the object)"
             )
+    for s, shape in enumerate(spec.obstacles):
+        if isinstance(shape, schema.SurfaceShape):
+            lines.append(
+                f"{file}: obstacles[{s}].type = 'surface': expected a shape of its own (a "
+                "surface shape is generated from the object's or a fingertip's surface)"
+            )
     names = [f.name for f in fingers]
     if len(set(names)) != len(names):
         return lines  # the grasp cannot be matched to the fingers
+    joints_of = _joint_names(spec, hand) if listed or hand is not None else {}
     for name, grasp in spec.grasp.fingers.items():
         key = f"grasp.fingers.{name}"
         if name not in seen:
@@ -412,11 +452,12 @@ def _cross_check(spec: schema.TaskFile, file: str) -> list[str]:
                 f"{', '.join(names)}"
             )
             continue
-        n = len(fingers[names.index(name)].joints)
-        if grasp.joints is not None and len(grasp.joints) != n:
+        n = len(joints_of.get(name, ()))
+        if grasp.joints is not None and name in joints_of and len(grasp.joints) != n:
             lines.append(
                 f"{file}: {key}.joints = {_show(grasp.joints)}: expected {n} values (one per "
-                f"joint of {name}), got {len(grasp.joints)}"
+                f"joint of {name}: {', '.join(joints_of[name]) or 'none'}), got "
+                f"{len(grasp.joints)}"
             )
     for name in names:
         if name not in spec.grasp.fingers:
@@ -424,21 +465,61 @@ def _cross_check(spec: schema.TaskFile, file: str) -> list[str]:
                 f"{file}: grasp.fingers.{name}: missing; expected the initial contact or joints "
                 f"of finger {name}"
             )
+    if listed or hand is not None:
+        lines += _check_joint_limits(spec, file, joints_of, hand)
+    return lines
+
+
+def _urdf_velocity(hand: urdf.UrdfHand | None) -> dict[str, float | None]:
+    """Per joint name, the URDF's velocity limit (None where it gives none)."""
+    if hand is None:
+        return {}
+    return {
+        j.name: v
+        for f in hand.fingers
+        for j, v in zip(f.chain.joints, f.velocity_limits, strict=True)
+    }
+
+
+def _check_joint_limits(
+    spec: schema.TaskFile,
+    file: str,
+    joints_of: Mapping[str, Sequence[str]],
+    hand: urdf.UrdfHand | None,
+) -> list[str]:
+    """Every joint needs a velocity limit: the task's (one number, or by name) or else the
+    URDF's ``<limit velocity>``; acceleration limits, when given by name, name every joint."""
+    all_joints = [name for names in joints_of.values() for name in names]
+    urdf_velocity = _urdf_velocity(hand)
+    lines = []
+    if isinstance(spec.hand, schema.HandSpec) and spec.joint_velocity_limits is None:
+        lines.append(
+            f"{file}: joint_velocity_limits: missing; expected one number (rad/s or m/s) or a "
+            "mapping joint name -> number"
+        )
     for key in ("joint_velocity_limits", "joint_acceleration_limits"):
-        limits = getattr(spec, key) or {schema.ALL_JOINTS: 1.0}
-        if schema.ALL_JOINTS in limits:
+        limits = getattr(spec, key)
+        if limits is not None and schema.ALL_JOINTS in limits:
             continue
-        for name in limits:
-            if name not in joint_names:
+        for name in limits or {}:
+            if name not in all_joints:
                 lines.append(
                     f"{file}: {key}.{name}: unknown joint; expected one of: "
-                    f"{', '.join(joint_names)}"
+                    f"{', '.join(all_joints)}"
                 )
-        for name in joint_names:
-            if name not in limits:
+        if limits is None and (key == "joint_acceleration_limits" or hand is None):
+            continue  # acceleration: the default; velocity of a listed hand: reported above
+        for name in all_joints:
+            from_urdf = key == "joint_velocity_limits" and urdf_velocity.get(name) is not None
+            if name not in (limits or {}) and not from_urdf:
+                note = (
+                    f" (the URDF gives no <limit velocity> for {name})"
+                    if key == "joint_velocity_limits" and hand is not None
+                    else ""
+                )
                 lines.append(
                     f"{file}: {key}.{name}: missing; expected the limit of every joint (or one "
-                    "number for all)"
+                    f"number for all){note}"
                 )
     return lines
 
@@ -457,9 +538,16 @@ def _pose(spec: schema.Pose | schema.FullPose) -> np.ndarray:
 class _Builder:
     """Builds the models objects of a validated task; collects errors with their key paths."""
 
-    def __init__(self, spec: schema.TaskFile, path: Path, parameters: dict[str, float]) -> None:
+    def __init__(
+        self,
+        spec: schema.TaskFile,
+        path: Path,
+        parameters: dict[str, float],
+        hand: urdf.UrdfHand | None = None,
+    ) -> None:
         self.spec, self.path, self.file = spec, path, str(path)
         self.parameters = parameters
+        self.hand = hand
         self.lines: list[str] = []
 
     def _fail(self, key: str, message: str) -> None:
@@ -506,7 +594,19 @@ class _Builder:
         v = spec.v if spec is not None and spec.v is not None else surface.v_range
         return (tuple(u), tuple(v))  # type: ignore[return-value]
 
-    def shape(self, spec: Any, key: str) -> geometry.Shape | None:
+    def shape(
+        self, spec: Any, key: str, surface: ParametricSurface | None = None
+    ) -> geometry.Shape | None:
+        """The collision shape of a shape spec; ``surface`` is the body's own surface (for a
+        ``surface`` shape)."""
+        if isinstance(spec, schema.SurfaceShape):
+            if surface is None:
+                return None  # the surface failed to build: its error is reported
+            try:
+                return surface_shape(surface, spec.resolution)
+            except ValueError as error:
+                self._fail(key, f"expected a surface that can be meshed: {error}")
+                return None
         T = _pose(spec.pose)
         try:
             if isinstance(spec, schema.CapsuleShape):
@@ -529,8 +629,13 @@ class _Builder:
             self._fail(key, f"expected a valid {spec.type} shape: {error}")
             return None
 
-    def finger(self, i: int, spec: schema.FingerSpec) -> Finger | None:
+    def finger(self, i: int, spec: schema.FingerSpec | schema.UrdfFingerSpec) -> Finger | None:
         key = f"hand.fingers[{i}]"
+        tip = self.surface(spec.tip_surface, f"{key}.tip_surface", f"{spec.name}_tip")
+        if tip is None:
+            return None
+        if self.hand is not None:
+            return Finger(spec.name, self.hand.fingers[i].chain, tip)
         joints = [
             Joint(
                 JointType(j.type),
@@ -543,31 +648,62 @@ class _Builder:
             for j in spec.joints
         ]
         chain = Chain(joints, base=_pose(spec.base), end=_pose(spec.tip))
-        tip = self.surface(spec.tip_surface, f"{key}.tip_surface", f"{spec.name}_tip")
-        return None if tip is None else Finger(spec.name, chain, tip)
+        return Finger(spec.name, chain, tip)
 
-    def bodies(self) -> tuple[CollisionBody, ...]:
+    def bodies(
+        self, object_surface: ParametricSurface | None, fingers: Sequence[Finger | None]
+    ) -> tuple[tuple[CollisionBody, ...], tuple[tuple[str, str], ...]]:
+        """The collision bodies and the pairs left out of the checks: a link and its parent
+        (consecutive joint frames; the fingertip's parent is the last joint's frame) and
+        bodies fixed to each other; a URDF hand's come from ``problems.urdf``."""
         bodies = []
         shapes = [
-            self.shape(s, f"object.collision[{k}]")
+            self.shape(s, f"object.collision[{k}]", object_surface)
             for k, s in enumerate(self.spec.object.collision)
         ]
         if shapes:
             bodies.append(CollisionBody(OBJECT_BODY, None, None, tuple(shapes)))
+        excluded: list[tuple[str, str]] = []
+        if self.hand is not None:  # the palm's bodies, then each finger's: tip, links outwards
+            bodies += [b for b in self.hand.bodies if b.finger is None]
+            excluded += self.hand.excluded
         for i, finger in enumerate(self.spec.hand.fingers):
+            tip = None if fingers[i] is None else fingers[i].tip
+            key = f"hand.fingers[{i}]"
+            if self.hand is not None:
+                given = finger.tip_collision
+                if given is None:
+                    tip_shapes = list(self.hand.fingers[i].tip_shapes)
+                else:
+                    tip_shapes = [
+                        self.shape(s, f"{key}.tip_collision[{k}]", tip) for k, s in enumerate(given)
+                    ]
+                if tip_shapes:
+                    bodies.append(CollisionBody(finger.name, i, None, tuple(tip_shapes)))
+                links = [b for b in self.hand.bodies if b.finger == i]
+                bodies += sorted(links, key=lambda b: b.link)
+                continue
             groups: dict[int | None, list[geometry.Shape | None]] = {}
             for k, s in enumerate(finger.collision):
                 link = s.attach if isinstance(s.attach, int) else None
-                groups.setdefault(link, []).append(
-                    self.shape(s, f"hand.fingers[{i}].collision[{k}]")
-                )
-            for link in sorted(groups, key=lambda j: -1 if j is None else j):
+                groups.setdefault(link, []).append(self.shape(s, f"{key}.collision[{k}]", tip))
+            frames = sorted(groups, key=lambda j: -1 if j is None else j)
+            for link in frames:
                 name = finger.name if link is None else f"{finger.name}_link{link}"
                 bodies.append(CollisionBody(name, i, link, tuple(groups[link])))
+            last = len(finger.joints) - 1
+            for link in frames:
+                if link is None:
+                    continue
+                name = f"{finger.name}_link{link}"
+                if link + 1 in groups:
+                    excluded.append((name, f"{finger.name}_link{link + 1}"))
+                if link == last and None in groups:
+                    excluded.append((name, finger.name))
         for k, s in enumerate(self.spec.obstacles):
             shape = self.shape(s, f"obstacles[{k}]")
             bodies.append(CollisionBody(f"obstacle{k}", None, None, (shape,), static=True))
-        return tuple(bodies)
+        return tuple(bodies), tuple(excluded)
 
     # -- the initial grasp
     def grasp(
@@ -576,10 +712,18 @@ class _Builder:
         T_PO = _pose(self.spec.grasp.object_pose)
         surface = system.object_surface
         thetas, phis = [], []
+        unreachable: dict[str, tuple[float, float]] = {}
+        lines: list[str] = []
         for finger in system.fingers:
             given = self.spec.grasp.fingers[finger.name]
             chain = finger.chain
-            if given.contact is not None:
+            if given.u_o is not None or given.point is not None:
+                result = self.reach_point(finger, given, T_PO, surface, patches[finger.name])
+                if not result.reached:
+                    unreachable[finger.name] = (result.translation, result.rotation)
+                    lines.append(self.unreachable(finger.name, given, result))
+                theta, phi = result.theta, result.phi
+            elif given.contact is not None:
                 phi = np.array(given.contact)
                 T_FO = np.asarray(contact_transform(surface, finger.tip, phi))
                 guess = np.zeros(finger.n_joints) if given.joints is None else given.joints
@@ -597,9 +741,47 @@ class _Builder:
                 )
             thetas.append(theta)
             phis.append(phi)
+        if lines:
+            raise InfeasibleTaskError(self.path, unreachable, lines)
         q0 = system.join(thetas, phis)
         self.check_closure(system, q0, T_PO)
         return q0, T_PO
+
+    def reach_point(
+        self,
+        finger: Finger,
+        given: schema.FingerGrasp,
+        T_PO: np.ndarray,
+        surface: ParametricSurface,
+        patch: Patch,
+    ) -> Reach:
+        """Joints and u_f, ψ for a finger whose grasp gives the object point to touch."""
+        if given.point is not None:
+            u_o, distance = nearest_point(surface, given.point)
+            logger.info(
+                "grasp.fingers.%s.point: the nearest surface point is u_o = [%.12g, %.12g], "
+                "%.3g m away",
+                finger.name,
+                *u_o,
+                distance,
+            )
+        else:
+            u_o = np.array(given.u_o)
+        return reach(finger.chain, surface, finger.tip, T_PO, u_o, patch, given.joints)
+
+    def unreachable(self, name: str, given: schema.FingerGrasp, result: Reach) -> str:
+        key = "point" if given.point is not None else "u_o"
+        value = given.point if given.point is not None else given.u_o
+        u_o = ", ".join(f"{x:.6g}" for x in result.phi[:2])
+        theta = ", ".join(f"{x:.4g}" for x in result.theta)
+        return (
+            f"{self.file}: grasp.fingers.{name}.{key} = {_show(list(value))}: finger {name} "
+            f"cannot reach the object point (u_o = [{u_o}]) within its joint limits and "
+            f"fingertip patch: its fingertip patch comes no closer than {result.approach:.3g} m "
+            f"to the point, and touching it there the chain is off by {result.translation:.3g} m "
+            f"and {result.rotation:.3g} rad at best (joints [{theta}]; tolerance "
+            f"{CLOSURE_TOL:g}); move the point, the object or the fingertip patch"
+        )
 
     def check_closure(self, system: GraspedSystem, q0: np.ndarray, T_PO: np.ndarray) -> None:
         offsets, lines = {}, []
@@ -611,6 +793,8 @@ class _Builder:
                 offsets[finger.name] = (translation, rotation)
                 given = self.spec.grasp.fingers[finger.name]
                 how = "contact" if given.contact is not None else "joints"
+                if given.u_o is not None or given.point is not None:
+                    how = "object point"
                 lines.append(
                     f"{self.file}: grasp.fingers.{finger.name}: the initial grasp does not close: "
                     f"finger {finger.name} is off by {translation:.3g} m and {rotation:.3g} rad "
@@ -660,7 +844,7 @@ class _Builder:
         spec = self.spec
         object_surface = self.surface(spec.object.surface, "object.surface", "object")
         fingers = [self.finger(i, f) for i, f in enumerate(spec.hand.fingers)]
-        bodies = self.bodies()
+        bodies, excluded = self.bodies(object_surface, fingers)
         if self.lines or object_surface is None:
             raise TaskFileError(self.path, self.lines)
         grasp = spec.grasp
@@ -679,10 +863,15 @@ class _Builder:
         q0, T_PO = self.grasp(system, patches, object_patch)
         q0.setflags(write=False)
         T_PO.setflags(write=False)
-        limits = spec.joint_velocity_limits
+        limits = spec.joint_velocity_limits or {}
+        urdf_velocity = _urdf_velocity(self.hand)
         joint_names = [j.name for f in fingers for j in f.chain.joints]
         velocity = np.array(
-            [limits.get(schema.ALL_JOINTS, limits.get(name)) for name in joint_names], dtype=float
+            [
+                limits.get(schema.ALL_JOINTS, limits.get(name, urdf_velocity.get(name)))
+                for name in joint_names
+            ],
+            dtype=float,
         )
         velocity.setflags(write=False)
         given = spec.joint_acceleration_limits
@@ -714,6 +903,7 @@ class _Builder:
             joint_acceleration_limits=acceleration,
             settings=settings,
             bodies=bodies,
+            excluded_pairs=excluded,
         )
         self.check_goal(problem)
         return problem

@@ -9,7 +9,14 @@ parameter values as ``context={"parameters": {...}}`` to ``TaskFile.model_valida
 
 Checks that need more than one field (grasp finger names against the hand, joint counts,
 ``attach`` indices, joint names of ``joint_velocity_limits``) live in ``problems.load``, with
-their key paths.
+their key paths; the checks of a URDF hand against its URDF file (links, chains, joint types,
+limits, meshes) in ``problems.urdf``.
+
+A hand is either ``{fingers: [...]}`` with each finger's joints listed (``HandSpec``) or
+``{urdf: PATH, fingers: [...]}`` with each finger a chain of the URDF (``UrdfHandSpec``).
+Velocity limits of a URDF hand: a value of ``joint_velocity_limits`` (one number for every
+joint, or per joint name) overrides the URDF's ``<limit velocity>``; a joint left out takes
+the URDF's, and one with neither is an error.
 """
 
 from __future__ import annotations
@@ -23,8 +30,10 @@ from pydantic import (
     BaseModel,
     BeforeValidator,
     ConfigDict,
+    Discriminator,
     Field,
     PlainValidator,
+    Tag,
     ValidationInfo,
     model_validator,
 )
@@ -328,10 +337,50 @@ class MeshShape(_ShapeSpec):
     path: str = Field(description="a mesh file (m), relative to the task file")
 
 
+class SurfaceShape(_Strict):
+    """A collision shape generated from the body's own surface (the object's ``surface`` or a
+    fingertip's ``tip_surface``): its inscribed mesh at ``resolution`` grid intervals per
+    coordinate, a convex solid where the surface is convex (``models.surface_mesh``)."""
+
+    type: Literal["surface"]
+    resolution: NonNegativeInt = Field(
+        32, description="the grid intervals per surface coordinate, an integer >= 3"
+    )
+    attach: Literal["tip"] | None = Field(None, description="(fingers only) 'tip' (the default)")
+
+    @model_validator(mode="after")
+    def _enough(self) -> SurfaceShape:
+        if self.resolution < 3:
+            raise ValueError(f"expected a resolution >= 3, got {self.resolution}")
+        return self
+
+
 Shape = Annotated[
-    CapsuleShape | CylinderShape | SphereShape | BoxShape | MeshShape,
+    CapsuleShape | CylinderShape | SphereShape | BoxShape | MeshShape | SurfaceShape,
     Field(discriminator="type"),
 ]
+
+
+def _surface_shorthand(value: Any) -> Any:
+    """``collision: surface`` is short for ``collision: [{type: surface}]``."""
+    if isinstance(value, str):
+        if value != "surface":
+            raise ValueError(f"expected a list of shapes or 'surface', got {value!r}")
+        return [{"type": "surface"}]
+    return value
+
+
+def _tip_collision(value: Any) -> Any:
+    """``urdf`` (None: the tip link's URDF geometry), ``surface`` or a list of shapes."""
+    if isinstance(value, str):
+        if value not in ("urdf", "surface"):
+            raise ValueError(f"expected 'urdf', 'surface' or a list of shapes, got {value!r}")
+        return None if value == "urdf" else [{"type": "surface"}]
+    return value
+
+
+#: A list of collision shapes, or ``surface`` (one shape generated from the body's surface).
+Collision = Annotated[list[Shape], BeforeValidator(_surface_shorthand)]
 
 
 # ---------------------------------------------------------------------------- object, hand
@@ -340,7 +389,9 @@ Shape = Annotated[
 class ObjectSpec(_Strict):
     surface: Surface = Field(description="the object's surface (a mapping with a 'type')")
     patch: PatchSpec | None = Field(None, description="the legal contact patch {u, v}")
-    collision: list[Shape] = Field(default_factory=list, description="the collision shapes")
+    collision: Collision = Field(
+        default_factory=list, description="the collision shapes, or 'surface'"
+    )
 
 
 class JointSpec(_Strict):
@@ -358,23 +409,103 @@ class FingerSpec(_Strict):
     tip: Pose = Field(default_factory=Pose, description="the last joint frame -> the fingertip")
     tip_surface: Surface = Field(description="the fingertip surface (a mapping with a 'type')")
     tip_patch: PatchSpec | None = Field(None, description="the legal fingertip patch {u, v}")
-    collision: list[Shape] = Field(default_factory=list, description="the collision shapes")
+    collision: Collision = Field(
+        default_factory=list, description="the collision shapes, or 'surface' (the fingertip's)"
+    )
 
 
 class HandSpec(_Strict):
+    """A hand whose fingers list their joints."""
+
     fingers: list[FingerSpec] = Field(min_length=1, description="at least one finger")
+
+
+class UrdfFingerSpec(_Strict):
+    """A finger of a URDF hand: the chain of joints from ``base_link`` to ``tip_link``.
+
+    Joint types, axes, origins and limits come from the URDF; fixed joints (and the joints
+    in ``freeze``, at their values) fold into the neighbouring transformations."""
+
+    name: Name = Field(description="the finger's name, unique in the hand")
+    base_link: str = Field(description="the URDF link the finger's chain starts from")
+    tip_link: str = Field(description="the URDF link at the chain's end (the fingertip's link)")
+    tip: Pose = Field(
+        default_factory=Pose, description="the tip link's frame -> the fingertip body frame"
+    )
+    tip_surface: Surface = Field(description="the fingertip surface (a mapping with a 'type')")
+    tip_patch: PatchSpec | None = Field(None, description="the legal fingertip patch {u, v}")
+    freeze: dict[str, Num] = Field(
+        default_factory=dict, description="joint name -> the value it is held at (rad or m)"
+    )
+    tip_collision: Annotated[list[Shape] | None, BeforeValidator(_tip_collision)] = Field(
+        None,
+        description="the tip link's collision: 'urdf' (its URDF geometry, the default), "
+        "'surface' (a mesh of tip_surface) or shapes in the fingertip frame",
+    )
+
+
+_LinkPair = Annotated[list[str], Field(min_length=2, max_length=2)]
+
+
+class UrdfHandSpec(_Strict):
+    """A hand read from a URDF file (``problems.urdf``).
+
+    The palm frame P is ``palm_link``'s frame (default the URDF's root link); links rigidly
+    attached to it are static collision bodies. Joints outside every finger's chain are held
+    at ``joint_values`` (default 0, or the limit nearest 0). URDF cylinders collide as
+    ``cylinders`` ('capsule', the default, or 'fcl'; see ``models.geometry.Cylinder``)."""
+
+    urdf: str = Field(description="the URDF file, relative to the task file")
+    palm_link: str | None = Field(None, description="the palm's link (default the URDF root)")
+    fingers: list[UrdfFingerSpec] = Field(min_length=1, description="at least one finger")
+    joint_values: dict[str, Num] = Field(
+        default_factory=dict,
+        description="joint name -> value (rad or m) for joints outside every finger",
+    )
+    cylinders: Literal["capsule", "fcl"] = Field(
+        "capsule", description="how URDF cylinders collide: 'capsule' or 'fcl'"
+    )
+    exclude: list[_LinkPair] = Field(
+        default_factory=list,
+        description="more pairs of links [a, b] left out of the collision checks",
+    )
+
+
+def _hand_kind(value: Any) -> str:
+    return "urdf_hand" if isinstance(value, dict) and "urdf" in value else "listed_hand"
+
+
+#: Union tags of the hand: not keys of the file (the error messages drop them).
+HAND_TAGS = frozenset({"urdf_hand", "listed_hand"})
+
+Hand = Annotated[
+    Annotated[HandSpec, Tag("listed_hand")] | Annotated[UrdfHandSpec, Tag("urdf_hand")],
+    Discriminator(_hand_kind),
+]
 
 
 # ---------------------------------------------------------------------------- grasp, goal, …
 
 
 class FingerGrasp(_Strict):
-    """One finger's initial state: ``contact`` [u_o1, u_o2, u_f1, u_f2, psi] (the joints are
-    solved; ``joints``, if also given, is the starting guess) or ``joints`` alone (the contact
-    coordinates are solved)."""
+    """One finger's initial state, one of
+
+    * ``contact`` [u_o1, u_o2, u_f1, u_f2, psi]: the joints are solved (``joints``, if also
+      given, is the starting guess);
+    * ``u_o`` [u_o1, u_o2] or ``point`` [x, y, z] (object frame, m; the surface point nearest
+      to it): the object point to touch; the joints, u_f and psi are solved by least squares
+      on the closure within the joint limits and the fingertip patch (``models.reach``;
+      ``joints``, if also given, is the posture to stay near);
+    * ``joints`` alone: the contact coordinates are solved."""
 
     contact: Annotated[list[Num], Field(min_length=5, max_length=5)] | None = Field(
         None, description="the contact coordinates [u_o1, u_o2, u_f1, u_f2, psi]"
+    )
+    u_o: Annotated[list[Num], Field(min_length=2, max_length=2)] | None = Field(
+        None, description="the object coordinates [u_o1, u_o2] of the point to touch"
+    )
+    point: Vector3 | None = Field(
+        None, description="the object point to touch [x, y, z] in the object frame (m)"
     )
     joints: list[Num] | None = Field(None, description="the joint values (rad or m)")
     contact_type: ContactType | None = None
@@ -382,8 +513,14 @@ class FingerGrasp(_Strict):
 
     @model_validator(mode="after")
     def _contact_or_joints(self) -> FingerGrasp:
-        if self.contact is None and self.joints is None:
-            raise ValueError("expected 'contact' or 'joints' (or both: joints are then a guess)")
+        given = [k for k in ("contact", "u_o", "point") if getattr(self, k) is not None]
+        if len(given) > 1:
+            raise ValueError(f"expected one of 'contact', 'u_o' and 'point', got {given}")
+        if not given and self.joints is None:
+            raise ValueError(
+                "expected 'contact', 'u_o', 'point' or 'joints' (joints with one of the others "
+                "are a guess)"
+            )
         return self
 
 
@@ -563,12 +700,16 @@ class TaskFile(_Strict):
     description: str | None = None
     parameters: dict[str, float] = Field(default_factory=dict)
     object: ObjectSpec = Field(description="the object: surface, patch, collision")
-    hand: HandSpec = Field(description="the hand: fingers")
+    hand: Hand = Field(description="the hand: fingers, or urdf and fingers")
     grasp: GraspSpec = Field(description="the initial grasp")
     friction: FrictionSpec = Field(description="friction: mu, torsional_mu")
     goal: GoalSpec = Field(description="the goal: rotate, orient, pose or waypoints")
-    joint_velocity_limits: Annotated[dict[str, Positive], BeforeValidator(_per_joint)] = Field(
-        description="one number (rad/s or m/s) or a mapping joint name -> number"
+    joint_velocity_limits: (
+        Annotated[dict[str, Positive], BeforeValidator(_per_joint)] | None
+    ) = Field(
+        None,
+        description="one number (rad/s or m/s) or a mapping joint name -> number; a URDF "
+        "hand's <limit velocity> fills in the joints it leaves out (required otherwise)",
     )
     joint_acceleration_limits: (
         Annotated[dict[str, Positive], BeforeValidator(_per_joint)] | None

@@ -1,0 +1,378 @@
+"""Hands read from URDF (problems/urdf.py): the same models as a hand listed in YAML, the
+same plan, collision geometry and excluded pairs, and the errors a user will make.
+
+``tests/data/three_finger_hand.urdf`` is the hand of ``problems/three_finger_ball.yaml``
+written as a URDF (base poses as roll-pitch-yaw, the fingertip offset as a fixed joint, the
+link capsules as cylinders, velocity limits in <limit>); ``three_finger_ball_urdf.yaml`` is
+that task with its hand read from the URDF.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+import yaml
+
+from hyperjump import cli
+from hyperjump.models.geometry import Cylinder, Mesh
+from hyperjump.problems import TaskFileError, load, schema
+from hyperjump.problems.urdf import read_hand
+from tests.paths import TASKS
+
+DATA = Path(__file__).parent / "data"
+LISTED = TASKS / "three_finger_ball.yaml"
+FROM_URDF = DATA / "three_finger_ball_urdf.yaml"
+URDF = DATA / "three_finger_hand.urdf"
+
+
+@pytest.fixture(scope="module")
+def both():
+    return load(LISTED), load(FROM_URDF)
+
+
+# ---------------------------------------------------------------- the same models
+
+
+def test_forward_kinematics_and_jacobians_equal(both):
+    listed, from_urdf = both
+    rng = np.random.default_rng(7)
+    for a, b in zip(listed.system.fingers, from_urdf.system.fingers, strict=True):
+        assert [j.name for j in a.chain.joints] == [j.name for j in b.chain.joints]
+        np.testing.assert_array_equal(a.chain.lower, b.chain.lower)
+        np.testing.assert_array_equal(a.chain.upper, b.chain.upper)
+        for _ in range(20):
+            theta = rng.uniform(a.chain.lower, a.chain.upper)
+            np.testing.assert_allclose(
+                b.chain.forward(theta), a.chain.forward(theta), rtol=0, atol=1e-12
+            )
+            np.testing.assert_allclose(
+                b.chain.jacobian(theta), a.chain.jacobian(theta), rtol=0, atol=1e-12
+            )
+
+
+def test_the_same_grasp_limits_and_collision_bodies(both):
+    listed, from_urdf = both
+    np.testing.assert_allclose(from_urdf.q0, listed.q0, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(from_urdf.joint_velocity_limits, listed.joint_velocity_limits)
+    assert [b.name for b in from_urdf.bodies] == [b.name for b in listed.bodies]
+    assert {tuple(sorted(p)) for p in from_urdf.excluded_pairs} == {
+        tuple(sorted(p)) for p in listed.excluded_pairs
+    }
+    poses_a, poses_b = listed.body_poses(listed.q0), from_urdf.body_poses(from_urdf.q0)
+    for a, b in zip(listed.bodies, from_urdf.bodies, strict=True):
+        assert len(a.shapes) == len(b.shapes)
+        for sa, sb in zip(a.shapes, b.shapes, strict=True):
+            assert type(sa).__name__ in ("Capsule", "Sphere")
+            assert type(sb).__name__ in ("Cylinder", "Sphere")  # a URDF cylinder
+            assert sa.radius == pytest.approx(sb.radius, abs=1e-15)
+            # the shape in the palm: T_BS carries the folded fixed offsets (a sphere's
+            # orientation is immaterial: the URDF's is the tip link's)
+            T_a, T_b = poses_a[a.name] @ sa.T_BS, poses_b[b.name] @ sb.T_BS
+            rows = 3 if type(sa).__name__ == "Sphere" else slice(None)
+            np.testing.assert_allclose(T_b[:, rows], T_a[:, rows], rtol=0, atol=1e-12)
+    scene_a, scene_b = listed.collision_scene(), from_urdf.collision_scene()
+    listed.pose_scene(scene_a, listed.q0)
+    from_urdf.pose_scene(scene_b, from_urdf.q0)
+    assert scene_b.solidity().margin == pytest.approx(scene_a.solidity().margin, abs=1e-12)
+
+
+def _plan(task: Path, out: Path) -> subprocess.CompletedProcess:
+    return subprocess.Popen(  # OMPL seeds once per process: one process per plan
+        [
+            sys.executable,
+            "-m",
+            "hyperjump",
+            "plan",
+            str(task),
+            "--set",
+            "turns=0.15",
+            "--out",
+            str(out.with_suffix(".csv")),
+            "--json",
+            str(out.with_suffix(".json")),
+            "--quiet",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def test_the_same_plan(tmp_path):
+    """Both tasks plan 54° of the turn (two jumps) to the same samples."""
+    runs = [_plan(task, tmp_path / name) for task, name in ((LISTED, "a"), (FROM_URDF, "b"))]
+    for run in runs:
+        _, err = run.communicate(timeout=600)
+        assert run.returncode == 0, err
+    a, b = (json.loads((tmp_path / f"{n}.json").read_text()) for n in "ab")
+    for key in ("outcome", "segments", "jumps", "released", "events", "joint_names"):
+        assert a[key] == b[key], key
+    assert a["jumps"] >= 1
+    rows = [(tmp_path / f"{n}.csv").read_text().splitlines() for n in "ab"]
+    assert rows[0][0] == rows[1][0]  # the header: the same joint names
+    assert len(rows[0]) == len(rows[1])
+    numbers = re.compile(r"^-?\d")
+    for row_a, row_b in zip(rows[0][1:], rows[1][1:], strict=True):
+        for x, y in zip(row_a.split(","), row_b.split(","), strict=True):
+            if numbers.match(x):
+                assert float(x) == pytest.approx(float(y), abs=1e-9)
+            elif x in ("velocity", "jump"):
+                assert x == y
+
+
+# ---------------------------------------------------------------- reading
+
+
+def _hand(data: dict, task: Path) -> object:
+    spec = schema.UrdfHandSpec.model_validate(data)
+    return read_hand(spec, task)
+
+
+def _finger(name: str, **more) -> dict:
+    return {
+        "name": name,
+        "base_link": "palm",
+        "tip_link": f"{name}_tip",
+        "tip_surface": {"type": "sphere", "radius": 0.01},
+        **more,
+    }
+
+
+def test_frozen_joints_fold_into_the_chain():
+    full = _hand({"urdf": str(URDF), "fingers": [_finger("f1")]}, DATA / "x.yaml")
+    frozen = _hand(
+        {"urdf": str(URDF), "fingers": [_finger("f1", freeze={"f1_abd": 0.3})]}, DATA / "x.yaml"
+    )
+    a, b = full.fingers[0].chain, frozen.fingers[0].chain
+    assert [j.name for j in b.joints] == ["f1_mcp", "f1_pip"]
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        theta = rng.uniform(b.lower, b.upper)
+        np.testing.assert_allclose(
+            b.forward(theta), a.forward(np.r_[0.3, theta]), rtol=0, atol=1e-14
+        )
+    # the other fingers' links stay in the scene as static bodies (joints held at 0)
+    static = {body.name for body in full.bodies if body.static}
+    assert {"f2_link1", "f2_link2", "f3_link1", "f3_link2"} <= static
+    assert ("f1_link1", "f1_link2") in full.excluded
+
+
+def _urdf_variant(tmp_path: Path, edit) -> Path:
+    """The three-finger task and a copy of its URDF changed by ``edit(text) -> text``."""
+    shutil.copy(FROM_URDF, tmp_path / FROM_URDF.name)
+    text = edit(URDF.read_text())
+    (tmp_path / URDF.name).write_text(text)
+    return tmp_path / FROM_URDF.name
+
+
+def _task_variant(tmp_path: Path, change) -> Path:
+    data = yaml.safe_load(FROM_URDF.read_text())
+    change(data)
+    shutil.copy(URDF, tmp_path / URDF.name)
+    path = tmp_path / "task.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def test_continuous_joints_have_no_position_limits(tmp_path):
+    def continuous(text):
+        return text.replace(
+            '<joint name="f1_abd" type="revolute">', '<joint name="f1_abd" type="continuous">'
+        )
+
+    problem = load(_urdf_variant(tmp_path, continuous))
+    chain = problem.system.fingers[0].chain
+    assert chain.lower[0] == -np.inf
+    assert chain.upper[0] == np.inf
+    assert np.isfinite(chain.lower[1:]).all()
+
+
+def test_mesh_collision_in_stl_obj_and_dae(tmp_path):
+    """A link's <mesh> in each format, scaled: the same convex box through trimesh."""
+    box = trimesh.creation.box(extents=(0.01, 0.02, 0.03))
+    for fmt in ("stl", "obj", "dae"):
+        box.export(tmp_path / f"box.{fmt}")
+
+    def meshes(text):
+        for k, fmt in enumerate(("stl", "obj", "dae")):
+            link = f'<link name="f{k + 1}_link1">'
+            text = text.replace(
+                link,
+                f'{link}\n    <collision><origin xyz="0 0 0.02"/><geometry>'
+                f'<mesh filename="box.{fmt}" scale="0.5 0.5 0.5"/></geometry></collision>',
+            )
+        return text
+
+    task = _urdf_variant(tmp_path, meshes)
+    problem = load(task)
+    for k in range(3):
+        body = next(b for b in problem.bodies if b.name == f"f{k + 1}_link1")
+        mesh = [s for s in body.shapes if isinstance(s, Mesh)]
+        assert len(mesh) == 1
+        assert not mesh[0].is_mesh  # a box: fcl.Convex
+        np.testing.assert_allclose(mesh[0].source.extents, [0.005, 0.01, 0.015], atol=1e-12)
+        np.testing.assert_allclose(mesh[0].T_BS[:3, 3], [0, 0, 0.02], atol=1e-15)
+        assert any(isinstance(s, Cylinder) for s in body.shapes)
+
+
+def test_velocity_limits_from_the_task_override_the_urdf(tmp_path):
+    def override(data):
+        data["joint_velocity_limits"] = {"f1_abd": 0.5}
+
+    problem = load(_task_variant(tmp_path, override))
+    assert problem.joint_velocity_limits[0] == 0.5
+    np.testing.assert_array_equal(problem.joint_velocity_limits[1:], 2.0)
+
+    def everywhere(data):
+        data["joint_velocity_limits"] = 0.25
+
+    np.testing.assert_array_equal(
+        load(_task_variant(tmp_path, everywhere)).joint_velocity_limits, 0.25
+    )
+
+
+# ---------------------------------------------------------------- a user's mistakes
+
+
+def _exit_1(capsys, task: Path, *expected: str) -> str:
+    assert cli.main(["check", str(task)]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    for text in expected:
+        assert text in err, err
+    return err
+
+
+def test_missing_urdf(tmp_path, capsys):
+    task = _task_variant(tmp_path, lambda d: d["hand"].update(urdf="hands/none.urdf"))
+    _exit_1(
+        capsys,
+        task,
+        f"{task}: hand.urdf = 'hands/none.urdf': expected a URDF file; there is none at",
+    )
+
+
+def test_not_xml(tmp_path, capsys):
+    task = _urdf_variant(tmp_path, lambda text: text.replace("</robot>", ""))
+    _exit_1(capsys, task, "hand.urdf = 'three_finger_hand.urdf': expected a URDF (XML) file")
+
+
+def test_missing_mesh(tmp_path, capsys):
+    def mesh(text):
+        return text.replace(
+            '<link name="f2_link2">',
+            '<link name="f2_link2">\n    <collision><geometry><mesh filename="meshes/none.stl"/>'
+            "</geometry></collision>",
+        )
+
+    task = _urdf_variant(tmp_path, mesh)
+    _exit_1(
+        capsys,
+        task,
+        "link 'f2_link2' <collision>[0] in three_finger_hand.urdf: mesh 'meshes/none.stl': "
+        "expected a mesh file; there is none at",
+    )
+
+
+def test_unknown_link(tmp_path, capsys):
+    def typo(data):
+        data["hand"]["fingers"][1]["tip_link"] = "f2_tipp"
+
+    task = _task_variant(tmp_path, typo)
+    _exit_1(
+        capsys,
+        task,
+        f"{task}: hand.fingers[1].tip_link = 'f2_tipp': expected a link of "
+        "three_finger_hand.urdf: palm, f1_link0",
+    )
+
+
+def test_a_chain_that_is_not_a_chain(tmp_path, capsys):
+    def crossed(data):
+        data["hand"]["fingers"][0]["base_link"] = "f2_link1"
+
+    task = _task_variant(tmp_path, crossed)
+    _exit_1(
+        capsys,
+        task,
+        "hand.fingers[0].tip_link = 'f1_tip': expected a link below base_link 'f2_link1' in "
+        "three_finger_hand.urdf (a chain base -> tip); its path from the root is "
+        "palm -> f1_link0 -> f1_link1 -> f1_link2 -> f1_tip",
+    )
+
+
+@pytest.mark.parametrize("kind", ["floating", "planar"])
+def test_an_unsupported_joint_type(tmp_path, capsys, kind):
+    def change(text):
+        return text.replace(
+            '<joint name="f3_pip" type="revolute">', f'<joint name="f3_pip" type="{kind}">'
+        )
+
+    task = _urdf_variant(tmp_path, change)
+    _exit_1(
+        capsys,
+        task,
+        f"hand.fingers[2] (chain palm -> f3_tip): joint 'f3_pip' in three_finger_hand.urdf has "
+        f"type '{kind}': the planner's fingers support revolute, continuous, prismatic, fixed "
+        "joints",
+    )
+
+
+def test_missing_position_limits(tmp_path, capsys):
+    def no_limits(text):
+        start = text.index('<joint name="f1_pip"')
+        limit = text.index("<limit", start)
+        end = text.index("/>", limit) + 2
+        return text[:limit] + text[end:]
+
+    task = _urdf_variant(tmp_path, no_limits)
+    _exit_1(
+        capsys,
+        task,
+        "joint 'f1_pip' (revolute) in three_finger_hand.urdf has no <limit lower=... upper=...>: "
+        "expected position limits",
+    )
+
+
+def test_missing_velocity_limits(tmp_path, capsys):
+    def no_velocity(text):
+        start = text.index('<joint name="f2_mcp"')
+        limit = text.index('velocity="2.0" ', start)
+        return text[:limit] + text[limit + len('velocity="2.0" ') :]
+
+    task = _urdf_variant(tmp_path, no_velocity)
+    _exit_1(
+        capsys,
+        task,
+        f"{task}: joint_velocity_limits.f2_mcp: missing; expected the velocity limit of every "
+        "joint (or one number for all) (the URDF gives no <limit velocity> for f2_mcp)",
+    )
+
+
+def test_mimic_joint_in_a_chain(tmp_path, capsys):
+    def mimic(text):
+        start = text.index('<joint name="f1_pip"')
+        end = text.index("</joint>", start)
+        return text[:end] + '  <mimic joint="f1_mcp" multiplier="1"/>\n  ' + text[end:]
+
+    task = _urdf_variant(tmp_path, mimic)
+    _exit_1(capsys, task, "joint 'f1_pip' in three_finger_hand.urdf mimics 'f1_mcp'")
+
+
+def test_freeze_names_a_joint_of_the_chain(tmp_path):
+    def freeze(data):
+        data["hand"]["fingers"][0]["freeze"] = {"f2_abd": 0.0}
+
+    task = _task_variant(tmp_path, freeze)
+    with pytest.raises(
+        TaskFileError, match=r"hand\.fingers\[0\]\.freeze\.f2_abd: expected a joint"
+    ):
+        load(task)
