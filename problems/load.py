@@ -504,8 +504,7 @@ def _check_joint_limits(
         for name in limits or {}:
             if name not in all_joints:
                 lines.append(
-                    f"{file}: {key}.{name}: unknown joint; expected one of: "
-                    f"{', '.join(all_joints)}"
+                    f"{file}: {key}.{name}: unknown joint; expected one of: {', '.join(all_joints)}"
                 )
         if limits is None and (key == "joint_acceleration_limits" or hand is None):
             continue  # acceleration: the default; velocity of a listed hand: reported above

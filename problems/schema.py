@@ -704,12 +704,12 @@ class TaskFile(_Strict):
     grasp: GraspSpec = Field(description="the initial grasp")
     friction: FrictionSpec = Field(description="friction: mu, torsional_mu")
     goal: GoalSpec = Field(description="the goal: rotate, orient, pose or waypoints")
-    joint_velocity_limits: (
-        Annotated[dict[str, Positive], BeforeValidator(_per_joint)] | None
-    ) = Field(
-        None,
-        description="one number (rad/s or m/s) or a mapping joint name -> number; a URDF "
-        "hand's <limit velocity> fills in the joints it leaves out (required otherwise)",
+    joint_velocity_limits: Annotated[dict[str, Positive], BeforeValidator(_per_joint)] | None = (
+        Field(
+            None,
+            description="one number (rad/s or m/s) or a mapping joint name -> number; a URDF "
+            "hand's <limit velocity> fills in the joints it leaves out (required otherwise)",
+        )
     )
     joint_acceleration_limits: (
         Annotated[dict[str, Positive], BeforeValidator(_per_joint)] | None

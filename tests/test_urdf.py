@@ -10,7 +10,6 @@ that task with its hand read from the URDF.
 from __future__ import annotations
 
 import json
-import re
 import shutil
 import subprocess
 import sys
@@ -106,8 +105,25 @@ def _plan(task: Path, out: Path) -> subprocess.CompletedProcess:
     )
 
 
+def _segments(path: Path) -> tuple[list[str], list[tuple[str, np.ndarray]]]:
+    """The CSV's header and its segments: (kind, rows of numbers)."""
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    rows = [line.split(",") for line in lines[1:]]
+    numeric = [j for j, name in enumerate(header) if name not in ("kind", "min_margin_where")]
+    out: list[tuple[str, list[list[float]]]] = []
+    for row in rows:
+        if not out or int(row[1]) != len(out) - 1:
+            out.append((row[2], []))
+        out[-1][1].append([float(row[j]) for j in numeric])
+    names = [header[j] for j in numeric]
+    return names, [(kind, np.array(values)) for kind, values in out]
+
+
 def test_the_same_plan(tmp_path):
-    """Both tasks plan 54° of the turn (two jumps) to the same samples."""
+    """Both tasks plan 54° of the turn (two jumps) to the same segments: the same velocity
+    segments, the same releases and re-engagements, to 1e-9. The free finger's path between
+    release and re-engagement is an OMPL RRTConnect path: random, and free to differ."""
     runs = [_plan(task, tmp_path / name) for task, name in ((LISTED, "a"), (FROM_URDF, "b"))]
     for run in runs:
         _, err = run.communicate(timeout=600)
@@ -116,16 +132,24 @@ def test_the_same_plan(tmp_path):
     for key in ("outcome", "segments", "jumps", "released", "events", "joint_names"):
         assert a[key] == b[key], key
     assert a["jumps"] >= 1
-    rows = [(tmp_path / f"{n}.csv").read_text().splitlines() for n in "ab"]
-    assert rows[0][0] == rows[1][0]  # the header: the same joint names
-    assert len(rows[0]) == len(rows[1])
-    numbers = re.compile(r"^-?\d")
-    for row_a, row_b in zip(rows[0][1:], rows[1][1:], strict=True):
-        for x, y in zip(row_a.split(","), row_b.split(","), strict=True):
-            if numbers.match(x):
-                assert float(x) == pytest.approx(float(y), abs=1e-9)
-            elif x in ("velocity", "jump"):
-                assert x == y
+    (names_a, segments_a), (names_b, segments_b) = (_segments(tmp_path / f"{n}.csv") for n in "ab")
+    assert names_a == names_b  # the same joint names
+    state = [j for j, name in enumerate(names_a) if name.startswith(STATE_COLUMNS)]
+    assert len(segments_a) == len(segments_b)
+    for (kind_a, rows_a), (kind_b, rows_b) in zip(segments_a, segments_b, strict=True):
+        assert kind_a == kind_b
+        if kind_a == "velocity":
+            np.testing.assert_allclose(rows_b[:, state], rows_a[:, state], rtol=0, atol=1e-9)
+            np.testing.assert_allclose(
+                rows_b[:, 0] - rows_b[0, 0], rows_a[:, 0] - rows_a[0, 0], rtol=0, atol=1e-9
+            )
+        else:  # the jump: released from the same state, re-engaged in the same state
+            for k in (0, -1):
+                np.testing.assert_allclose(rows_b[k, state], rows_a[k, state], rtol=0, atol=1e-9)
+
+
+#: CSV columns of the state: joints, contacts, the object's pose.
+STATE_COLUMNS = ("theta_", "contact_", "uo", "uf", "psi", "obj_")
 
 
 # ---------------------------------------------------------------- reading
@@ -352,7 +376,7 @@ def test_missing_velocity_limits(tmp_path, capsys):
     _exit_1(
         capsys,
         task,
-        f"{task}: joint_velocity_limits.f2_mcp: missing; expected the velocity limit of every "
+        f"{task}: joint_velocity_limits.f2_mcp: missing; expected the limit of every "
         "joint (or one number for all) (the URDF gives no <limit velocity> for f2_mcp)",
     )
 

@@ -78,4 +78,4 @@ friction:
 goal:
   rotate: {axis: [0, 0, 1], angle: 2*pi*turns, rate: rate}
 
-planner: {seed: 0, time_limit: 600}
+planner: {seed: 0, time_limit: 1200 * turns}   # a safety net (s)
