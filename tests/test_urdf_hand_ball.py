@@ -1,0 +1,107 @@
+"""The bundled four-finger URDF hand (problems/hands/allegro_like.urdf) turns a ball by finger
+gaiting (problems/urdf_hand_ball.yaml).
+
+The whole turn (2π as written) is measured in the issue's note; the test plans 47° of it
+(``turns=0.13``): the first segment ends at the thumb's fingertip patch (at 45°), the thumb
+jumps, the turn goes on to the goal. Every sample's limits, solidity against the link meshes
+included, are checked by the plan's verification and once more here.
+"""
+
+from __future__ import annotations
+
+import fcl
+import numpy as np
+import pytest
+import trimesh
+
+from hyperjump import cli, problems
+from hyperjump.models.geometry import Mesh
+from hyperjump.planner.plan import PlanStatus, SegmentKind
+from hyperjump.planner.registry import plan
+from hyperjump.planner.trajectory import csv_text, json_text, summary
+from hyperjump.planner.verify import violations
+from tests.paths import TASKS
+
+TASK = TASKS / "urdf_hand_ball.yaml"
+HANDS = TASKS / "hands"
+FINGERS = ("index", "middle", "ring", "thumb")
+LINKS = ("base", "proximal", "medial", "distal")
+
+
+@pytest.fixture(scope="module")
+def short_turn():
+    problem = problems.load(TASK, overrides={"turns": 0.13})
+    return problem, plan(problem)
+
+
+def test_the_task_checks(capsys):
+    assert cli.main(["check", str(TASK)]) == 0
+    out = capsys.readouterr().out
+    assert "24 of 24" in out  # eq. 45: four contacts, kinematically determined
+    assert out.strip().endswith("ok")
+
+
+def test_the_hand_comes_from_the_urdf():
+    problem = problems.load(TASK)
+    names = [[j.name for j in f.chain.joints] for f in problem.system.fingers]
+    assert names == [[f"{finger}_j{j}" for j in range(4)] for finger in FINGERS]
+    np.testing.assert_array_equal(problem.joint_velocity_limits, 3.0)  # <limit velocity>
+    thumb = problem.system.fingers[3].chain
+    np.testing.assert_allclose(thumb.upper, [0.47, 1.163, 1.644, 1.719])  # Allegro's thumb
+    bodies = {b.name: b for b in problem.bodies}
+    assert bodies["palm"].static
+    for finger in FINGERS:
+        for k, link in enumerate(LINKS):
+            (shape,) = bodies[f"{finger}_{link}"].shapes
+            assert isinstance(shape, Mesh)
+            assert isinstance(shape.make_geometry(), fcl.Convex)  # the STL is convex
+            kind = "thumb" if finger == "thumb" else "finger"
+            stl = trimesh.load(HANDS / "meshes" / f"{kind}_{link}.stl")
+            np.testing.assert_allclose(shape.source.vertices, stl.vertices)
+            assert bodies[f"{finger}_{link}"].link == k
+    # parent and child touch at their joint: left out; grandparents are checked
+    excluded = {tuple(sorted(p)) for p in problem.excluded_pairs}
+    assert ("index_base", "palm") in excluded
+    assert ("index_distal", "index_medial") in excluded
+    assert ("index", "index_distal") in excluded  # the fingertip and its link
+    assert ("index_medial", "index_proximal") in excluded
+    assert ("index_distal", "index_proximal") not in excluded
+
+
+def test_the_ball_turns_with_a_jump(short_turn):
+    _, result = short_turn
+    assert result.status is PlanStatus.PLANNED, result.reason
+    assert result.n_jumps >= 1
+    assert [s.kind for s in result.segments][:2] == [SegmentKind.VELOCITY, SegmentKind.JUMP]
+    assert result.joint_names == tuple(
+        tuple(f"{finger}_j{j}" for j in range(4)) for finger in FINGERS
+    )
+
+
+def test_every_limit_and_collision_along_the_plan(short_turn):
+    problem, result = short_turn
+    assert violations(problem, result) == []
+    low, where = result.min_margin()
+    assert low >= -1e-12, where
+    # solidity against the meshes, recomputed: every link mesh clear of the ball and of the
+    # other fingers at every sample of the velocity segments
+    scene = problem.collision_scene()
+    for segment in result.segments:
+        if segment.kind is not SegmentKind.VELOCITY:
+            continue
+        for q, T_PO in zip(segment.q, segment.T_PO, strict=True):
+            problem.pose_scene(scene, q, T_PO)
+            closest = scene.min_distance()
+            assert closest.distance >= scene.clearance - 1e-12, closest
+
+
+def test_the_outputs_name_the_urdf_joints(short_turn):
+    """The CSV's columns follow each finger's URDF joints (``theta_<finger>_<j>``, j in the
+    chain's order); the summary, which the CSV is read back with, names them."""
+    _, result = short_turn
+    header = csv_text(result).splitlines()[0].split(",")
+    for finger in FINGERS:
+        assert [h for h in header if h.startswith(f"theta_{finger}_")] == [
+            f"theta_{finger}_{j}" for j in range(4)
+        ]
+    assert '"index_j0"' in json_text(summary(result))
