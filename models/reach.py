@@ -35,11 +35,11 @@ from hyperjump.models.contact import contact_kinematics
 from hyperjump.models.pose_solve import solve_pose
 from hyperjump.models.surface import ParametricSurface
 from hyperjump.models.tolerances import (
+    BOUNDED_START_RTOL,
     CLOSURE_TOL,
+    LSQ_TOL,
     POSE_SOLVE_ACCEPT,
     REACH_BOX_RTOL,
-    REACH_INTERIOR_RTOL,
-    REACH_LSQ_TOL,
 )
 
 #: Weight of the pull towards the reference posture in the first least-squares stage (m per
@@ -125,7 +125,7 @@ def nearest_point(
         _, T, _, _, M = geometry(u)
         return np.asarray(T)[:3, :2] * np.diag(np.asarray(M))  # [f_u, f_v]
 
-    tolerances = {"xtol": REACH_LSQ_TOL, "ftol": REACH_LSQ_TOL, "gtol": REACH_LSQ_TOL}
+    tolerances = {"xtol": LSQ_TOL, "ftol": LSQ_TOL, "gtol": LSQ_TOL}
     # unbounded first: the bounded solver converges slowly onto a point on the box's edge (a
     # periodic coordinate's seam); a solution just outside the box by rounding is clipped
     fit = least_squares(residual, start, jac=jacobian, method="lm", **tolerances)
@@ -261,7 +261,7 @@ def reach(
 
     def inside(x: np.ndarray) -> np.ndarray:
         span = np.where(np.isfinite(upper - lower), upper - lower, 1.0)
-        return np.clip(x, lower + REACH_INTERIOR_RTOL * span, upper - REACH_INTERIOR_RTOL * span)
+        return np.clip(x, lower + BOUNDED_START_RTOL * span, upper - BOUNDED_START_RTOL * span)
 
     def start(theta: np.ndarray, u_f: np.ndarray) -> np.ndarray:
         theta = np.clip(theta, chain.lower, chain.upper)
@@ -277,7 +277,7 @@ def reach(
     finite_high = np.where(np.isfinite(chain.upper), chain.upper, math.pi)
     while len(candidates) < starts:
         candidates.append(start(rng.uniform(finite_low, finite_high), u_f_ref))
-    tolerances = {"xtol": REACH_LSQ_TOL, "ftol": REACH_LSQ_TOL, "gtol": REACH_LSQ_TOL}
+    tolerances = {"xtol": LSQ_TOL, "ftol": LSQ_TOL, "gtol": LSQ_TOL}
 
     best: Reach | None = None
     for x0 in candidates[:starts]:

@@ -169,13 +169,14 @@ MESH_HULL_RTOL = 1e-9
 #: Dimensionless.
 MESH_FLAT_RTOL = 1e-9
 
-#: ``models.reach``: the least-squares solver's xtol, ftol and gtol (relative, dimensionless)
-#: on the closure of a finger's extended chain.
-REACH_LSQ_TOL = 1e-15
+#: ``scipy.optimize.least_squares``'s xtol, ftol and gtol where a solve must reach rounding (a
+#: finger's closure in ``models.reach``, the nearest surface point, a lift within the joint
+#: limits). Relative, dimensionless.
+LSQ_TOL = 1e-15
 
-#: ``models.reach``: a start is moved this fraction of a bounded variable's range inside its
+#: A bounded least-squares start is moved this fraction of a variable's range inside its
 #: bounds (the solver needs a strictly feasible start). Dimensionless.
-REACH_INTERIOR_RTOL = 1e-9
+BOUNDED_START_RTOL = 1e-9
 
 #: ``models.reach.nearest_point``: an unbounded solution outside the coordinate box by at most
 #: this fraction of the box's size is rounding and is clipped onto the box. Dimensionless.

@@ -42,6 +42,7 @@ import casadi as ca
 import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
+from scipy.optimize import least_squares
 
 from hyperjump.models import se3
 from hyperjump.models.chain import JointType
@@ -52,10 +53,12 @@ from hyperjump.models.limits import LimitEvaluator, LimitId, LimitKind, joint_ma
 from hyperjump.models.motion import ObjectPath
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import (
+    BOUNDED_START_RTOL,
     CLOSURE_TOL,
     CROSSING_TOL,
     EXTENT_FLOOR,
     LIFT_TOL,
+    LSQ_TOL,
     MIRROR_IK_TOL,
     POSE_SOLVE_ITERATIONS,
     POSE_SOLVE_TOL,
@@ -981,7 +984,29 @@ def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> n
         lifted, error = chain.inverse_kinematics(T, theta)
     else:  # a finger with fewer joints cannot keep its orientation: the position alone
         lifted, error = chain.inverse_position(T[:3, 3], theta, LIFT_TOL)
-    return lifted if error <= LIFT_TOL else None
+    lower, upper = chain.lower, chain.upper
+    if error <= LIFT_TOL and np.all(lifted >= lower) and np.all(lifted <= upper):
+        return lifted
+    # a finger at a joint limit is lifted past it by the steps above: the position within the
+    # limits instead (a redundant finger has room to spare)
+    target = T[:3, 3]
+
+    def point_jacobian(x: np.ndarray) -> np.ndarray:
+        T_k, J_k = chain.forward_compiled(x)
+        return T_k[:3, :3] @ np.asarray(J_k).reshape(6, -1)[:3]  # palm-frame point velocity
+
+    span = np.where(np.isfinite(upper - lower), upper - lower, 1.0)
+    start = np.clip(theta, lower + BOUNDED_START_RTOL * span, upper - BOUNDED_START_RTOL * span)
+    fit = least_squares(
+        lambda x: chain.forward_compiled(x)[0][:3, 3] - target,
+        start,
+        jac=point_jacobian,
+        bounds=(lower, upper),
+        xtol=LSQ_TOL,
+        ftol=LSQ_TOL,
+        gtol=LSQ_TOL,
+    )
+    return fit.x if np.abs(fit.fun).max() < LIFT_TOL else None
 
 
 def _displacement_bounds(problem: Problem, finger: int) -> np.ndarray:

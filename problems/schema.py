@@ -40,6 +40,7 @@ from pydantic import (
 
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.expression import CONSTANTS, FUNCTIONS, ExpressionError, evaluate
+from hyperjump.models.surface_mesh import DEFAULT_RESOLUTION, MIN_RESOLUTION
 from hyperjump.models.tolerances import ROTATION_TOL
 
 #: Names a parameter may not take: the expression constants and functions, and the surface
@@ -337,22 +338,23 @@ class MeshShape(_ShapeSpec):
     path: str = Field(description="a mesh file (m), relative to the task file")
 
 
+def _enough_steps(value: int) -> int:
+    if value < MIN_RESOLUTION:
+        raise ValueError(f"expected an integer >= {MIN_RESOLUTION}, got {value}")
+    return value
+
+
 class SurfaceShape(_Strict):
     """A collision shape generated from the body's own surface (the object's ``surface`` or a
     fingertip's ``tip_surface``): its inscribed mesh at ``resolution`` grid intervals per
     coordinate, a convex solid where the surface is convex (``models.surface_mesh``)."""
 
     type: Literal["surface"]
-    resolution: NonNegativeInt = Field(
-        32, description="the grid intervals per surface coordinate, an integer >= 3"
+    resolution: Annotated[NonNegativeInt, AfterValidator(_enough_steps)] = Field(
+        DEFAULT_RESOLUTION,
+        description=f"the grid intervals per surface coordinate, an integer >= {MIN_RESOLUTION}",
     )
     attach: Literal["tip"] | None = Field(None, description="(fingers only) 'tip' (the default)")
-
-    @model_validator(mode="after")
-    def _enough(self) -> SurfaceShape:
-        if self.resolution < 3:
-            raise ValueError(f"expected a resolution >= 3, got {self.resolution}")
-        return self
 
 
 Shape = Annotated[
