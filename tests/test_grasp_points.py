@@ -14,9 +14,7 @@ import yaml
 from hyperjump import cli
 from hyperjump.models.reach import nearest_point, reach
 from hyperjump.problems import InfeasibleTaskError, load
-from tests.paths import TASKS
-
-BALL = TASKS / "three_finger_ball.yaml"
+from tests.paths import BALL
 
 
 @pytest.fixture(scope="module")

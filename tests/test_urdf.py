@@ -1,7 +1,7 @@
 """Hands read from URDF (problems/urdf.py): the same models as a hand listed in YAML, the
 same plan, collision geometry and excluded pairs, and the errors a user will make.
 
-``tests/data/three_finger_hand.urdf`` is the hand of ``problems/three_finger_ball.yaml``
+``tests/tasks/three_finger_hand.urdf`` is the hand of ``problems/three_finger_ball.yaml``
 written as a URDF (base poses as roll-pitch-yaw, the fingertip offset as a fixed joint, the
 link capsules as cylinders, velocity limits in <limit>); ``three_finger_ball_urdf.yaml`` is
 that task with its hand read from the URDF.
@@ -9,10 +9,7 @@ that task with its hand read from the URDF.
 
 from __future__ import annotations
 
-import json
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -22,14 +19,16 @@ import yaml
 
 from hyperjump import cli
 from hyperjump.models.geometry import Cylinder, Mesh
+from hyperjump.planner.plan import PlanStatus, SegmentKind
+from hyperjump.planner.registry import plan
 from hyperjump.problems import TaskFileError, load, schema
 from hyperjump.problems.urdf import read_hand
-from tests.paths import TASKS
+from tests.paths import BALL, TEST_TASKS
 
-DATA = Path(__file__).parent / "data"
-LISTED = TASKS / "three_finger_ball.yaml"
-FROM_URDF = DATA / "three_finger_ball_urdf.yaml"
-URDF = DATA / "three_finger_hand.urdf"
+DATA = TEST_TASKS
+LISTED = BALL
+FROM_URDF = TEST_TASKS / "three_finger_ball_urdf.yaml"
+URDF = TEST_TASKS / "three_finger_hand.urdf"
 
 
 @pytest.fixture(scope="module")
@@ -83,73 +82,26 @@ def test_the_same_grasp_limits_and_collision_bodies(both):
     assert scene_b.solidity().margin == pytest.approx(scene_a.solidity().margin, abs=1e-12)
 
 
-def _plan(task: Path, out: Path) -> subprocess.CompletedProcess:
-    return subprocess.Popen(  # OMPL seeds once per process: one process per plan
-        [
-            sys.executable,
-            "-m",
-            "hyperjump",
-            "plan",
-            str(task),
-            "--set",
-            "turns=0.15",
-            "--out",
-            str(out.with_suffix(".csv")),
-            "--json",
-            str(out.with_suffix(".json")),
-            "--quiet",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-
-
-def _segments(path: Path) -> tuple[list[str], list[tuple[str, np.ndarray]]]:
-    """The CSV's header and its segments: (kind, rows of numbers)."""
-    lines = path.read_text().splitlines()
-    header = lines[0].split(",")
-    rows = [line.split(",") for line in lines[1:]]
-    numeric = [j for j, name in enumerate(header) if name not in ("kind", "min_margin_where")]
-    out: list[tuple[str, list[list[float]]]] = []
-    for row in rows:
-        if not out or int(row[1]) != len(out) - 1:
-            out.append((row[2], []))
-        out[-1][1].append([float(row[j]) for j in numeric])
-    names = [header[j] for j in numeric]
-    return names, [(kind, np.array(values)) for kind, values in out]
-
-
-def test_the_same_plan(tmp_path):
+def test_the_same_plan():
     """Both tasks plan 54° of the turn (two jumps) to the same segments: the same velocity
     segments, the same releases and re-engagements, to 1e-9. The free finger's path between
-    release and re-engagement is an OMPL RRTConnect path: random, and free to differ."""
-    runs = [_plan(task, tmp_path / name) for task, name in ((LISTED, "a"), (FROM_URDF, "b"))]
-    for run in runs:
-        _, err = run.communicate(timeout=600)
-        assert run.returncode == 0, err
-    a, b = (json.loads((tmp_path / f"{n}.json").read_text()) for n in "ab")
-    for key in ("outcome", "segments", "jumps", "released", "events", "joint_names"):
-        assert a[key] == b[key], key
-    assert a["jumps"] >= 1
-    (names_a, segments_a), (names_b, segments_b) = (_segments(tmp_path / f"{n}.csv") for n in "ab")
-    assert names_a == names_b  # the same joint names
-    state = [j for j, name in enumerate(names_a) if name.startswith(STATE_COLUMNS)]
-    assert len(segments_a) == len(segments_b)
-    for (kind_a, rows_a), (kind_b, rows_b) in zip(segments_a, segments_b, strict=True):
-        assert kind_a == kind_b
-        if kind_a == "velocity":
-            np.testing.assert_allclose(rows_b[:, state], rows_a[:, state], rtol=0, atol=1e-9)
-            np.testing.assert_allclose(
-                rows_b[:, 0] - rows_b[0, 0], rows_a[:, 0] - rows_a[0, 0], rtol=0, atol=1e-9
-            )
-        else:  # the jump: released from the same state, re-engaged in the same state
+    release and re-engagement is an OMPL RRTConnect path, free to differ (it does: the
+    sampling before it runs on inputs that differ by rounding)."""
+    a, b = (plan(load(task, {"turns": 0.15})) for task in (LISTED, FROM_URDF))
+    assert a.status is b.status is PlanStatus.PLANNED, (a.reason, b.reason)
+    assert a.n_jumps >= 1
+    assert a.joint_names == b.joint_names
+    assert [s.kind for s in a.segments] == [s.kind for s in b.segments]
+    assert [s.released for s in a.segments] == [s.released for s in b.segments]
+    assert [s.event for s in a.segments] == [s.event for s in b.segments]
+    for sa, sb in zip(a.segments, b.segments, strict=True):
+        if sa.kind is SegmentKind.VELOCITY:
+            np.testing.assert_allclose(sb.q, sa.q, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(sb.T_PO, sa.T_PO, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(sb.t - sb.t[0], sa.t - sa.t[0], rtol=0, atol=1e-9)
+        else:  # released from the same state, re-engaged in the same state
             for k in (0, -1):
-                np.testing.assert_allclose(rows_b[k, state], rows_a[k, state], rtol=0, atol=1e-9)
-
-
-#: CSV columns of the state: joints, contacts, the object's pose.
-STATE_COLUMNS = ("theta_", "contact_", "uo", "uf", "psi", "obj_")
+                np.testing.assert_allclose(sb.q[k], sa.q[k], rtol=0, atol=1e-9)
 
 
 # ---------------------------------------------------------------- reading
