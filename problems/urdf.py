@@ -448,6 +448,13 @@ class _Reader:
             link = pending.pop(0)
             carrier, T = carriers[link]
             for joint in self.child_joints.get(link, []):
+                if joint.child in carriers:  # a loop back to the palm: not a tree
+                    self.fail(
+                        f"hand.urdf = {self.spec.urdf!r}",
+                        f"joint {joint.name!r} in {self.path.name} leads back to link "
+                        f"{joint.child!r}: expected a tree",
+                    )
+                    continue
                 origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, float)
                 if joint.name in owner:
                     carriers[joint.child] = (owner[joint.name], np.eye(4))

@@ -1,7 +1,8 @@
 """The bundled four-finger URDF hand (problems/hands/allegro_like.urdf) turns a ball by finger
 gaiting (problems/urdf_hand_ball.yaml).
 
-The whole turn (2π as written) is measured in the issue's note; the test plans 47° of it
+The whole turn (2π as written) plans in ~15 minutes (79 segments, 39 jumps: middle 20, thumb
+12, index 4, ring 3; every sample verified); the test plans 47° of it
 (``turns=0.13``): the first segment ends at the thumb's fingertip patch (at 45°), the thumb
 jumps, the turn goes on to the goal. Every sample's limits, solidity against the link meshes
 included, are checked by the plan's verification and once more here.
