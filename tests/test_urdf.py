@@ -158,6 +158,28 @@ def _task_variant(tmp_path: Path, change) -> Path:
     return path
 
 
+def test_a_link_overlapping_its_parent_is_left_out(tmp_path):
+    """f1's proximal capsule made long enough to reach into the distal one at their joint:
+    the pair is excluded, so the grasp's solidity is unchanged, through the compiled round
+    distances as through the FCL scene."""
+
+    def overlap(text):
+        start = text.index('<link name="f1_link1">')
+        end = text.index("</link>", start)
+        part = text[start:end].replace('length="0.030000000000000002"', 'length="0.06"')
+        return text[:start] + part + text[end:]
+
+    problem = load(_urdf_variant(tmp_path, overlap))
+    q, T_PO = problem.q0, problem.T_PO0
+    scene = problem.collision_scene()
+    problem.pose_scene(scene, q, T_PO)
+    assert scene.distance("f1_link1", "f1_link2").distance < 0  # they do overlap
+    assert scene.is_excluded("f1_link1", "f1_link2")
+    expected = load(FROM_URDF).solidity(q, T_PO).value
+    assert problem.solidity(q, T_PO).value == pytest.approx(expected, abs=1e-12)
+    assert scene.solidity_fcl().margin == pytest.approx(expected, abs=1e-12)
+
+
 def test_continuous_joints_have_no_position_limits(tmp_path):
     def continuous(text):
         return text.replace(

@@ -69,6 +69,23 @@ def test_the_hand_comes_from_the_urdf():
     assert ("index_distal", "index_proximal") not in excluded
 
 
+def test_solidity_two_routes_with_the_excluded_pairs():
+    """The task's solidity margin (compiled distances of the round shapes, FCL for the meshes
+    and the palm's box) equals the FCL scene's, both without the excluded pairs, at the
+    grasp and at perturbed postures."""
+    problem = problems.load(TASK)
+    rng = np.random.default_rng(5)
+    joints = problem.system.theta_index
+    for k in range(6):
+        q = np.array(problem.q0)
+        if k:
+            q[joints] += rng.normal(scale=0.05, size=len(joints))
+        scene = problem.collision_scene()
+        problem.pose_scene(scene, q, problem.T_PO0)
+        expected = scene.solidity_fcl().margin
+        assert problem.solidity(q, problem.T_PO0).value == pytest.approx(expected, abs=1e-9)
+
+
 def test_the_ball_turns_with_a_jump(short_turn):
     _, result = short_turn
     assert result.status is PlanStatus.PLANNED, result.reason
