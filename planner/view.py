@@ -385,11 +385,11 @@ def _scene(problem: Any) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
         v_range = (max(v0, sv[0]), min(v1, sv[1]))
         meshes.append(_surface_mesh(finger.tip, u_range, v_range, tip, colour, finger.name))
         add_shapes(tip, finger.name, colour, COLLISION_OPACITY_OVER_SURFACE)
-        for j in range(finger.n_joints):
-            name = f"{finger.name}_link{j}"
-            if name in bodies:
-                link = add_node(name, "link", i, j)
-                add_shapes(link, name, colour, COLLISION_OPACITY)
+        for j in range(finger.n_joints):  # the bodies the frame after joint j carries
+            for body in problem.bodies:
+                if body.finger == i and body.link == j:
+                    link = add_node(body.name, "link", i, j)
+                    add_shapes(link, body.name, colour, COLLISION_OPACITY)
     for body in problem.bodies:
         if body.static:
             node = add_node(body.name, "obstacle", None)

@@ -10,8 +10,9 @@ trimesh; this module only turns that model into ``models`` objects:
   ``mimic`` joint follows the joint it mimics) fold into the transformation from the
   carrier's frame to the link's frame. A finger's chain has one ``models.chain.Joint`` per
   movable joint between ``base_link`` and ``tip_link``, whose origin is the folded transform
-  from the previous joint's frame (or the palm); its end transformation is the folded
-  transform from the last movable joint's frame to ``tip_link``, then the task's ``tip``.
+  from the previous joint's frame (the first joint's, from the palm, is the chain's base);
+  its end transformation is the folded transform from the last movable joint's frame to
+  ``tip_link``, then the task's ``tip``.
 * **Joints.** ``revolute`` and ``prismatic`` joints need ``<limit lower upper>``;
   ``continuous`` joints are revolute joints without position limits; ``fixed`` joints fold.
   ``floating`` and ``planar`` joints, and ``mimic`` joints, cannot be chain joints (the
@@ -544,7 +545,14 @@ class _Reader:
             velocity.append(float(v) if v is not None and v > 0 else None)
         T_tip = carriers[finger.tip_link][1]
         T_end = T_tip @ _pose(finger.tip)
-        chain = Chain(built, base=np.eye(4), end=T_end)
+        base = np.eye(4)
+        if built:  # the palm -> the first joint's frame is the chain's base (as listed fingers)
+            first = built[0]
+            base = first.origin
+            built[0] = Joint(
+                first.kind, first.axis, np.eye(4), first.lower, first.upper, first.name
+            )
+        chain = Chain(built, base=base, end=T_end)
         shapes = [
             geometry_shape
             for k, collision in enumerate(self.links[finger.tip_link].collisions)

@@ -135,7 +135,9 @@ def test_drawn_poses_are_the_tasks_kinematics(baton_plan, baton_problem):
 
 
 @pytest.mark.parametrize(
-    "task", ["baton", "baton_adhesive", "planar_sphere", "three_finger_ball"], ids=str
+    "task",
+    ["baton", "baton_adhesive", "planar_sphere", "three_finger_ball", "urdf_hand_ball"],
+    ids=str,
 )
 def test_every_shape_of_every_task_is_drawn(task):
     """Surfaces (object over its box, fingertips over their patches) and every collision
