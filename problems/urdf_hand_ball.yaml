@@ -30,8 +30,9 @@
 # that at the nominal posture x points from the tip's centre to its contact (u_f = v_f = 0)
 # and z is perpendicular to the contact normal and to the direction the contact rolls in,
 # so that rolling moves the contact in longitude v and the sphere coordinates' poles stay
-# away. The tip patches keep every contact within 105 deg of the fingertip's own axis (the
-# distal link stays off the ball) and 0.6 rad of the tip's equator in latitude.
+# away. The tip patches reach 1.3 rad along the rolling direction each way, less where that
+# would take a contact more than 98 deg from the fingertip's own axis (the distal link stays
+# off the ball), and 0.6 rad from the tip's equator in latitude.
 name: urdf_hand_ball
 description: Allegro-like four-finger URDF hand turns a ball about the palm's y axis
 
@@ -57,25 +58,25 @@ hand:
       tip_link: index_tip
       tip: {quaternion: [0.349295655322, 0.722950673615, -0.589352834166, 0.089432128191]}
       tip_surface: &tip_surface {type: sphere, radius: r_tip}
-      tip_patch: {u: [-0.6, 0.6], v: [-0.9, 0.63]}
+      tip_patch: {u: [-0.6, 0.6], v: [-1.3, 0.39]}
     - name: middle
       base_link: palm
       tip_link: middle_tip
       tip: {quaternion: [0.634065860746, 0.634065860746, -0.312986396248, 0.312986396248]}
       tip_surface: *tip_surface
-      tip_patch: {u: [-0.6, 0.6], v: [-0.9, 0.9]}
+      tip_patch: {u: [-0.6, 0.6], v: [-1.3, 1.04]}
     - name: ring
       base_link: palm
       tip_link: ring_tip
       tip: {quaternion: [0.722945883321, 0.349264093877, -0.089470843421, 0.589371538755]}
       tip_surface: *tip_surface
-      tip_patch: {u: [-0.6, 0.6], v: [-0.9, 0.63]}
+      tip_patch: {u: [-0.6, 0.6], v: [-1.3, 0.39]}
     - name: thumb
       base_link: palm
       tip_link: thumb_tip
       tip: {quaternion: [0.603514431212, -0.603514282903, -0.368470281626, -0.368470478071]}
       tip_surface: *tip_surface
-      tip_patch: {u: [-0.6, 0.6], v: [-0.9, 0.9]}
+      tip_patch: {u: [-0.6, 0.6], v: [-1.235, 1.3]}
 
 grasp:
   # the ball's frame: z along the palm's y, x along the palm's z: Rot(axis (1, 1, 1), -120 deg)

@@ -1,11 +1,11 @@
 """The bundled four-finger URDF hand (problems/hands/allegro_like.urdf) turns a ball by finger
 gaiting (problems/urdf_hand_ball.yaml).
 
-The whole turn (2π as written) plans in ~15 minutes (79 segments, 39 jumps: middle 20, thumb
-12, index 4, ring 3; every sample verified); the test plans 47° of it
-(``turns=0.13``): the first segment ends at the thumb's fingertip patch (at 45°), the thumb
-jumps, the turn goes on to the goal. Every sample's limits, solidity against the link meshes
-included, are checked by the plan's verification and once more here.
+The whole turn (2π as written) plans in ~9 minutes (55 segments, 27 jumps: middle 13, thumb
+7, ring 4, index 3; every sample verified); the test plans 50° of it (``turns=0.14``): the
+first segment ends at the ring's fingertip patch (at 47°), the ring (after backing off a
+little) and the index jump, the turn goes on to the goal. Every sample's limits, solidity
+against the link meshes included, are checked by the plan's verification and once more here.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ LINKS = ("base", "proximal", "medial", "distal")
 
 @pytest.fixture(scope="module")
 def short_turn():
-    problem = problems.load(TASK, overrides={"turns": 0.13})
+    problem = problems.load(TASK, overrides={"turns": 0.14})
     return problem, plan(problem)
 
 
