@@ -972,7 +972,8 @@ def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> n
     """Joint values with the fingertip moved by ``LIFT_DISTANCE`` along the object's outward
     normal at the finger's contact (away from the object): the whole pose for a finger of six
     joints or more, else the fingertip's position alone (``Chain.inverse_position``; a finger
-    with fewer joints cannot keep its orientation); None when it is not reachable."""
+    with fewer joints cannot keep its orientation), within the joint limits (when those steps
+    leave them, the position alone by bounded least squares); None when it is not reachable."""
     system = problem.system
     chain = system.fingers[finger].chain
     theta = q[system.theta_slice(finger)]
