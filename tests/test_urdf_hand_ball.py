@@ -1,11 +1,12 @@
 """The bundled four-finger URDF hand (problems/hands/allegro_like.urdf) turns a ball by finger
 gaiting (problems/urdf_hand_ball.yaml).
 
-The whole turn (2π as written) plans in ~9 minutes (55 segments, 27 jumps: middle 13, thumb
-7, ring 4, index 3; every sample verified); the test plans 50° of it (``turns=0.14``): the
-first segment ends at the ring's fingertip patch (at 47°), the ring (after backing off a
-little) and the index jump, the turn goes on to the goal. Every sample's limits, solidity
-against the link meshes included, are checked by the plan's verification and once more here.
+The whole turn (2π as written) plans in ~40 s (41 segments, 20 jumps: thumb 8, middle 7,
+ring 3, index 2; every sample verified); the test plans a quarter of it (``turns=0.25``, ~13
+s): the first segment ends at the ring's fingertip patch (at 47°), where no finger can be
+released, so the segment is shortened and the ring, the index, the thumb and the middle jump
+in turn. Every sample's limits, solidity against the link meshes included, are checked by
+the plan's verification and once more here.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ LINKS = ("base", "proximal", "medial", "distal")
 
 @pytest.fixture(scope="module")
 def short_turn():
-    problem = problems.load(TASK, overrides={"turns": 0.14})
+    problem = problems.load(TASK, overrides={"turns": 0.25})
     return problem, plan(problem)
 
 
@@ -91,6 +92,8 @@ def test_the_ball_turns_with_a_jump(short_turn):
     assert result.status is PlanStatus.PLANNED, result.reason
     assert result.n_jumps >= 1
     assert [s.kind for s in result.segments][:2] == [SegmentKind.VELOCITY, SegmentKind.JUMP]
+    released = {s.released for s in result.segments if s.kind is SegmentKind.JUMP}
+    assert released == set(FINGERS)  # every finger gaits
     assert result.joint_names == tuple(
         tuple(f"{finger}_j{j}" for j in range(4)) for finger in FINGERS
     )
