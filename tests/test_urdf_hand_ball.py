@@ -1,12 +1,12 @@
 """The bundled four-finger URDF hand (problems/hands/allegro_like.urdf) turns a ball by finger
 gaiting (problems/urdf_hand_ball.yaml).
 
-The whole turn (2π as written) plans in ~40 s (41 segments, 20 jumps: thumb 8, middle 7,
-ring 3, index 2; every sample verified); the test plans a quarter of it (``turns=0.25``, ~13
-s): the first segment ends at the ring's fingertip patch (at 47°), where no finger can be
-released, so the segment is shortened and the ring, the index, the thumb and the middle jump
-in turn. Every sample's limits, solidity against the link meshes included, are checked by
-the plan's verification and once more here.
+The whole turn (2π as written) plans in under a minute (41 segments, 20 jumps: thumb 8,
+middle 7, ring 3, index 2; every sample verified); the test plans a quarter of it
+(``turns=0.25``, 13-30 s on a shared machine): the first segment ends at the ring's
+fingertip patch (at 47°), where no finger can be released, so the segment is shortened and
+the ring, the index, the thumb and the middle jump in turn. Every sample's limits, solidity
+against the link meshes included, are checked by the plan's verification and once more here.
 """
 
 from __future__ import annotations
