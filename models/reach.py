@@ -27,7 +27,6 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import least_squares
 
 from hyperjump.models import se3
 from hyperjump.models.chain import Chain
@@ -108,6 +107,8 @@ def nearest_point(
 
     A grid search (``NEAREST_GRID`` points per coordinate) starts bounded least squares.
     """
+    from scipy.optimize import least_squares
+
     p = np.asarray(point, dtype=float).reshape(3)
     box = _box(patch if patch is not None else (surface.u_range, surface.v_range), surface)
     us = np.linspace(box[0, 0], box[0, 1], NEAREST_GRID + 2)[1:-1]
@@ -228,6 +229,8 @@ def reach(
         The best solution found; ``reached`` says whether it closes, ``approach`` how close
         the fingertip patch comes to the point at all when it does not.
     """
+    from scipy.optimize import least_squares
+
     if starts < 1:
         raise ValueError(f"starts: expected at least 1, got {starts}")
     T_PO = np.asarray(T_PO, dtype=float)

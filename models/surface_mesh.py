@@ -24,14 +24,16 @@ containment.
 from __future__ import annotations
 
 import logging
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
-from scipy.spatial import cKDTree
 
 from hyperjump.models.geometry import Mesh
 from hyperjump.models.surface import ParametricSurface
 from hyperjump.models.tolerances import MESH_FLAT_RTOL, MESH_HULL_RTOL, MESH_MERGE_RTOL
+
+if TYPE_CHECKING:  # trimesh takes about a second to import: only a generated mesh needs it
+    import trimesh
 
 log = logging.getLogger(__name__)
 
@@ -53,6 +55,8 @@ def _grid(surface: ParametricSurface, resolution: int) -> np.ndarray:
 
 def _merge(vertices: np.ndarray, faces: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
     """Merge vertices closer than ``tol`` (m); drop the faces that collapse or repeat."""
+    from scipy.spatial import cKDTree
+
     parent = np.arange(len(vertices))
 
     def root(i: int) -> int:
@@ -108,6 +112,8 @@ def surface_mesh(
         raise ValueError(
             f"expected a resolution (an integer) >= {MIN_RESOLUTION}, got {resolution!r}"
         )
+    import trimesh
+
     n = int(resolution)
     points = _grid(surface, n)
     if not np.isfinite(points).all():
@@ -135,6 +141,8 @@ def surface_mesh(
 def _convex_hull(mesh: trimesh.Trimesh) -> trimesh.Trimesh | None:
     """The hull of the vertices when every vertex lies on it; None when one does not, or
     when the vertices are flat."""
+    import trimesh
+
     vertices = np.asarray(mesh.vertices)
     size = float(np.ptp(vertices, axis=0).max())
     spread = np.linalg.svd(vertices - vertices.mean(axis=0), compute_uv=False)

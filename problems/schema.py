@@ -490,15 +490,12 @@ Hand = Annotated[
 
 
 class FingerGrasp(_Strict):
-    """One finger's initial state, one of
-
-    * ``contact`` [u_o1, u_o2, u_f1, u_f2, psi]: the joints are solved (``joints``, if also
-      given, is the starting guess);
-    * ``u_o`` [u_o1, u_o2] or ``point`` [x, y, z] (object frame, m; the surface point nearest
-      to it): the object point to touch; the joints, u_f and psi are solved by least squares
-      on the closure within the joint limits and the fingertip patch (``models.reach``;
-      ``joints``, if also given, is the posture to stay near);
-    * ``joints`` alone: the contact coordinates are solved."""
+    """One finger's initial state. Either ``contact`` [u_o1, u_o2, u_f1, u_f2, psi]: the joints
+    are solved (``joints``, if also given, is the starting guess). Or the object point to
+    touch, ``u_o`` [u_o1, u_o2] or ``point`` [x, y, z] (object frame, m; the surface point
+    nearest to it): the joints, u_f and psi are solved by least squares on the closure within
+    the joint limits and the fingertip patch (``models.reach``; ``joints``, if also given, is
+    the posture to stay near). Or ``joints`` alone: the contact coordinates are solved."""
 
     contact: Annotated[list[Num], Field(min_length=5, max_length=5)] | None = Field(
         None, description="the contact coordinates [u_o1, u_o2, u_f1, u_f2, psi]"
@@ -702,7 +699,10 @@ class TaskFile(_Strict):
     description: str | None = None
     parameters: dict[str, float] = Field(default_factory=dict)
     object: ObjectSpec = Field(description="the object: surface, patch, collision")
-    hand: Hand = Field(description="the hand: fingers, or urdf and fingers")
+    hand: Hand = Field(
+        description="the hand: its fingers with their joints listed, or (with 'urdf') fingers "
+        "as chains of a URDF file"
+    )
     grasp: GraspSpec = Field(description="the initial grasp")
     friction: FrictionSpec = Field(description="friction: mu, torsional_mu")
     goal: GoalSpec = Field(description="the goal: rotate, orient, pose or waypoints")

@@ -74,6 +74,8 @@ def type_text(node: dict[str, Any], defs: dict[str, Any], default: Any = None) -
             for value, ref in mapping.items()
         )
         return f"a mapping whose `{key}` is one of: {options}"
+    if "oneOf" in node:  # a union chosen from the value (the hand: listed or from a URDF)
+        return " or ".join(type_text(o, defs, default) for o in node["oneOf"])
     if "anyOf" in node:
         options = [o for o in node["anyOf"] if o.get("type") != "null"]
         texts = [type_text(o, defs, default) for o in options]
