@@ -1,11 +1,13 @@
 """Benchmark: planning time of the bundled and test tasks, side by side with a baseline checkout.
 
 Each plan runs in its own process (``python -m hyperjump plan ... --json``), as users run it.
-The time reported is the JSON's ``planning_time_s`` (planning only: no interpreter start-up;
-the compiled kernels are in the cache after a warm-up run), with this checkout's breakdown by
-stage (``timings_s``: velocity segments, release tests, re-engagement sampling, look-ahead,
-refinement, transit, per-sample diagnostics). Runs of this checkout and of the baseline
-alternate, so that both see the same machine load; the figures to compare are the ratios.
+The time compared is the JSON's ``planning_time_s`` (planning only: no interpreter start-up;
+the compiled kernels are in the cache after a warm-up run); the whole process's wall time
+(start-up, imports, loading the task, planning, writing) is reported beside it, and this
+checkout's breakdown by stage (``timings_s``: velocity segments, release tests,
+re-engagement sampling, look-ahead, refinement, transit, per-sample diagnostics). Runs of
+this checkout and of the baseline alternate, so that both see the same machine load; the
+figures to compare are the ratios.
 
 The baseline is another checkout of the project (for example the commit the speed work
 started from) with its own virtual environment::
@@ -28,6 +30,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -64,6 +67,7 @@ def run(checkout: Path, task: str, overrides: dict[str, str], seed: int) -> dict
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "summary.json"
         env = {**os.environ, "HYPERJUMP_CACHE": str(checkout / ".cache" / "kernels")}
+        started = time.perf_counter()
         done = subprocess.run(
             command(checkout, task, overrides, seed, out),
             capture_output=True,
@@ -72,9 +76,10 @@ def run(checkout: Path, task: str, overrides: dict[str, str], seed: int) -> dict
             env=env,
             cwd=checkout,
         )
+        wall = time.perf_counter() - started
         if not out.exists():
             return {"outcome": f"exit {done.returncode}", "reason": done.stderr.strip()[-300:]}
-        return json.loads(out.read_text())
+        return {**json.loads(out.read_text()), "process_wall_s": wall}
 
 
 def _median(results: list[dict], key: str) -> float | None:
@@ -115,6 +120,7 @@ def main() -> None:
                 "planned": len(planned),
                 "runs": len(found),
                 "median_s": _median(found, "planning_time_s"),
+                "median_process_s": _median(found, "process_wall_s"),
                 "segments": [r.get("segments") for r in found],
                 "jumps": [r.get("jumps") for r in found],
                 "stages_s": {k: statistics.median(t.get(k, 0.0) for t in timings) for k in stages},
