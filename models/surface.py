@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from functools import cached_property
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from hyperjump.models.compiled import structure_digest
 from hyperjump.models.expression import evaluate
 from hyperjump.models.symbolic import as_column, numeric_or_symbolic
 from hyperjump.models.tolerances import DEGENERACY_TOL, ORTHOGONALITY_TOL
@@ -159,6 +161,12 @@ class ParametricSurface:
                     f"(tolerance {ORTHOGONALITY_TOL})"
                 )
 
+    @cached_property
+    def structure_key(self) -> str:
+        """What the surface's kernels are built from (its geometry function, serialized): the
+        key of their compiled libraries (``models.compiled.compile_cached``)."""
+        return structure_digest(self._geometry.serialize())
+
     def _u(self, u: Any) -> Any:
         return as_column(u, 2, f"{self.name}: u")
 
@@ -226,7 +234,7 @@ class Sphere(ParametricSurface):
 class Cylinder(ParametricSurface):
     """Lateral surface of a cylinder of radius r and height h, axis = body z (eq. 51).
 
-    The printed eq. 51 is left-handed (ERRATA item 8); this is the right-handed form
+    The printed eq. 51 is left-handed (correction 8); this is the right-handed form
     f(u, v) = (r cos(v/r), -r sin(v/r), u) on U = (-h/2, h/2) × (-π r, π r): u is the axial
     coordinate and v the arc length, both in metres. K = diag(0, 1/r), Q = 0, M = I (eq. 52).
     """
@@ -281,7 +289,7 @@ class Torus(ParametricSurface):
 class Ellipsoid(ParametricSurface):
     """Ellipsoid x²/a² + y²/b² + z²/c² = 1 in orthogonal coordinates.
 
-    Latitude/longitude is not orthogonal on a triaxial ellipsoid (DESIGN.md), so:
+    Latitude/longitude is not orthogonal on a triaxial ellipsoid (docs/design.md), so:
 
     * a == b (a spheroid about body z, any c): latitude/longitude as eq. 14,
       f(u, v) = (a cos u cos v, -a cos u sin v, c sin u), U = (-π/2, π/2) × (-π, π);

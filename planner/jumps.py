@@ -34,7 +34,7 @@ import dataclasses
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cache, cmp_to_key
 
@@ -42,10 +42,10 @@ import casadi as ca
 import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
+from scipy.optimize import least_squares
 
 from hyperjump.models import se3
 from hyperjump.models.chain import JointType
-from hyperjump.models.compiled import compile_function
 from hyperjump.models.contact import contact_equations, contact_guess
 from hyperjump.models.contact_types import virtual_joint_basis
 from hyperjump.models.form_closure import force_closure
@@ -53,10 +53,12 @@ from hyperjump.models.limits import LimitEvaluator, LimitId, LimitKind, joint_ma
 from hyperjump.models.motion import ObjectPath
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import (
+    BOUNDED_START_RTOL,
     CLOSURE_TOL,
     CROSSING_TOL,
     EXTENT_FLOOR,
     LIFT_TOL,
+    LSQ_TOL,
     MIRROR_IK_TOL,
     POSE_SOLVE_ITERATIONS,
     POSE_SOLVE_TOL,
@@ -221,6 +223,12 @@ class _Run:
         return self.x[k]
 
 
+def _grid(problem: Problem, horizon: float) -> np.ndarray:
+    """The look-ahead's samples of progress, the same for every run (so that runs of different
+    fingers can be put together sample by sample), ``lookahead_samples`` of them."""
+    return np.linspace(0.0, horizon, problem.settings.lookahead_samples)
+
+
 def _run(
     problem: Problem, fingers: tuple[int, ...], x0: np.ndarray, motion: Motion, horizon: float
 ) -> _Run | None:
@@ -235,7 +243,7 @@ def _run(
         x0,
         motion.twist_ahead,
         horizon,
-        samples=problem.settings.lookahead_samples,
+        samples=_grid(problem, horizon),
         rtol=LOOKAHEAD_RTOL,
         atol=LOOKAHEAD_ATOL,
     )
@@ -304,7 +312,7 @@ def _run_to_limit(
         motion.twist_ahead,
         horizon,
         limits=limits,
-        samples=problem.settings.lookahead_samples,
+        samples=_grid(problem, horizon),
         rtol=LOOKAHEAD_RTOL,
         atol=LOOKAHEAD_ATOL,
     )
@@ -349,6 +357,7 @@ def lookahead(
     motion: Motion,
     horizon: float,
     runs: Sequence[_Run | None] | None = None,
+    coupled: Callable[[np.ndarray], float] | None = None,
 ) -> Lookahead | None:
     """Run velocity control from q along the motion for ``horizon`` (progress) without stopping
     at limits, and find where each finger's limits are crossed. None when the motion cannot be
@@ -358,6 +367,8 @@ def lookahead(
 
     ``runs``: the look-ahead in groups of fingers (``_run``), when some are known already (a
     jump's holding fingers are the same for every candidate); default one run of every finger.
+    ``coupled``: a margin of the whole grasp (q -> m or N/N; form closure, solidity) checked at
+    the samples up to the first finger's room: where it is crossed, every room ends there.
     A ranking estimate: looser ODE tolerances (``LOOKAHEAD_RTOL``) than a planned segment."""
     system = problem.system
     if runs is None:
@@ -375,15 +386,30 @@ def lookahead(
     first = min(rooms)
     if any(run.singular and run.end <= end for run in runs) and first >= end:
         return None  # velocity control turns singular before any limit ends the next segment
-    q_end = np.array(q, dtype=float)
-    for run in runs:
-        x = run.at(first)
-        start = 0
-        for i in run.fingers:
-            n = system.finger_slice(i).stop - system.finger_slice(i).start
-            q_end[system.finger_slice(i)] = x[start : start + n]
-            start += n
-    return Lookahead(tuple(rooms), q_end, tuple(limiting))
+
+    def assembled(s: float) -> np.ndarray:
+        out = np.array(q, dtype=float)
+        for run in runs:
+            x, start = run.at(s), 0
+            for i in run.fingers:
+                width = system.finger_slice(i).stop - system.finger_slice(i).start
+                out[system.finger_slice(i)] = x[start : start + width]
+                start += width
+        return out
+
+    if coupled is not None:  # limits of the whole grasp (form closure, solidity) on the way
+        before, s_before = None, 0.0
+        for s in _grid(problem, horizon):
+            if s > first:
+                break
+            value = coupled(assembled(s))
+            if value < -CROSSING_TOL and before is not None:
+                crossing = s_before + (s - s_before) * before / (before - value)
+                rooms = [min(r, crossing) for r in rooms]
+                first = crossing
+                break
+            before, s_before = value, s
+    return Lookahead(tuple(rooms), assembled(first), tuple(limiting))
 
 
 def _mirror_seeds(
@@ -507,7 +533,6 @@ def _pattern(
 
 
 @cache
-@cache
 def _rates(system: GraspedSystem, release: int) -> tuple[ca.Function, ca.Function]:
     """The released finger's coordinate rates under object-velocity control, as CasADi
     functions (x = [θ; φ] of the finger, v the object body twist) -> ẋ: eq. 50 solved for
@@ -523,7 +548,7 @@ def _rates(system: GraspedSystem, release: int) -> tuple[ca.Function, ca.Functio
     v_c = ca.mtimes(basis, z[finger.n_joints :])
     phi_dot = contact_equations(system.object_surface, finger.tip, x[finger.n_joints :], v_c)
     rates = ca.Function("rates", [x, v], [ca.vertcat(z[: finger.n_joints], phi_dot)])
-    return rates, compile_function(rates)
+    return rates, single.compile("rates", lambda: rates)
 
 
 @cache
@@ -709,6 +734,10 @@ class _Reengagement:
         tip = self.chain.forward_compiled(x[: self.chain.n_joints])[0][:3, 3]
         return float(np.linalg.norm(tip - self.p_before))
 
+    def coupled(self, q_full: np.ndarray) -> float:
+        """The margins that couple the fingers (form closure of the whole grasp, solidity)."""
+        return min(_closure(self.evaluator, q_full), self.problem.solidity(q_full).value)
+
     def own_room(self, x: np.ndarray) -> float:
         """The released finger's room to its limits along the motion at its present rates."""
         rate = self.rates(x, self.twist)[0]
@@ -739,6 +768,7 @@ class _Reengagement:
             anchors=[self.q[self.slice]],
             space=settings.space,
             max_attempts=settings.candidate_attempts,
+            interior=True,  # the refinement takes a candidate to a patch's edge where it helps
         )
         states = np.vstack([np.array(seeds), samples.states]) if seeds else samples.states
         return states, samples.attempts
@@ -756,7 +786,7 @@ class _Reengagement:
         x = q_new[self.slice]
         own = _run_to_limit(problem, self.release, x, self.motion, self.horizon, self.own_limits)
         runs = [*self.others, own]
-        ahead = lookahead(problem, q_new, self.motion, self.horizon, runs)
+        ahead = lookahead(problem, q_new, self.motion, self.horizon, runs, self.coupled)
         if ahead is None:
             log.debug("candidate rejected: velocity control cannot start from it")
             return None
@@ -942,7 +972,8 @@ def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> n
     """Joint values with the fingertip moved by ``LIFT_DISTANCE`` along the object's outward
     normal at the finger's contact (away from the object): the whole pose for a finger of six
     joints or more, else the fingertip's position alone (``Chain.inverse_position``; a finger
-    with fewer joints cannot keep its orientation); None when it is not reachable."""
+    with fewer joints cannot keep its orientation), within the joint limits (when those steps
+    leave them, the position alone by bounded least squares); None when it is not reachable."""
     system = problem.system
     chain = system.fingers[finger].chain
     theta = q[system.theta_slice(finger)]
@@ -954,7 +985,29 @@ def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> n
         lifted, error = chain.inverse_kinematics(T, theta)
     else:  # a finger with fewer joints cannot keep its orientation: the position alone
         lifted, error = chain.inverse_position(T[:3, 3], theta, LIFT_TOL)
-    return lifted if error <= LIFT_TOL else None
+    lower, upper = chain.lower, chain.upper
+    if error <= LIFT_TOL and np.all(lifted >= lower) and np.all(lifted <= upper):
+        return lifted
+    # a finger at a joint limit is lifted past it by the steps above: the position within the
+    # limits instead (a redundant finger has room to spare)
+    target = T[:3, 3]
+
+    def point_jacobian(x: np.ndarray) -> np.ndarray:
+        T_k, J_k = chain.forward_compiled(x)
+        return T_k[:3, :3] @ np.asarray(J_k).reshape(6, -1)[:3]  # palm-frame point velocity
+
+    span = np.where(np.isfinite(upper - lower), upper - lower, 1.0)
+    start = np.clip(theta, lower + BOUNDED_START_RTOL * span, upper - BOUNDED_START_RTOL * span)
+    fit = least_squares(
+        lambda x: chain.forward_compiled(x)[0][:3, 3] - target,
+        start,
+        jac=point_jacobian,
+        bounds=(lower, upper),
+        xtol=LSQ_TOL,
+        ftol=LSQ_TOL,
+        gtol=LSQ_TOL,
+    )
+    return fit.x if np.abs(fit.fun).max() < LIFT_TOL else None
 
 
 def _displacement_bounds(problem: Problem, finger: int) -> np.ndarray:
