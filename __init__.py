@@ -7,6 +7,7 @@ The public interface, for scripts and notebooks::
 
     problem = hj.load("problems/baton.yaml", overrides={"half_turns": 2})
     plan = hj.plan(problem, seed=0)          # a Plan: status, segments, summary numbers
+                                             # (smoothed from rest to rest; smooth=False: raw)
     if plan.status is hj.PlanStatus.PLANNED:
         hj.write_csv(plan, "baton.csv")       # the trajectory (hj.read_csv reads it back)
         hj.plot(plan, problem, "baton.png")   # joint, contact and object figures

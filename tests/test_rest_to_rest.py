@@ -1,11 +1,13 @@
 """Plans a hand can execute (issue 17): every segment at rest at both ends, limits on the
 whole trajectory, smoothing by default, ``--sample-rate``.
 
-The baton's half turn (§3.5, the session's ``baton_plan``: the default plan, smoothed) and
-the ball's 1/6 turn (``problems/three_finger_ball.yaml``, with jumps of f3 and f2) are
-checked on a 1 ms grid of their trajectories (``planner.interpolant.segment_states``, the
-values ``--sample-rate`` writes): joint rates zero and continuous at every boundary, joint
-position, velocity and acceleration limits, closure within 1e-9 and eq. 45 within 1e-8.
+The baton's half turn (§3.5, the session's ``baton_plan``: the default plan, smoothed), the
+ball's 1/6 turn (``problems/three_finger_ball.yaml``, with jumps of f3 and f2) and a task of
+our own (the baton carried around a bar, ``tests/tasks/baton_bar.yaml``) are checked on a
+1 ms grid of their trajectories (``planner.interpolant.segment_states``, the values
+``--sample-rate`` writes) and on the CSV ``--sample-rate`` writes, read back: joint rates
+zero and continuous at every boundary, joint position, velocity and acceleration limits,
+closure within 1e-9 and eq. 45 within 1e-8.
 Tolerances: velocity limits (1 + 1e-9), acceleration limits (1 + 1e-6: a velocity segment's
 accelerations are central differences along its path, ``DensePath``).
 """
@@ -25,7 +27,7 @@ from hyperjump.planner.smooth import smooth_plan
 from hyperjump.planner.timelaw import law_from_rates, rest_guess, timing_nlp
 from hyperjump.planner.trajectory import read_csv, write_csv
 from hyperjump.planner.verify import trajectory_violations, violations
-from tests.paths import BALL, BATON, variant
+from tests.paths import BALL, BATON, TEST_TASKS, variant
 
 #: The grid the trajectories are checked on (s).
 GRID = 1e-3
@@ -50,9 +52,18 @@ def ball():
     return problem, plan(problem)
 
 
-@pytest.fixture(params=["baton", "ball"])
-def default_plan(request, baton_problem, baton_plan, ball):
-    return (baton_problem, baton_plan) if request.param == "baton" else ball
+@pytest.fixture(scope="module")
+def bar():
+    """A task of our own with another goal: the baton carried 6 cm out of the page around a
+    bar (``tests/tasks/baton_bar.yaml``: a translation along an object path OMPL planned,
+    velocity segments only)."""
+    problem = problems.load(TEST_TASKS / "baton_bar.yaml")
+    return problem, plan(problem)
+
+
+@pytest.fixture(params=["baton", "ball", "baton_bar"])
+def default_plan(request, baton_problem, baton_plan, ball, bar):
+    return {"baton": (baton_problem, baton_plan), "ball": ball, "baton_bar": bar}[request.param]
 
 
 def on_grid(segment, step=GRID):
@@ -303,3 +314,88 @@ def test_a_rate_that_is_not_positive_or_skips_a_segment_is_refused(
     assert "positive rate" in capsys.readouterr().err
     with pytest.raises(ResampleError, match="less than the sampling period"):
         resample(baton_problem, baton_plan, 1.0)  # the jumps last about 0.5 s
+
+
+# ---------------------------------------------------------------- the written CSV at 1 kHz
+
+
+#: The rate each default plan is written at and checked (Hz): 1 kHz for the issue's two; the
+#: baton around the bar at 250 Hz (its 1 ms grid is checked in memory above; its rows are
+#: slower to write, every one checked against the bar).
+WRITTEN_RATE = {"baton": 1000.0, "ball": 1000.0, "baton_bar": 250.0}
+
+
+def written_at(problem, result, path, rate=1000.0):
+    """The plan as ``plan --sample-rate RATE --out PATH`` writes it, read back."""
+    write_csv(resample(problem, result, rate), path)
+    return read_csv(path)
+
+
+def rate_jumps(problem, back):
+    """The largest |Δθ̇_j| / (a_j Δt) between consecutive rows of a plan read back (at most 1
+    when the joint rates are continuous with |θ̈_j| <= a_j in between: the mean value
+    theorem), across segment boundaries too."""
+    t = np.concatenate([s.t for s in back.segments])
+    rates = np.concatenate([s.theta_dot for s in back.segments])
+    steps = problem.joint_acceleration_limits * np.diff(t)[:, None]
+    return float(np.max(np.abs(np.diff(rates, axis=0)) / steps))
+
+
+def check_written(problem, result, path, rate):
+    """The written plan at ``rate``: uniform times; on every row the joint position, velocity
+    and acceleration limits, closure <= 1e-9 (recomputed from a velocity row's configuration;
+    a jump's column: the held fingers), eq. 45 <= 1e-8 (its column: the CSV has no contact
+    rates) and every other limit (the margins); the joint rates continuous from row to row,
+    zero at the first and last."""
+    back = written_at(problem, result, path, rate)
+    assert len(back.segments) == len(result.segments)
+    system = problem.system
+    joints = [j for f in system.fingers for j in f.chain.joints]
+    lower, upper = np.array([j.lower for j in joints]), np.array([j.upper for j in joints])
+    t = np.concatenate([s.t for s in back.segments])
+    np.testing.assert_array_equal(t, result.segments[0].t[0] + np.arange(t.size) / rate)
+    theta = np.concatenate([s.q[:, system.theta_index] for s in back.segments])
+    theta_dot = np.concatenate([s.theta_dot for s in back.segments])
+    theta_ddot = np.concatenate([s.theta_ddot for s in back.segments])
+    assert np.all(theta >= lower - 1e-12)
+    assert np.all(theta <= upper + 1e-12)
+    assert np.max(np.abs(theta_dot) / problem.joint_velocity_limits) <= 1 + 1e-9
+    assert np.max(np.abs(theta_ddot) / problem.joint_acceleration_limits) <= 1 + 1e-6
+    assert np.all(theta_dot[[0, -1]] == 0)
+    assert rate_jumps(problem, back) <= 1 + 1e-6
+    closure = max(float(s.closure_residual.max()) for s in back.segments)
+    rolling = max(float(s.rolling_residual.max()) for s in back.segments)
+    for segment in (s for s in back.segments if s.kind is SegmentKind.VELOCITY):
+        for x in segment.q:
+            closure = max(closure, float(np.abs(system.closure_compiled(x)[0]).max()))
+    assert closure <= 1e-9
+    assert rolling <= 1e-8
+    assert min(float(s.min_margin.min()) for s in back.segments) >= -1e-9
+
+
+def test_the_written_plans_keep_the_limits_and_are_continuous(request, default_plan, tmp_path):
+    problem, result = default_plan
+    rate = WRITTEN_RATE[request.node.callspec.params["default_plan"]]
+    check_written(problem, result, tmp_path / "plan.csv", rate)
+
+
+def test_the_raw_plan_written_at_1khz_jumps_in_its_joint_rates(baton_problem, baton_raw, tmp_path):
+    """The same check of continuity fails on the unsmoothed plan (``--no-smooth``; its first
+    segment and jump): its joint rates jump at the mode switch (by about 0.01 m/s, the rolling
+    rate, from the velocity segment's last row to the jump's first) by more than the
+    acceleration limits (10 m/s²) allow in 1 ms."""
+    head = dataclasses.replace(baton_raw, segments=baton_raw.segments[:2])
+    back = written_at(baton_problem, head, tmp_path / "raw.csv")
+    assert rate_jumps(baton_problem, back) > 1 + 1e-2
+
+
+def test_the_task_of_our_own_is_smoothed_by_default(bar):
+    """The baton around the bar (``bar``; checked with the default plans above): smoothed by
+    default, every one of its velocity segments from rest to rest."""
+    problem, result = bar
+    assert problem.settings.smooth
+    assert result.status is PlanStatus.PLANNED, result.reason
+    assert result.smoothing is not None
+    assert not result.smoothing.failed
+    assert len(result.smoothing.segments) == result.n_velocity_segments >= 2
+    assert result.n_velocity_segments == len(result.segments)
