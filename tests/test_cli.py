@@ -203,12 +203,35 @@ def test_plan_writes_every_output(fake_search, baton_plan, tmp_path, capsys):
     for text in ("planned", "3 velocity, 3 jumps (f3, f1, f2)", "-180.00°", "closure residual"):
         assert text in captured.out
     assert "smallest margin" in captured.out
+    # smoothed by default (issue 17): the summary says so and what it cost
+    assert fake_search["kwargs"]["smooth"] is None  # the task's planner.smooth: true
+    assert "smoothing         3 of 3 velocity segments at rest at both ends" in captured.out
+    assert f"smoothing {baton_plan.smoothing.time_s:.2f} s" in captured.out
     back = read_csv(out)
     np.testing.assert_array_equal(back.segments[0].q, baton_plan.segments[0].q)
-    assert json.loads(info.read_text())["outcome"] == "planned"
+    written = json.loads(info.read_text())
+    assert written["outcome"] == "planned"
+    assert written["smoothed"] is True
+    assert written["smoothing"]["time_s"] == baton_plan.smoothing.time_s > 0
+    assert [s["ipopt_status"] for s in written["smoothing"]["segments"]] == ["Solve_Succeeded"] * 3
+    header = out.read_text().splitlines()[0].split(",")
+    assert [h for h in header if h.startswith("thetaddot_f1_")] == [
+        f"thetaddot_f1_{j}" for j in range(3)
+    ]
     assert fig.read_bytes().startswith(b"\x89PNG")
     samples = read_page_data(page.read_text(encoding="utf-8"))["samples"]
     assert samples["q"] == [list(q) for s in back.segments for q in s.q]
+
+
+def test_no_smooth_and_smooth_fallback_reach_the_planner(fake_search, baton_plan, capsys):
+    fake_search["result"] = dataclasses.replace(baton_plan, smoothing=None)
+    assert cli.main(["plan", str(BATON), "--no-smooth", "--quiet"]) == 0
+    assert fake_search["kwargs"]["smooth"] is False
+    assert fake_search["kwargs"]["smooth_fallback"] is False
+    assert "smoothing         off" in capsys.readouterr().out
+    assert cli.main(["plan", str(BATON), "--smooth-fallback", "--quiet"]) == 0
+    assert fake_search["kwargs"]["smooth"] is None
+    assert fake_search["kwargs"]["smooth_fallback"] is True
 
 
 def test_plan_quiet_prints_no_progress(fake_search, capsys):

@@ -7,6 +7,8 @@ middle 7, ring 3, index 2; every sample verified); the test plans a quarter of i
 fingertip patch (at 47°), where no finger can be released, so the segment is shortened and
 the ring, the index, the thumb and the middle jump in turn. Every sample's limits, solidity
 against the link meshes included, are checked by the plan's verification and once more here.
+The plan is smoothed (the default): every segment from rest to rest, its trajectory checked
+between the samples too.
 """
 
 from __future__ import annotations
@@ -94,6 +96,11 @@ def test_the_ball_turns_with_a_jump(short_turn):
     assert [s.kind for s in result.segments][:2] == [SegmentKind.VELOCITY, SegmentKind.JUMP]
     released = {s.released for s in result.segments if s.kind is SegmentKind.JUMP}
     assert released == set(FINGERS)  # every finger gaits
+    # smoothed by default: every velocity segment from rest to rest (the jumps are)
+    assert result.smoothing is not None
+    assert not result.smoothing.failed
+    assert len(result.smoothing.segments) == result.n_velocity_segments
+    assert all(s.rest_to_rest for s in result.segments)
     assert result.joint_names == tuple(
         tuple(f"{finger}_j{j}" for j in range(4)) for finger in FINGERS
     )
@@ -122,7 +129,8 @@ def test_the_outputs_name_the_urdf_joints(short_turn):
     _, result = short_turn
     header = csv_text(result).splitlines()[0].split(",")
     for finger in FINGERS:
-        assert [h for h in header if h.startswith(f"theta_{finger}_")] == [
-            f"theta_{finger}_{j}" for j in range(4)
-        ]
+        for column in ("theta", "thetadot", "thetaddot"):
+            assert [h for h in header if h.startswith(f"{column}_{finger}_")] == [
+                f"{column}_{finger}_{j}" for j in range(4)
+            ]
     assert '"index_j0"' in json_text(summary(result))
