@@ -27,6 +27,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -38,6 +39,9 @@ log = logging.getLogger(__name__)
 #: Compiler flags for the generated code: optimised, position independent, no fast-math
 #: (results must equal the CasADi virtual machine's to rounding).
 _CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99"]
+
+#: Wall time spent building kernels in this process (s; ``build_seconds``).
+_BUILD_SECONDS = [0.0]
 
 _casadi_int = ctypes.c_longlong
 _warned_no_compiler = False
@@ -71,8 +75,10 @@ class CompiledFunction:
         self.name = function.name()
         self._in_shapes = [function.size_in(i) for i in range(function.n_in())]
         self._out_shapes = [function.size_out(i) for i in range(function.n_out())]
+        started = time.perf_counter()
         self._dense = _densified(function)
         self._lib = _load(self._dense, library)
+        _BUILD_SECONDS[0] += time.perf_counter() - started
         if self._lib is None:
             self._call = self._dense
             return
@@ -252,6 +258,12 @@ def structure_digest(*parts: object) -> str:
     return digest.hexdigest()[:24]
 
 
+def build_seconds() -> float:
+    """Seconds (wall) this process has spent building kernels: their expressions, the
+    generated C and the compiler; loading a cached library does not count."""
+    return _BUILD_SECONDS[0]
+
+
 def compile_cached(name: str, key: str, build: Callable[[], ca.Function]) -> CompiledFunction:
     """The compiled function ``name`` whose expression is determined by ``key`` (a string of
     everything it is built from), loaded from the cache without building it when it is there;
@@ -268,7 +280,9 @@ def compile_cached(name: str, key: str, build: Callable[[], ca.Function]) -> Com
         except (OSError, AttributeError) as error:  # a damaged file: build it again
             log.warning("cached %s is not usable (%s): building it again", library.name, error)
             library.unlink(missing_ok=True)
+    started = time.perf_counter()
     function = build()
+    _BUILD_SECONDS[0] += time.perf_counter() - started
     if function.name() != name:
         raise ValueError(f"build: expected a function named {name!r}, got {function.name()!r}")
     return CompiledFunction(function, library)

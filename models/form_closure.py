@@ -72,6 +72,12 @@ MARGIN_UNIT = "N/N (wrench, torques divided by L, per N of summed normal force)"
 #: Iteration cap of the support search and of Wolfe's algorithm, per primitive (count).
 _ITERATIONS_PER_POINT = 20
 
+#: Qhull's options for the support search's subset hulls: Q0, no pre-merging of facets, is
+#: about 3.5x faster in six dimensions (1.6 ms against 5.6 ms for a 24-wrench grasp) and gives
+#: the same facets' offsets to rounding; where it meets a precision error, qhull raises and
+#: the full hull with its default merging decides (``wrench_closure``).
+_SUBSET_HULL_OPTIONS = "Q0"
+
 _DIRECTIONS = np.vstack([np.eye(6), -np.eye(6)])
 
 
@@ -399,7 +405,7 @@ def _support_search(
     # The subset hull is rebuilt each step: scipy's incremental qhull (add_points) was ~1.7x
     # faster here but segfaulted on nearly degenerate wrench sets (scipy 1.17).
     for _ in range(_ITERATIONS_PER_POINT * P.shape[0]):
-        equations = ConvexHull(P[idx]).equations
+        equations = ConvexHull(P[idx], qhull_options=_SUBSET_HULL_OPTIONS).equations
         normals, offsets = equations[:, :6], -equations[:, 6]
         k = int(np.argmin(offsets))
         d, u = float(offsets[k]), normals[k]

@@ -31,6 +31,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from hyperjump.models.compiled import build_seconds
 from hyperjump.models.limits import LimitId, LimitKind
 from hyperjump.models.motion import ObjectPath
 from hyperjump.models.tolerances import (
@@ -45,7 +46,7 @@ from hyperjump.planner import jumps
 from hyperjump.planner.manifold import seed_ompl
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
 from hyperjump.planner.segments import SegmentBuilder
-from hyperjump.planner.stopwatch import Stopwatch, measure
+from hyperjump.planner.stopwatch import Stopwatch, measure, search_clock
 from hyperjump.planner.timing import rest_to_rest
 from hyperjump.planner.velocity import Limit, SampleDensity, Status, follow, patch_limits
 from hyperjump.problems import Problem
@@ -110,7 +111,8 @@ class _Search:
     ) -> None:
         self.started = time.perf_counter()
         self.problem, self.seed, self.time_limit, self.report = problem, seed, time_limit, report
-        self.deadline = self.started + time_limit
+        self.deadline = search_clock() + time_limit  # compiling kernels does not count
+        self.built_before = build_seconds()
         self.settings = problem.settings
         system = problem.system
         self.builder = SegmentBuilder(problem)
@@ -172,7 +174,7 @@ class _Search:
             try:
                 jump = self.jump(q, t, segment.event_limit, total if done else total - self.s)
             except Infeasible as no_jump:
-                if done or time.perf_counter() > self.deadline:
+                if done or search_clock() > self.deadline:
                     raise
                 # back off: end the segment earlier, where a jump may still be possible
                 jump, shorter = self.back_off(segment, no_jump)
@@ -188,7 +190,7 @@ class _Search:
         return segment.q[-1], float(segment.t[-1])
 
     def _guard(self) -> None:
-        if time.perf_counter() > self.deadline:
+        if search_clock() > self.deadline:
             raise Infeasible(f"time limit of {self.time_limit:g} s reached")
         if len(self.segments) >= self.settings.max_segments:
             raise Infeasible(f"more than {self.settings.max_segments} segments")
@@ -235,7 +237,7 @@ class _Search:
             progress=self.s,
             goal_length=self.path.length,
             goal_error=error,
-            timings=self.clock.report(),
+            timings={**self.clock.report(), "compile": build_seconds() - self.built_before},
         )
 
     # ---------------------------------------------------------------- the goal's path
@@ -416,7 +418,7 @@ class _Search:
                 i for i in order if i in self.stall.released
             ]
         for release in order:
-            if time.perf_counter() > self.deadline:
+            if search_clock() > self.deadline:
                 raise Infeasible("time limit reached during a jump")
             name = system.fingers[release].name
             with measure("release"):

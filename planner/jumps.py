@@ -33,7 +33,6 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cache, cmp_to_key
@@ -71,7 +70,7 @@ from hyperjump.models.tolerances import (
     START_MARGIN_TOL,
 )
 from hyperjump.planner.manifold import KernelConstraint, sample_manifold
-from hyperjump.planner.stopwatch import measure, measured
+from hyperjump.planner.stopwatch import measure, measured, search_clock
 from hyperjump.planner.velocity import Limit, Status, follow, patch_limits
 from hyperjump.problems import Problem
 
@@ -768,7 +767,7 @@ class _Reengagement:
             anchors=[self.q[self.slice]],
             space=settings.space,
             max_attempts=settings.candidate_attempts,
-            interior=True,  # the refinement takes a candidate to a patch's edge where it helps
+            interior=False,
         )
         states = np.vstack([np.array(seeds), samples.states]) if seeds else samples.states
         return states, samples.attempts
@@ -879,8 +878,8 @@ def reengage(
     released there (the others hold), so that the search can go on.
 
     Sampling goes in rounds (``problem.settings``: candidates and draws per round, rounds),
-    more only when no sample could be verified. Returns None when no valid re-engagement was
-    found.
+    more only when no sample could be verified; ``deadline`` is on the search clock
+    (``planner.stopwatch.search_clock``). Returns None when no valid re-engagement was found.
     """
     search = _Reengagement(problem, q, release, motion, horizon, evaluator)
     settings = problem.settings
@@ -918,14 +917,14 @@ def reengage(
             consider(x)
     drawn, attempts = len(chosen), 0
     for _ in range(settings.rounds):
-        if time.perf_counter() > deadline:
+        if search_clock() > deadline:
             break
         with measure("sampling"):
             states, tries = search.draw([])
         drawn, attempts = drawn + len(states), attempts + tries
         verified, refinements[0] = 0, 0
         for x in search.rank(states):
-            if verified >= settings.refined or time.perf_counter() > deadline:
+            if verified >= settings.refined or search_clock() > deadline:
                 break
             if refinements[0] >= REFINEMENTS_PER_VERIFIED * settings.refined:
                 break
@@ -1084,7 +1083,8 @@ def transit(
     """The free finger's joint-space path from q_from to q_to (``Transit``), or None.
 
     Lift along the old contact normal, OMPL RRTConnect keeping the clearance from every other
-    body (``Problem.solidity``), approach along the new normal. The object is held at T_PO.
+    body (``Problem.solidity``), approach along the new normal. The object is held at T_PO;
+    ``deadline`` is on the search clock (``planner.stopwatch.search_clock``).
     """
     system = problem.system
     chain = system.fingers[finger].chain
@@ -1136,7 +1136,7 @@ def transit(
     setup.setStartAndGoalStates(start, goal)
     setup.setPlanner(og.RRTConnect(info))
     budget = ob.PlannerTerminationCondition(
-        lambda: checks[0] >= TRANSIT_CHECKS or time.perf_counter() > deadline
+        lambda: checks[0] >= TRANSIT_CHECKS or search_clock() > deadline
     )
     if not setup.solve(budget) or not setup.haveExactSolutionPath():
         return None

@@ -79,15 +79,17 @@ class KernelConstraint(ob.Constraint):
         super().__init__(n_ambient, n_equations)
         self._kernel = kernel
         self._extra = tuple(np.asarray(e, dtype=float) for e in extra)
-        self._last_x: np.ndarray | None = None
+        self._last_key: bytes | None = None
         self._last: tuple[np.ndarray, ...] = ()
 
     def _evaluate(self, x) -> tuple[np.ndarray, ...]:
-        """The kernel at x, computed once for a function and a Jacobian call at the same x."""
+        """The kernel at x, computed once for a function and a Jacobian call at the same x
+        (the same bits: comparing the bytes costs a fifth of ``np.array_equal``)."""
         x = np.asarray(x, dtype=float)
-        if self._last_x is None or not np.array_equal(x, self._last_x):
+        key = x.tobytes()
+        if key != self._last_key:
             self._last = self._kernel(x, *self._extra)
-            self._last_x = x.copy()
+            self._last_key = key
         return self._last
 
     def function(self, x, out) -> None:

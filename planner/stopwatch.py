@@ -10,7 +10,8 @@ Stages of the gaiting search: ``velocity`` (velocity segments), ``release`` (hol
 ``sampling`` (re-engagement draws), ``lookahead`` (verifying candidates), ``refinement``
 (IPOPT), ``transit`` (OMPL), ``diagnostics`` (per-sample margins of the segments),
 ``object_path`` (OMPL in SE(3)), ``validity`` (every limit of a re-engagement candidate),
-``seeds`` (the deterministic re-engagement candidates), ``verify`` (the final check of the
+``seeds`` (the deterministic re-engagement candidates), ``compile`` (building kernels, from
+the kernel cache's misses; not part of the time limit), ``verify`` (the final check of the
 plan, ``planner.registry``).
 """
 
@@ -23,6 +24,8 @@ import time
 from collections import defaultdict
 from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
+
+from hyperjump.models.compiled import build_seconds
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -78,3 +81,11 @@ def measured(stage: str) -> Callable[[F], F]:
         return wrapper  # type: ignore[return-value]
 
     return decorate
+
+
+def search_clock() -> float:
+    """The clock of a plan's time limit (s): wall time less the time this process has spent
+    building kernels (``models.compiled.build_seconds``). A cold kernel cache (a new
+    installation, a new object size) costs seconds of compiling that must not use up the
+    plan's time limit: the limit is a safety net for the search, not a build budget."""
+    return time.perf_counter() - build_seconds()

@@ -1,5 +1,7 @@
 """Generated C for the hot paths: same numbers as CasADi, cached by source hash."""
 
+import time
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -68,6 +70,23 @@ def test_a_structural_key_loads_the_library_without_building(tmp_path, monkeypat
         np.testing.assert_array_equal(a, b)
     assert again(x)[1].shape == (3, 3)  # shapes read from the library's entry points
     assert other(x)[0][1] == pytest.approx(0.25)
+
+
+def test_building_counts_to_build_seconds_and_loading_does_not(tmp_path, monkeypatch):
+    """The search's clock (``search_clock``) leaves out the time spent building kernels, so
+    a cold cache cannot use up a plan's time limit."""
+    from hyperjump.planner.stopwatch import search_clock
+
+    monkeypatch.setenv("HYPERJUMP_CACHE", str(tmp_path))
+    wall, before, clock = time.perf_counter(), compiled.build_seconds(), search_clock()
+    compiled.compile_cached("demo", "key-build", _function)
+    built = compiled.build_seconds() - before
+    assert built > 0
+    compiled.compile_cached("demo", "key-build", _function)  # from the cache: no build
+    assert compiled.build_seconds() - before == built
+    clock_passed = search_clock() - clock
+    wall_passed = time.perf_counter() - wall
+    assert 0 <= clock_passed <= wall_passed - built
 
 
 def test_a_damaged_cached_library_is_built_again(tmp_path, monkeypatch):
