@@ -13,6 +13,7 @@ logged once.
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import hashlib
 import logging
@@ -25,6 +26,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from hyperjump.models.display import printable
+
 log = logging.getLogger(__name__)
 
 #: Compiler flags for the generated code: optimised, position independent, no fast-math
@@ -35,11 +38,36 @@ _casadi_int = ctypes.c_longlong
 _warned_no_compiler = False
 
 
+_private_cache: Path | None = None
+
+
 def cache_dir() -> Path:
-    """Where compiled libraries are kept (created on demand)."""
+    """Where compiled libraries are kept (created on demand).
+
+    When that place cannot be used (it is a file, it cannot be created or written) the
+    libraries go to a temporary directory of this process instead, with one warning: the run
+    goes on, only without a cache for the next one.
+    """
+    global _private_cache
     path = Path(os.environ.get("HYPERJUMP_CACHE", Path.home() / ".cache" / "hyperjump"))
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise PermissionError("not writable")
+        return path
+    except OSError as error:
+        if _private_cache is None:
+            _private_cache = Path(tempfile.mkdtemp(prefix="hyperjump-cache-"))
+            atexit.register(shutil.rmtree, _private_cache, ignore_errors=True)
+            reason = error.strerror or str(error)
+            log.warning(
+                "the cache %s cannot be used (%s): compiled kernels are kept in %s for this "
+                "run only (set HYPERJUMP_CACHE to a writable directory)",
+                printable(str(path)),
+                reason,
+                _private_cache,
+            )
+        return _private_cache
 
 
 def _compiler() -> str | None:

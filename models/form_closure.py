@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -315,7 +316,10 @@ def min_norm_point(W: ArrayLike) -> tuple[np.ndarray, float]:
             break
         support.append(j)
         lam = np.append(lam, 0.0)
-        while True:
+        # Each minor cycle drops at least one point of the support, so it ends within
+        # len(support) cycles in exact arithmetic; the cap guards against rounding (huge
+        # friction, nearly dependent points), where theta can come out 0 or NaN.
+        for _minor in range(len(support) + 1):
             Ps = P[support]
             n = len(support)
             A = np.ones((n + 1, n + 1))
@@ -332,9 +336,15 @@ def min_norm_point(W: ArrayLike) -> tuple[np.ndarray, float]:
             lam = lam + theta * (a - lam)
             keep = lam > WOLFE_WEIGHT_TOL
             if not keep.any():
-                keep[int(np.argmax(lam))] = True
+                keep[int(np.argmax(np.nan_to_num(lam, nan=-np.inf)))] = True
             support = [s for s, k in zip(support, keep, strict=True) if k]
-            lam = lam[keep] / lam[keep].sum()
+            total = float(lam[keep].sum())
+            if not (math.isfinite(total) and total > 0.0):  # rounding broke the weights
+                support, lam = support[:1], np.ones(1)
+                break
+            lam = lam[keep] / total
+        else:
+            logger.debug("min_norm_point: minor-cycle cap reached")
         x = lam @ P[support]
     else:
         logger.warning("min_norm_point: iteration cap reached; distance may be inexact")

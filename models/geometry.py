@@ -26,6 +26,7 @@ Conventions: SI units, ``T_ab`` the pose of frame b in frame a (4x4 homogeneous)
 
 from __future__ import annotations
 
+import io
 import logging
 import math
 from collections.abc import Iterable, Mapping, Sequence
@@ -38,7 +39,11 @@ import numpy as np
 import trimesh
 from numpy.typing import ArrayLike
 
+from hyperjump.models.bounds import MAX_LENGTH, MAX_POSE_DISTANCE, MIN_LENGTH
 from hyperjump.models.checks import check_transform
+from hyperjump.models.display import cut, printable
+from hyperjump.models.files import read_limited
+from hyperjump.models.signals import deferred_signals
 from hyperjump.models.tolerances import CLEARANCE as DEFAULT_CLEARANCE
 from hyperjump.models.tolerances import PENETRATION_TOL as DEFAULT_PENETRATION_TOL
 
@@ -47,11 +52,19 @@ logger = logging.getLogger(__name__)
 #: Contacts requested from FCL when measuring a penetrating mesh pair (count).
 MAX_MESH_CONTACTS = 64
 
+#: Largest mesh file read (bytes).
+MAX_MESH_BYTES = 64_000_000
+
+#: Mesh file types read (by the file's extension): single-file formats only.
+MESH_TYPES = ("stl", "obj", "off", "ply", "glb")
+
 
 def _positive(value: float, name: str) -> float:
     v = float(value)
-    if not np.isfinite(v) or v <= 0.0:
-        raise ValueError(f"expected {name} finite and > 0 (m), got {value!r}")
+    if not np.isfinite(v) or not MIN_LENGTH <= v <= MAX_LENGTH:
+        raise ValueError(
+            f"expected {name} finite and in [{MIN_LENGTH:g}, {MAX_LENGTH:g}] (m), got {value!r}"
+        )
     return v
 
 
@@ -193,15 +206,14 @@ class Mesh(Shape):
     def __post_init__(self) -> None:
         super().__post_init__()
         mesh = self.source
-        if not isinstance(mesh, trimesh.Trimesh):
-            loaded = trimesh.load(str(mesh), force="mesh")
-            if not isinstance(loaded, trimesh.Trimesh):
-                raise ValueError(f"expected a triangle mesh in {mesh!s}, got {type(loaded)}")
-            mesh = loaded
-        if len(mesh.faces) == 0:
-            raise ValueError("expected a mesh with at least one face")
+        # trimesh catches BaseException in places: Ctrl-C waits until it is done
+        with deferred_signals():
+            if not isinstance(mesh, trimesh.Trimesh):
+                mesh = _load_mesh(Path(mesh))
+            _check_mesh(mesh)
+            convex = bool(mesh.is_convex)
         object.__setattr__(self, "source", mesh)
-        object.__setattr__(self, "is_mesh", not bool(mesh.is_convex))
+        object.__setattr__(self, "is_mesh", not convex)
 
     def make_geometry(self) -> fcl.CollisionGeometry:
         mesh: trimesh.Trimesh = self.source  # type: ignore[assignment]
@@ -220,6 +232,47 @@ class Mesh(Shape):
     def extent(self) -> float:
         vertices = np.asarray(self.source.vertices, dtype=float)  # type: ignore[union-attr]
         return float(np.linalg.norm(vertices, axis=1).max())
+
+
+def _load_mesh(path: Path) -> trimesh.Trimesh:
+    """A triangle mesh from a file of one of ``MESH_TYPES`` (at most ``MAX_MESH_BYTES``);
+    ValueError, one line, for anything else (the file is not a mesh, a face index is out of
+    range, trimesh lacks an optional module)."""
+    where = printable(str(path))
+    kind = path.suffix.lower().lstrip(".")
+    if kind not in MESH_TYPES:
+        raise ValueError(
+            f"{where}: expected a mesh file ({', '.join('.' + t for t in MESH_TYPES)}), "
+            f"got {cut(printable(path.suffix), 20) or 'no extension'}"
+        )
+    try:
+        data = read_limited(path, MAX_MESH_BYTES)
+    except OSError as error:
+        raise ValueError(f"{where}: cannot read the mesh: {error.strerror or error}") from None
+    except ValueError as error:
+        raise ValueError(f"{where}: cannot read the mesh: {error}") from None
+    try:
+        loaded = trimesh.load(io.BytesIO(data), file_type=kind, force="mesh")
+    except Exception as error:  # trimesh's loaders raise anything for a file that is not a mesh
+        reason = cut(printable(str(error).split("\n")[0]), 120) or type(error).__name__
+        raise ValueError(f"{where}: not a readable {kind} mesh: {reason}") from None
+    if not isinstance(loaded, trimesh.Trimesh):
+        raise ValueError(f"{where}: expected a triangle mesh, got {type(loaded).__name__}")
+    return loaded
+
+
+def _check_mesh(mesh: trimesh.Trimesh) -> None:
+    """Faces that index existing vertices, vertices finite and within ``MAX_LENGTH``."""
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    faces = np.asarray(mesh.faces)
+    if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
+        raise ValueError("expected a mesh with at least one triangle")
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or len(vertices) == 0:
+        raise ValueError("expected a mesh with vertices [x, y, z]")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise ValueError(f"a face refers to a vertex that does not exist ({len(vertices)} given)")
+    if not np.all(np.isfinite(vertices)) or np.abs(vertices).max() > MAX_LENGTH:
+        raise ValueError(f"expected finite vertices within {MAX_LENGTH:g} m of the mesh origin")
 
 
 @dataclass(frozen=True)
@@ -282,6 +335,11 @@ class _Entry:
 
 
 def _set_transform(obj: fcl.CollisionObject, T: np.ndarray) -> None:
+    if not np.abs(T[:3, 3]).max() <= MAX_POSE_DISTANCE:  # FCL crashes the process far out
+        raise ValueError(
+            f"expected a shape within {MAX_POSE_DISTANCE:g} m of the origin, got the position "
+            f"{T[:3, 3].tolist()}"
+        )
     obj.setTransform(fcl.Transform(T[:3, :3], T[:3, 3]))
 
 
@@ -401,16 +459,19 @@ class CollisionScene:
             direction = (q - p) / d if d > 0 else np.array([0.0, 0.0, 1.0])
             return gap, p + ea.round[0] * direction, q - eb.round[0] * direction
         if ea.shape.is_mesh or eb.shape.is_mesh:
-            request = fcl.CollisionRequest(num_max_contacts=MAX_MESH_CONTACTS, enable_contact=True)
-            cresult = fcl.CollisionResult()
-            if fcl.collide(ea.obj, eb.obj, request, cresult) > 0 and cresult.contacts:
-                deepest = max(cresult.contacts, key=lambda c: c.penetration_depth)
-                pos = np.asarray(deepest.pos, dtype=float)
-                return -abs(float(deepest.penetration_depth)), pos, pos.copy()
+            deepest = _deepest_contact(ea, eb)
+            if deepest is not None:
+                return deepest[0], deepest[1], deepest[1].copy()
         result = fcl.DistanceResult()
         d = fcl.distance(ea.obj, eb.obj, self._request, result)
         if d > 0.0 or ea.shape.is_mesh or eb.shape.is_mesh:
             return float(max(d, 0.0)), *self._ordered_points(result, ea)
+        # FCL's signed distance (EPA) is exact for a shallow penetration but never returns for
+        # some deep ones (a 1 cm box near the centre of a capsule of radius 10 m): the depth
+        # from collide (MPR, which ends) decides; deeper than the smaller shape, it is the answer.
+        deepest = _deepest_contact(ea, eb)
+        if deepest is not None and -deepest[0] > min(ea.shape.extent, eb.shape.extent):
+            return deepest[0], deepest[1], deepest[1].copy()
         result = fcl.DistanceResult()
         d = fcl.distance(ea.obj, eb.obj, self._signed_request, result)
         return float(min(d, 0.0)), *self._ordered_points(result, ea)
@@ -472,24 +533,35 @@ class CollisionScene:
         bodies (or only allowed pairs) exist.
         """
         self._update()
-        state: dict[str, object] = {"best": np.inf, "pair": None}
+        state: dict[str, object] = {"best": np.inf, "pair": None, "error": None}
         lookup = self._by_geometry
         request = self._request
 
-        def callback(o1: fcl.CollisionObject, o2: fcl.CollisionObject, _data: object):
+        def visit(o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> None:
             result = fcl.DistanceResult()
             d = fcl.distance(o1, o2, request, result)
             ea, eb = lookup[id(result.o1)], lookup[id(result.o2)]
             if ea.body == eb.body or (not include_allowed and self.is_allowed(ea.body, eb.body)):
-                return False, state["best"]
+                return
             if ea.shape.is_mesh or eb.shape.is_mesh or (ea.round and eb.round):
                 d = self._shape_pair(ea, eb)[0]
             if d < state["best"]:
                 state["best"] = float(d)
                 state["pair"] = (ea, eb)
+
+        def callback(o1: fcl.CollisionObject, o2: fcl.CollisionObject, _data: object):
+            # python-fcl prints an exception raised here and goes on ("Exception ignored"),
+            # Ctrl-C included: keep it, stop the traversal (True) and raise it afterwards
+            try:
+                visit(o1, o2)
+            except BaseException as error:  # re-raised below, after FCL returns
+                state["error"] = error
+                return True, state["best"]
             return False, state["best"]
 
         self._manager.distance(None, callback)
+        if state["error"] is not None:
+            raise state["error"]  # type: ignore[misc]
         if state["pair"] is None:
             return None
         ea, eb = state["pair"]  # type: ignore[misc]
@@ -551,6 +623,17 @@ class CollisionScene:
         if closest is not None and closest.distance - self.clearance < margin:
             margin, worst = closest.distance - self.clearance, closest
         return SolidityReport(float(margin), bool(margin >= 0.0), worst)
+
+
+def _deepest_contact(ea: _Entry, eb: _Entry) -> tuple[float, np.ndarray] | None:
+    """(minus the largest contact depth (m), its position) of a colliding pair from FCL's
+    ``collide``; None when they do not collide."""
+    request = fcl.CollisionRequest(num_max_contacts=MAX_MESH_CONTACTS, enable_contact=True)
+    result = fcl.CollisionResult()
+    if fcl.collide(ea.obj, eb.obj, request, result) > 0 and result.contacts:
+        deepest = max(result.contacts, key=lambda c: c.penetration_depth)
+        return -abs(float(deepest.penetration_depth)), np.asarray(deepest.pos, dtype=float)
+    return None
 
 
 def segment_segment_distance(

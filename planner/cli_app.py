@@ -5,11 +5,15 @@ Commands: ``selfcheck``, ``check TASK.yaml``, ``plan TASK.yaml``, ``plot PLAN.cs
 ``batch SWEEP.yaml --out RESULTS_DIR`` (and ``batch --summary RESULTS_DIR``).
 
 Exit codes: 0 success (planned, or every check holds), 1 bad input (a missing or unreadable
-file, the schema, a value, ``--set`` syntax, a CSV that is not a plan), 2 infeasible (the
-initial grasp does not close, a limit or test fails at the start, or no plan was found; the
-reason is printed), 3 internal error, 130 interrupted (Ctrl-C). Errors go to stderr as one
-clear message; ``--debug`` shows tracebacks. Outputs are written only after success, each
-atomically: a failed or interrupted run leaves existing files as they were.
+file, the schema, a value, ``--set`` syntax, a CSV that is not a plan, an output that cannot
+be written or that is an input), 2 infeasible (the initial grasp does not close, a limit or
+test fails at the start, or no plan was found; the reason is printed), 3 internal error (a
+bug), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM), 129 hung up (SIGHUP). Errors go to
+stderr as one clear line per problem, escaped (no control characters) and cut; ``--debug``
+shows tracebacks and the libraries' warnings, which are otherwise silenced. Output paths
+are checked before any work (``planner.outputs``); outputs are written only after success,
+all together: a failed or interrupted run leaves existing files as they were. With
+``--partial PATH`` an infeasible plan writes what it found to PATH (and its JSON summary).
 """
 
 from __future__ import annotations
@@ -23,15 +27,30 @@ import signal
 import sys
 import time
 import traceback
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from hyperjump.models.display import printable_lines, shown
+from hyperjump.models.signals import (
+    deferred_signals,
+    exit_status,
+    install_handlers,
+    restore_handlers,
+)
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERNAL = 0, 1, 2, 3
 #: Exit code of a run stopped by Ctrl-C (128 + SIGINT, the shell's convention).
 EXIT_INTERRUPTED = 130
 
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*$")
+
+#: Most lines of one error message printed (one per problem); the rest are counted.
+MAX_MESSAGE_LINES = 40
+
+#: The outputs this run has written (for the message when it is interrupted afterwards).
+_written: list[str] = []
 
 
 class BadInput(Exception):
@@ -45,6 +64,14 @@ class Infeasible(Exception):
 # ---------------------------------------------------------------- parsing
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its messages (which quote the command line) printed safely."""
+
+    def _print_message(self, message: str, file: Any = None) -> None:
+        if message:
+            super()._print_message(printable_lines(message), file)
+
+
 def _parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument(
@@ -53,7 +80,7 @@ def _parser() -> argparse.ArgumentParser:
         default=argparse.SUPPRESS,
         help="show tracebacks and debug logs",
     )
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="hyperjump",
         description="Planner for multi-fingered in-hand manipulation (Montana's kinematics).",
     )
@@ -88,11 +115,19 @@ def _parser() -> argparse.ArgumentParser:
     )
     plan.add_argument("task", metavar="TASK.yaml")
     plan.add_argument("--out", metavar="PLAN.csv", help="write the trajectory as CSV")
-    plan.add_argument("--seed", type=int, help="planner seed (default: the task's)")
-    plan.add_argument("--time-limit", type=_positive, metavar="S", help="planning time limit in s")
+    plan.add_argument("--seed", type=_seed, help="planner seed (default: the task's)")
+    plan.add_argument(
+        "--time-limit", type=_time_limit, metavar="S", help="planning time limit in s"
+    )
     plan.add_argument("--plot", metavar="FIG.png", help="write the figures as PNG")
     plan.add_argument("--json", metavar="SUMMARY.json", help="write the summary as JSON")
     plan.add_argument("--html", metavar="PLAN.html", help="write the interactive 3-D view")
+    plan.add_argument(
+        "--partial",
+        metavar="PARTIAL.csv",
+        help="when no plan is found, write the segments found so far here (and --json, marked "
+        "infeasible); never --out",
+    )
     plan.add_argument("--quiet", action="store_true", help="no progress on stderr")
     plan.add_argument(
         "--planner",
@@ -129,30 +164,56 @@ def _positive(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected a number of seconds, got {shown(text)}"
+        ) from None
     if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive time in s, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a positive time in s, got {shown(text)}")
+    return value
+
+
+def _time_limit(text: str) -> float:
+    from hyperjump.problems.schema import MAX_TIME_LIMIT
+
+    value = _positive(text)
+    if value > MAX_TIME_LIMIT:
+        raise argparse.ArgumentTypeError(
+            f"expected a time in s of at most {MAX_TIME_LIMIT:g}, got {shown(text)}"
+        )
+    return value
+
+
+def _seed(text: str) -> int:
+    from hyperjump.problems.schema import MAX_SEED
+
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {shown(text)}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"expected a seed in [0, 2**63 - 1], got {shown(text)}")
     return value
 
 
 def parse_overrides(items: Sequence[str]) -> dict[str, str]:
     """``NAME=VALUE`` strings -> {name: expression}; the expressions are evaluated by the
     loader in the task file's scope (``models.expression``), like the file's own numbers."""
-    from hyperjump.models.expression import ExpressionError, evaluate
+    from hyperjump.models.expression import ExpressionError, UnknownNameError, evaluate
 
     out: dict[str, str] = {}
     for item in items:
         name, sep, value = item.partition("=")
         name, value = name.strip(), value.strip()
         if not sep or not _NAME.match(name) or not value:
-            raise BadInput(f"--set {item!r}: expected NAME=VALUE, e.g. --set r_o=0.013")
+            raise BadInput(f"--set {shown(item)}: expected NAME=VALUE, e.g. --set r_o=0.013")
         try:  # the syntax now; the names are checked by the loader, which knows them
             evaluate(value, {})
+        except UnknownNameError:
+            pass
         except ExpressionError as error:
-            if "unknown name" not in str(error):
-                raise BadInput(f"--set {item!r}: {error}") from None
+            raise BadInput(f"--set {shown(item)}: {error}") from None
         if name in out:
-            raise BadInput(f"--set {item!r}: {name} is set twice")
+            raise BadInput(f"--set {shown(item)}: {shown(name)} is set twice")
         out[name] = value
     return out
 
@@ -161,7 +222,19 @@ def parse_overrides(items: Sequence[str]) -> dict[str, str]:
 
 
 def run(argv: list[str]) -> int:
-    """Parse ``argv``, run the command, return the exit code (never raises for bad input)."""
+    """Parse ``argv``, run the command, return the exit code (never raises for bad input,
+    nor for Ctrl-C, SIGTERM or SIGHUP: 130, 143, 129)."""
+    previous = install_handlers()
+    _written.clear()
+    try:
+        return _run(argv)
+    except KeyboardInterrupt as stop:  # here too: a signal between the handlers of _run
+        return _interrupted(stop)
+    finally:
+        restore_handlers(previous)
+
+
+def _run(argv: list[str]) -> int:
     try:
         args = _parser().parse_args(argv)
     except SystemExit as stop:  # argparse has printed its message
@@ -171,8 +244,6 @@ def run(argv: list[str]) -> int:
         level=logging.DEBUG if debug else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
-    from hyperjump.problems import InfeasibleTaskError, TaskFileError
-
     commands = {
         "selfcheck": _selfcheck,
         "check": _check,
@@ -182,28 +253,59 @@ def run(argv: list[str]) -> int:
         "batch": _batch,
     }
     try:
-        return commands[args.command](args)
-    except (BadInput, TaskFileError) as error:
-        if debug:  # the traceback too, and still the exit code of the outcome
-            traceback.print_exc()
-        print(f"hyperjump: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except (Infeasible, InfeasibleTaskError) as error:
-        if debug:
-            traceback.print_exc()
-        print(f"hyperjump: infeasible: {error}", file=sys.stderr)
-        return EXIT_INFEASIBLE
+        with warnings.catch_warnings():
+            if not debug:  # numpy's and the libraries' warnings are not for the user
+                warnings.simplefilter("ignore")
+            with deferred_signals():  # trimesh, imported here, swallows Ctrl-C
+                preload()
+            from hyperjump.planner.outputs import OutputError
+            from hyperjump.problems import InfeasibleTaskError, TaskFileError
+
+            try:
+                return commands[args.command](args)
+            except (BadInput, TaskFileError, OutputError) as error:
+                if debug:  # the traceback too, and still the exit code of the outcome
+                    traceback.print_exc()
+                _say(f"hyperjump: {error}")
+                return EXIT_BAD_INPUT
+            except (Infeasible, InfeasibleTaskError) as error:
+                if debug:
+                    traceback.print_exc()
+                _say(f"hyperjump: infeasible: {error}")
+                return EXIT_INFEASIBLE
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 -- silence the flush at exit
         return EXIT_OK
-    except KeyboardInterrupt:
-        print("hyperjump: interrupted; nothing was written", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as stop:
+        return _interrupted(stop)
     except Exception as error:  # the last line of defence: no traceback unless --debug
         if debug:
             traceback.print_exc()
-        print(f"hyperjump: internal error: {type(error).__name__}: {error}", file=sys.stderr)
+        _say(f"hyperjump: internal error: {type(error).__name__}: {error}")
         return EXIT_INTERNAL
+
+
+def preload() -> None:
+    """Import the libraries the commands use (numpy, scipy, CasADi, trimesh, FCL, pydantic,
+    OMPL), so that a caller can hold Ctrl-C over it (``models.signals.deferred_signals``)."""
+    import hyperjump.planner.registry
+    import hyperjump.problems  # noqa: F401 -- numpy, scipy, trimesh, FCL, pydantic, yaml
+
+
+def _interrupted(stop: KeyboardInterrupt) -> int:
+    what = {130: "interrupted", 143: "terminated", 129: "hung up"}.get(exit_status(stop), "ended")
+    done = f"after writing {', '.join(_written)}" if _written else "nothing was written"
+    _say(f"hyperjump: {what}; {done}")
+    return exit_status(stop)
+
+
+def _say(message: str) -> None:
+    """Print a message on stderr: each line escaped and cut, at most ``MAX_MESSAGE_LINES``."""
+    lines = printable_lines(str(message)).split("\n")
+    if len(lines) > MAX_MESSAGE_LINES:
+        more = len(lines) - MAX_MESSAGE_LINES + 1
+        lines = [*lines[: MAX_MESSAGE_LINES - 1], f"  ... and {more} more lines"]
+    print("\n".join(lines), file=sys.stderr, flush=True)
 
 
 def _load(task: str, overrides: Sequence[str]):
@@ -212,16 +314,63 @@ def _load(task: str, overrides: Sequence[str]):
     return load(task, parse_overrides(overrides))
 
 
-def _output(path: str | None, what: str) -> Path | None:
-    """An output path, checked before any work: its directory must exist."""
+def _output(path: str | None, what: str, inputs: Sequence[str | Path] = ()) -> Path | None:
+    """An output path, checked before any work (``planner.outputs.check_output``): the file
+    that will be written."""
     if path is None:
         return None
-    out = Path(path)
-    if not out.parent.is_dir():
-        raise BadInput(f"{what} {path}: the directory {out.parent} does not exist")
-    if out.is_dir():
-        raise BadInput(f"{what} {path}: is a directory")
-    return out
+    from hyperjump.planner.outputs import check_output
+
+    return check_output(what, path, inputs).path
+
+
+def _outputs(given: dict[str, str | None], inputs: Sequence[str | Path]) -> dict[str, Any]:
+    """The outputs asked for (flag -> ``planner.outputs.Output``), each checked against the
+    inputs known so far, and no two on one file."""
+    from hyperjump.planner.outputs import check_distinct, check_output
+
+    outputs = {
+        flag: check_output(flag, path, inputs) for flag, path in given.items() if path is not None
+    }
+    check_distinct(list(outputs.values()))
+    return outputs
+
+
+def _check_inputs(outputs: dict[str, Any], inputs: Sequence[Path]) -> None:
+    """No output may be one of the task's files (its meshes, once it is loaded)."""
+    from hyperjump.planner.outputs import check_not_input
+
+    for output in outputs.values():
+        for source in inputs:
+            check_not_input(output, source)
+
+
+def _commit(files: list[tuple[Path, Any]]) -> None:
+    """Write a run's outputs together (``planner.outputs.commit``); an OS error (a full disk,
+    a directory gone) is the user's to fix: BadInput."""
+    from hyperjump.planner.outputs import commit
+
+    try:
+        commit(files)
+    except OSError as error:
+        raise BadInput(f"cannot write the outputs: {error}") from None
+    _written.extend(str(path) for path, _ in files)
+
+
+#: Largest plan CSV read by ``plot`` and ``view`` (bytes).
+MAX_PLAN_BYTES = 200_000_000
+
+
+def _plan_source(path: str) -> Path:
+    """The plan CSV of ``plot`` or ``view``: an existing regular file, not too large."""
+    source = Path(path)
+    if not source.exists():
+        raise BadInput(f"{path}: no such plan file")
+    if not source.is_file():
+        raise BadInput(f"{path}: not a regular file; expected a plan CSV")
+    if source.stat().st_size > MAX_PLAN_BYTES:
+        raise BadInput(f"{path}: larger than {MAX_PLAN_BYTES} bytes; expected a plan CSV")
+    return source
 
 
 # ---------------------------------------------------------------- selfcheck
@@ -289,11 +438,13 @@ def _planner_name(args: argparse.Namespace, problem: Any) -> str | None:
 def _plan(args: argparse.Namespace) -> int:
     from hyperjump.planner import trajectory
 
-    out = _output(args.out, "--out")
-    figure = _output(args.plot, "--plot")
-    summary_path = _output(args.json, "--json")
-    page = _output(args.html, "--html")
+    flags = {"--out": args.out, "--plot": args.plot, "--json": args.json, "--html": args.html}
+    outputs = _outputs({**flags, "--partial": args.partial}, [args.task])
+    out, figure, summary_path, page = (
+        outputs[flag].path if flag in outputs else None for flag in flags
+    )
     problem = _load(args.task, args.overrides)
+    _check_inputs(outputs, problem.input_files)
     planner = _planner_name(args, problem)
     from hyperjump.planner.registry import plan as run_plan
 
@@ -320,25 +471,35 @@ def _plan(args: argparse.Namespace) -> int:
     from hyperjump.planner.plan import PlanStatus
 
     if result.status is not PlanStatus.PLANNED:
-        raise Infeasible(f"{result.reason or 'no plan found'} (no output written)")
+        note = "no output written"
+        partial = outputs.get("--partial")
+        if partial is not None:  # what was found, for inspection; never --out
+            files = [(partial.path, trajectory.csv_text(result))]
+            if summary_path is not None:
+                marked = {**info, "partial_csv": partial.given}  # outcome: infeasible
+                files.append((summary_path, trajectory.json_text(marked)))
+            _commit(files)
+            note = f"the {len(result.segments)} segments found are in {partial.given}" + (
+                f", the summary in {args.json}" if summary_path is not None else ""
+            )
+        raise Infeasible(f"{result.reason or 'no plan found'} ({note})")
     # Everything is rendered in memory first: a failure here writes nothing.
-    texts: list[tuple[Path, Any, bool]] = []
+    texts: list[tuple[Path, Any]] = []
     if out is not None:
-        texts.append((out, trajectory.csv_text(result), False))
+        texts.append((out, trajectory.csv_text(result)))
     if summary_path is not None:
-        texts.append((summary_path, trajectory.json_text(info), False))
+        texts.append((summary_path, trajectory.json_text(info)))
     if figure is not None:
         from hyperjump.planner.plot import render_png
 
-        texts.append((figure, render_png(result, problem), True))
+        texts.append((figure, render_png(result, problem)))
     if page is not None:
         from hyperjump.planner.view import render_html
 
-        texts.append((page, render_html(result, problem), False))
-    for path, data, binary in texts:
-        trajectory.atomic_write(path, lambda stream, data=data: stream.write(data), binary)
+        texts.append((page, render_html(result, problem)))
+    _commit(texts)
     if texts:
-        print(f"  written           {', '.join(str(p) for p, _, _ in texts)}")
+        print(f"  written           {', '.join(str(p) for p, _ in texts)}")
     return EXIT_OK
 
 
@@ -392,16 +553,17 @@ def _print_summary(problem: Any, info: dict[str, Any], elapsed: float) -> None:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from hyperjump.planner.plot import plot_plan
     from hyperjump.planner.trajectory import read_csv
 
-    source = Path(args.plan_csv)
-    out = _output(args.out, "--out") or source.with_suffix(".png")
-    if not source.is_file():
-        raise BadInput(f"{source}: no such plan file")
+    given = args.out or str(Path(args.plan_csv).with_suffix(".png"))
+    inputs = [args.plan_csv] + ([args.task] if args.task is not None else [])
+    out = _outputs({"--out": given}, inputs)
+    source = _plan_source(args.plan_csv)
     if args.overrides and args.task is None:
         raise BadInput("--set needs --task")
     problem = None if args.task is None else _load(args.task, args.overrides)
+    if problem is not None:
+        _check_inputs(out, problem.input_files)
     joint_names = None
     if problem is not None:
         joint_names = [[j.name for j in f.chain.joints] for f in problem.system.fingers]
@@ -418,8 +580,10 @@ def _plot(args: argparse.Namespace) -> int:
                 f"{args.task}: its fingers {', '.join(names)} do not match the plan's "
                 f"{', '.join(plan.finger_names)}"
             )
-    plot_plan(plan, problem, out)
-    print(f"hyperjump: wrote {out}")
+    from hyperjump.planner.plot import render_png
+
+    _commit([(out["--out"].path, render_png(plan, problem))])
+    print(f"hyperjump: wrote {out['--out'].path}")
     return EXIT_OK
 
 
@@ -448,20 +612,20 @@ def _read_plan(source: Path, problem: Any, task: str) -> Any:
 
 
 def _view(args: argparse.Namespace) -> int:
-    from hyperjump.planner.trajectory import atomic_write
     from hyperjump.planner.view import render_html
 
-    source = Path(args.plan_csv)
-    out = _output(args.html, "--html") or source.with_suffix(".html")
-    if not source.is_file():
-        raise BadInput(f"{source}: no such plan file")
+    given = args.html or str(Path(args.plan_csv).with_suffix(".html"))
+    outputs = _outputs({"--html": given}, [args.plan_csv, args.task])
+    source = _plan_source(args.plan_csv)
     problem = _load(args.task, args.overrides)
+    _check_inputs(outputs, problem.input_files)
     plan = _read_plan(source, problem, args.task)
     try:
         page = render_html(plan, problem)
     except ValueError as error:  # the plan and the task do not fit together
         raise BadInput(f"{source} with {args.task}: {error}") from None
-    atomic_write(out, lambda stream: stream.write(page))
+    out = outputs["--html"].path
+    _commit([(out, page)])
     print(f"hyperjump: wrote {out} ({len(page.encode()) / 1e6:.2f} MB)")
     return EXIT_OK
 

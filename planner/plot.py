@@ -224,7 +224,9 @@ def _plane(plan: Plan, problem: Any | None) -> tuple[np.ndarray, np.ndarray, np.
                 points += [_tip_positions(problem, s.q)]
         P = np.vstack(points)
         P = P - P.mean(axis=0)
-        axis = np.linalg.svd(P, full_matrices=True)[2][-1] if len(P) > 2 else np.eye(3)[2]
+        # the normal of the best plane: the last right singular vector; the thin SVD of the
+        # (N, 3) points (a full one builds an N x N matrix: 1.7 GB for 10 000 rows)
+        axis = np.linalg.svd(P, full_matrices=False)[2][-1] if len(P) > 2 else np.eye(3)[2]
         axis = axis * np.sign(axis[np.argmax(np.abs(axis))])
     n = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
     palm = np.eye(3)

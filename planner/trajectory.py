@@ -46,6 +46,7 @@ from typing import IO, Any
 import numpy as np
 
 from hyperjump.models import se3
+from hyperjump.models.tolerances import ROTATION_TOL
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
 
 _PHI_NAMES = ("uo1", "uo2", "uf1", "uf2", "psi")
@@ -361,6 +362,13 @@ def _segment(
             f"{file}: segment {rows[0][1]}: contact_F must be 0 or 1 and constant in a segment"
         )
     in_contact = contact[0].astype(bool)
+    norms = np.linalg.norm(numbers[:, col + 3 : col + 7], axis=1)
+    if np.any(np.abs(norms - 1.0) > ROTATION_TOL):
+        r = int(np.argmax(np.abs(norms - 1.0)))
+        raise ValueError(
+            f"{file}: segment {rows[0][1]}, row {r}: obj_qw..obj_qz has norm {norms[r]:.6g}; "
+            "expected a unit quaternion"
+        )
     T_PO = np.array([_pose_from_row(x[col : col + 3], x[col + 3 : col + 7]) for x in numbers])
     col += 7
     free = [fingers[i] for i in range(m) if not in_contact[i]]

@@ -29,7 +29,9 @@ from pydantic import BaseModel, ValidationError
 from hyperjump.models import geometry, se3
 from hyperjump.models.chain import Chain, Joint, JointType
 from hyperjump.models.contact import contact_body_jacobian, contact_guess, contact_transform
+from hyperjump.models.display import cut, is_plain_key, printable, shown
 from hyperjump.models.expression import ExpressionError, evaluate
+from hyperjump.models.files import InputFileError, read_limited, same_file
 from hyperjump.models.limits import Patch
 from hyperjump.models.pose_solve import solve_pose
 from hyperjump.models.surface import (
@@ -50,8 +52,18 @@ from hyperjump.problems.problem import OBJECT_BODY, CollisionBody, PlannerSettin
 #: Without ``joint_acceleration_limits`` a joint may reach its velocity limit in this time (s).
 DEFAULT_ACCELERATION_TIME = 0.1
 
-#: Longest rendering of a value in an error message (characters).
-_MAX_SHOWN = 80
+#: Largest task (or sweep) file read (bytes); the bundled tasks have a few kB.
+MAX_FILE_BYTES = 1_000_000
+
+#: Deepest nesting of mappings and lists in a task file (levels; the bundled tasks use 7).
+MAX_YAML_DEPTH = 32
+
+#: Most values (scalars, mappings, lists) a task file may hold once its aliases are expanded,
+#: each use of an alias counting every value of its anchor (the bundled tasks hold ~600).
+MAX_YAML_VALUES = 100_000
+
+#: The tag PyYAML gives the merge key ``<<``.
+_MERGE_TAG = "tag:yaml.org,2002:merge"
 
 _LINK_NAME = re.compile(r"_link\d+$")
 
@@ -83,7 +95,7 @@ def load(path: str | Path, overrides: Mapping[str, float] | None = None) -> Prob
         how much (m, rad).
     """
     path = Path(path)
-    file = str(path)
+    file = printable(str(path))
     data = _read(path)
     parameters = _evaluate_parameters(data.get("parameters"), overrides or {}, file)
     try:
@@ -102,12 +114,16 @@ def load(path: str | Path, overrides: Mapping[str, float] | None = None) -> Prob
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, except that a repeated key in a mapping is an error."""
+    """PyYAML's safe loader, except that a repeated key in a mapping is an error. Merge keys
+    (``<<: *defaults``) work as in PyYAML: a key written in the mapping overrides a merged
+    one, which is not a repetition."""
 
 
 def _construct_unique_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep=False):
     seen = set()
     for key_node, _ in node.value:
+        if key_node.tag == _MERGE_TAG:
+            continue
         key = loader.construct_object(key_node, deep=deep)
         try:
             duplicate = key in seen
@@ -115,7 +131,7 @@ def _construct_unique_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, d
             break
         if duplicate:
             raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", key_node.start_mark
+                None, None, f"duplicate key {shown(key)}", key_node.start_mark
             )
         seen.add(key)
     return loader.construct_mapping(node, deep)
@@ -126,19 +142,84 @@ _UniqueKeyLoader.add_constructor(
 )
 
 
+class _StructureError(Exception):
+    """A YAML document nested too deeply or expanding to too many values (at ``mark``)."""
+
+    def __init__(self, mark: Any, message: str) -> None:
+        super().__init__(message)
+        self.mark = mark
+
+
+def _check_structure(text: str) -> None:
+    """Refuse a document nested deeper than ``MAX_YAML_DEPTH`` or holding, its aliases
+    expanded, more than ``MAX_YAML_VALUES`` values, from PyYAML's event stream (no recursion,
+    nothing built; a "billion laughs" document is refused at its first few kB)."""
+    anchors: dict[str, int] = {}
+    open_: list[list[Any]] = []  # per open mapping or list: [its anchor, its values so far]
+    total = 0
+    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        if isinstance(event, yaml.MappingStartEvent | yaml.SequenceStartEvent):
+            if len(open_) >= MAX_YAML_DEPTH:
+                message = f"nested deeper than {MAX_YAML_DEPTH} levels"
+                raise _StructureError(event.start_mark, message)
+            open_.append([event.anchor, 1])
+            continue
+        if isinstance(event, yaml.MappingEndEvent | yaml.SequenceEndEvent):
+            anchor, size = open_.pop()
+        elif isinstance(event, yaml.ScalarEvent):
+            anchor, size = event.anchor, 1
+        elif isinstance(event, yaml.AliasEvent):
+            anchor, size = None, anchors.get(event.anchor, 1)
+        else:
+            continue
+        if anchor is not None:
+            anchors[anchor] = size
+        if open_:
+            open_[-1][1] += size
+            count = open_[-1][1]
+        else:
+            total += size
+            count = total
+        if count > MAX_YAML_VALUES:
+            raise _StructureError(
+                event.start_mark,
+                f"the document expands to more than {MAX_YAML_VALUES} values (each use of an "
+                "alias counts all the values of its anchor)",
+            )
+
+
 def _read(path: Path, what: str = "task file") -> dict[str, Any]:
-    """The YAML mapping of a file (``what`` names the kind of file in the messages)."""
-    file = str(path)
+    """The YAML mapping of a file (``what`` names the kind of file in the messages).
+
+    The file must be a regular file of at most ``MAX_FILE_BYTES``, UTF-8, one YAML document
+    within ``MAX_YAML_DEPTH`` and ``MAX_YAML_VALUES`` (checked before anything is built)."""
+    file = printable(str(path))
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
+        raw = read_limited(path, MAX_FILE_BYTES)
+    except OSError as error:
+        reason = error.strerror or type(error).__name__
+        raise TaskFileError(path, [f"{file}: cannot read the {what}: {reason}"]) from None
+    except InputFileError as error:
         raise TaskFileError(path, [f"{file}: cannot read the {what}: {error}"]) from None
     try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise TaskFileError(
+            path, [f"{file}: cannot read the {what}: not UTF-8 text (byte {error.start})"]
+        ) from None
+    try:
+        _check_structure(text)
         data = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass
+    except _StructureError as error:
+        mark = error.mark
+        raise TaskFileError(
+            path, [f"{file}:{mark.line + 1}:{mark.column + 1}: not a task's YAML: {error}"]
+        ) from None
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
         problem = getattr(error, "problem", None) or str(error)
+        problem = cut(printable(str(problem)), 200)
         raise TaskFileError(path, [f"{file}{where}: not valid YAML: {problem}"]) from None
     if not isinstance(data, dict):
         raise TaskFileError(
@@ -157,55 +238,96 @@ def _evaluate_parameters(raw: Any, overrides: Mapping[str, Any], file: str) -> d
             [f"{file}: parameters = {_show(raw)}: expected a mapping name -> number or expression"],
         )
     lines = []
+    known = _known(raw)
     for name, value in overrides.items():
         if name not in raw:
-            known = ", ".join(str(k) for k in raw) or "none"
             lines.append(
-                f"{file}: parameters.{name} = {_show(value)} (override): unknown parameter; "
-                f"expected one of the file's parameters: {known}"
+                f"{file}: {_render(['parameters', name])} = {_show(value)} (override): unknown "
+                f"parameter; expected one of the file's parameters: {known}"
             )
     values: dict[str, float] = {}
+    failed: set[Any] = set()  # parameters reported: a use of one is not reported again
+    unknown: dict[str, list[str]] = {}  # an unknown name -> the parameters that use it
+    single: dict[str, str] = {}  # an unknown name -> the line of its only use
     for name, value in raw.items():
-        key = f"parameters.{name}"
-        if not isinstance(name, str) or not schema.NAME_PATTERN.match(name):
-            lines.append(f"{file}: {key}: {schema.NAME_RULE}")
-            continue
-        if name in schema.RESERVED_NAMES:
-            reserved = ", ".join(sorted(schema.RESERVED_NAMES))
-            lines.append(f"{file}: {key}: the name is reserved ({reserved})")
+        key = _render(["parameters", name])
+        problem = schema.parameter_name_problem(name)
+        if problem is not None:
+            lines.append(f"{file}: {key}: {problem}")
+            failed.add(name)
             continue
         source, note = (overrides[name], " (override)") if name in overrides else (value, "")
         try:
             number = schema.evaluate_number(source, values)
+        except schema.UnknownParameterError as error:
+            failed.add(name)
+            if error.name in failed:
+                continue  # the cause is reported
+            if error.name in raw:
+                lines.append(
+                    f"{file}: {key} = {_show(source)}{note}: unknown name {shown(error.name)} "
+                    "here (it is defined later); expected an expression over the parameters "
+                    "before it"
+                )
+            else:
+                unknown.setdefault(error.name, []).append(key)
+                single.setdefault(error.name, f"{file}: {key} = {_show(source)}{note}: {error}")
+            continue
         except ValueError as error:
             lines.append(f"{file}: {key} = {_show(source)}{note}: {error}")
+            failed.add(name)
             continue
         if not isinstance(number, float):
             lines.append(
                 f"{file}: {key} = {_show(source)}{note}: expected a number or an expression string"
             )
+            failed.add(name)
             continue
         values[name] = number
+    lines += [
+        single[name] if len(uses) == 1 else _unknown_line(file, name, uses, known)
+        for name, uses in unknown.items()
+    ]
     if lines:
         raise TaskFileError(file, lines)
     return values
+
+
+def _known(parameters: Mapping[Any, Any]) -> str:
+    """The parameter names of a file, for a message (shown safely, at most 20)."""
+    names = [_render([k]) for k in list(parameters)[:21]]
+    if len(names) > 20:
+        names[20] = "..."
+    return ", ".join(names) or "none"
+
+
+def _unknown_line(file: str, name: str, uses: Sequence[str], known: str) -> str:
+    """One line for every use of the unknown name ``name`` (a deleted parameter, a typo)."""
+    listed = ", ".join(uses[:3]) + (f" and {len(uses) - 3} more" if len(uses) > 3 else "")
+    return (
+        f"{file}: {_render(['parameters', name])}: missing, but used by {listed} (the file's "
+        f"parameters: {known})"
+    )
 
 
 # ---------------------------------------------------------------------------- error messages
 
 
 def _show(value: Any) -> str:
-    if isinstance(value, dict):  # a mapping: its keys are what a reader needs
-        text = "{" + ", ".join(f"{k!r}: …" for k in value) + "}"
-    else:
-        text = repr(value)
-    return text if len(text) <= _MAX_SHOWN else text[: _MAX_SHOWN - 3] + "..."
+    """A value for a message: bounded and escaped (``models.display.shown``)."""
+    return shown(value)
 
 
 def _render(parts: Sequence[Any]) -> str:
+    """A key path: list indices in brackets, keys joined by dots; a key that is not a plain
+    name is quoted and escaped (a newline, an ANSI escape), and cut."""
     out = ""
     for part in parts:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+        if isinstance(part, int) and not isinstance(part, bool):
+            out += f"[{part}]"
+            continue
+        text = part if isinstance(part, str) and is_plain_key(part) else shown(part, 40)
+        out += f".{text}" if out else text
     return out or "(top level)"
 
 
@@ -351,12 +473,38 @@ def _format_errors(
 ) -> list[str]:
     """One line per pydantic error (file, key path, value, what was expected); ``root`` is the
     model that was validated (default ``schema.TaskFile``)."""
-    lines: list[str] = []
+    lines: list[Any] = []  # a line, or the name of an unknown parameter
+    unknown: dict[str, dict[str, Any]] = {}  # one line for every use of one unknown name
     for item in error.errors(include_url=False):
+        cause = (item.get("ctx") or {}).get("error")
+        if isinstance(cause, schema.UnknownParameterError):
+            if cause.name not in unknown:
+                unknown[cause.name] = {}
+                lines.append(_UnknownName(cause.name))
+            unknown[cause.name].setdefault(_render(_locate(data, tuple(item["loc"]))[0]), item)
+            continue
         line = _format_error(item, data, file, parameters, root)
         if line not in lines:
             lines.append(line)
-    return lines
+    known = _known(parameters)
+    out = []
+    for entry in lines:
+        if isinstance(entry, _UnknownName):
+            uses = unknown[entry.name]
+            if len(uses) == 1:  # its own line says it best: the key, the value, the known names
+                entry = _format_error(next(iter(uses.values())), data, file, parameters, root)
+            else:
+                entry = _unknown_line(file, entry.name, list(uses), known)
+        out.append(entry)
+    return out
+
+
+class _UnknownName(str):
+    """A place in a list of message lines held for the uses of an unknown parameter."""
+
+    @property
+    def name(self) -> str:
+        return str(self)
 
 
 # ---------------------------------------------------------------------------- cross-checks
@@ -405,7 +553,7 @@ def _cross_check(spec: schema.TaskFile, file: str) -> list[str]:
     if len(set(names)) != len(names):
         return lines  # the grasp cannot be matched to the fingers
     for name, grasp in spec.grasp.fingers.items():
-        key = f"grasp.fingers.{name}"
+        key = _render(["grasp", "fingers", name])
         if name not in seen:
             lines.append(
                 f"{file}: {key}: unknown finger; expected one of the hand's fingers: "
@@ -431,7 +579,7 @@ def _cross_check(spec: schema.TaskFile, file: str) -> list[str]:
         for name in limits:
             if name not in joint_names:
                 lines.append(
-                    f"{file}: {key}.{name}: unknown joint; expected one of: "
+                    f"{file}: {_render([key, name])}: unknown joint; expected one of: "
                     f"{', '.join(joint_names)}"
                 )
         for name in joint_names:
@@ -458,9 +606,10 @@ class _Builder:
     """Builds the models objects of a validated task; collects errors with their key paths."""
 
     def __init__(self, spec: schema.TaskFile, path: Path, parameters: dict[str, float]) -> None:
-        self.spec, self.path, self.file = spec, path, str(path)
+        self.spec, self.path, self.file = spec, path, printable(str(path))
         self.parameters = parameters
         self.lines: list[str] = []
+        self.inputs: list[Path] = [path]  # every file the task is built from
 
     def _fail(self, key: str, message: str) -> None:
         self.lines.append(f"{self.file}: {key}: {message}")
@@ -519,11 +668,16 @@ class _Builder:
                 return geometry.Box(spec.extents, T_BS=T)
             mesh = Path(spec.path)
             mesh = mesh if mesh.is_absolute() else self.path.parent / mesh
-            if not mesh.is_file():
+            if not mesh.exists():
                 self._fail(
-                    f"{key}.path = {spec.path!r}", f"expected a mesh file; there is none at {mesh}"
+                    f"{key}.path = {_show(spec.path)}",
+                    f"expected a mesh file; there is none at {printable(str(mesh))}",
                 )
                 return None
+            if same_file(mesh, self.path):
+                self._fail(f"{key}.path = {_show(spec.path)}", "expected a mesh, not the task file")
+                return None
+            self.inputs.append(mesh)
             return geometry.Mesh(mesh, T_BS=T)
         except (ValueError, OSError) as error:
             self._fail(key, f"expected a valid {spec.type} shape: {error}")
@@ -714,6 +868,7 @@ class _Builder:
             joint_acceleration_limits=acceleration,
             settings=settings,
             bodies=bodies,
+            input_files=tuple(dict.fromkeys(self.inputs)),
         )
         self.check_goal(problem)
         return problem

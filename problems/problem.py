@@ -146,6 +146,9 @@ class Problem:
         The planner's settings (``PlannerSettings``).
     bodies
         The collision bodies (see ``collision_scene``).
+    input_files
+        Every file the task was built from: the task file first, then the meshes (and any
+        other file it names). No output of a run may be one of them.
     """
 
     name: str
@@ -165,6 +168,7 @@ class Problem:
     joint_acceleration_limits: np.ndarray
     settings: PlannerSettings
     bodies: tuple[CollisionBody, ...]
+    input_files: tuple[Path, ...] = ()
 
     @property
     def seed(self) -> int:

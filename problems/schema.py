@@ -14,6 +14,8 @@ their key paths.
 
 from __future__ import annotations
 
+import builtins
+import keyword
 import math
 import re
 from typing import Annotated, Any, Literal
@@ -29,8 +31,16 @@ from pydantic import (
     model_validator,
 )
 
+from hyperjump.models.bounds import MAX_FRICTION, MAX_LENGTH, MAX_MAGNITUDE, MIN_LENGTH
 from hyperjump.models.contact_types import ContactType
-from hyperjump.models.expression import CONSTANTS, FUNCTIONS, ExpressionError, evaluate
+from hyperjump.models.display import shown
+from hyperjump.models.expression import (
+    CONSTANTS,
+    FUNCTIONS,
+    ExpressionError,
+    UnknownNameError,
+    evaluate,
+)
 from hyperjump.models.tolerances import ROTATION_TOL
 
 #: Names a parameter may not take: the expression constants and functions, and the surface
@@ -40,6 +50,31 @@ RESERVED_NAMES = frozenset(CONSTANTS) | frozenset(FUNCTIONS) | {"u", "v"}
 #: What a finger, joint or parameter name must look like.
 NAME_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 NAME_RULE = "expected a name of letters, digits and underscores, not starting with a digit"
+
+#: Largest seed (an integer >= 0): a signed 64-bit integer, as the batch table stores it.
+#: OMPL's own range is smaller; ``planner.manifold.ompl_seed`` folds a seed into it.
+MAX_SEED = 2**63 - 1
+
+#: Longest planning time limit (s): about 11.6 days.
+MAX_TIME_LIMIT = 1e6
+
+
+def parameter_name_problem(name: Any) -> str | None:
+    """Why ``name`` cannot name a parameter (None when it can): not a name, a reserved name
+    (the constants, the functions, u and v), a Python keyword, a name with a leading double
+    underscore, or the name of a Python builtin function, which an expression would seem to
+    call."""
+    if not isinstance(name, str) or not NAME_PATTERN.match(name):
+        return NAME_RULE
+    if name in RESERVED_NAMES:
+        return f"the name is reserved ({', '.join(sorted(RESERVED_NAMES))})"
+    if keyword.iskeyword(name) or keyword.issoftkeyword(name):
+        return "expected a name that is not a Python keyword"
+    if name.startswith("__"):
+        return "expected a name that does not start with two underscores"
+    if callable(getattr(builtins, name, None)):
+        return f"the name shadows the function {name}(); expected another name"
+    return None
 
 
 class _Strict(BaseModel):
@@ -53,6 +88,15 @@ def _parameters(info: ValidationInfo) -> dict[str, float]:
     return dict((info.context or {}).get("parameters", {}))
 
 
+class UnknownParameterError(ValueError):
+    """An expression that uses a name that is not a parameter (``name``): the loader reports
+    every use of one such name in one line."""
+
+    def __init__(self, message: str, name: str) -> None:
+        super().__init__(message)
+        self.name = name
+
+
 def evaluate_number(value: Any, parameters: dict[str, float], allow_inf: bool = False) -> Any:
     """A number, or the value of an expression string over ``parameters``.
 
@@ -61,23 +105,35 @@ def evaluate_number(value: Any, parameters: dict[str, float], allow_inf: bool = 
     Raises
     ------
     ValueError
-        For a bool, an expression that does not evaluate (unknown name, syntax, a call outside
-        the allowed functions), NaN, or an infinity when ``allow_inf`` is false.
+        For a bool, an expression that does not evaluate (syntax, a call outside the allowed
+        functions), NaN, a magnitude above ``MAX_MAGNITUDE``, or an infinity when ``allow_inf``
+        is false; ``UnknownParameterError`` for an expression that names an unknown parameter.
     """
     if isinstance(value, bool):
         raise ValueError("expected a number or an expression string, got a boolean")
     if isinstance(value, str):
         try:
             value = evaluate(value, parameters)
+        except UnknownNameError as error:
+            raise UnknownParameterError(
+                f"expected a number or an expression string: {error}", error.name
+            ) from None
         except ExpressionError as error:
             raise ValueError(f"expected a number or an expression string: {error}") from None
         if not isinstance(value, float):
             raise ValueError("expected an expression that evaluates to a number")
+    if isinstance(value, int) and abs(value) > MAX_MAGNITUDE:  # before float(): 10**400 overflows
+        raise ValueError(f"expected a number of magnitude at most {MAX_MAGNITUDE:g}")
     if isinstance(value, int | float):
         if math.isnan(value):
             raise ValueError("expected a number, got NaN")
-        if math.isinf(value) and not allow_inf:
-            raise ValueError("expected a finite number")
+        if math.isinf(value):
+            if not allow_inf:
+                raise ValueError("expected a finite number")
+        elif abs(value) > MAX_MAGNITUDE:
+            raise ValueError(
+                f"expected a number of magnitude at most {MAX_MAGNITUDE:g}, got {value:.6g}"
+            )
         return float(value)
     return value
 
@@ -97,11 +153,40 @@ def _non_negative_integer(value: Any, info: ValidationInfo) -> int:
     return int(number)
 
 
-#: A finite number (or expression).
+def _seed(value: Any, info: ValidationInfo) -> int:
+    """An integer seed in [0, MAX_SEED]; written as an integer it is taken exactly."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        if not 0 <= value <= MAX_SEED:
+            raise ValueError(f"expected an integer seed in [0, 2**63 - 1], got {shown(value)}")
+        return value
+    return _non_negative_integer(value, info)
+
+
+def _length(value: float) -> float:
+    if not MIN_LENGTH <= value <= MAX_LENGTH:
+        raise ValueError(
+            f"expected a length in [{MIN_LENGTH:g}, {MAX_LENGTH:g}] m, got {value:.6g}"
+        )
+    return value
+
+
+def _coordinate(value: float) -> float:
+    if not abs(value) <= MAX_LENGTH:
+        raise ValueError(
+            f"expected a coordinate in [{-MAX_LENGTH:g}, {MAX_LENGTH:g}] m, got {value:.6g}"
+        )
+    return value
+
+
+#: A finite number (or expression), of magnitude at most ``MAX_MAGNITUDE``.
 Num = Annotated[float, BeforeValidator(_number)]
 Positive = Annotated[float, BeforeValidator(_number), Field(gt=0)]
 NonNegative = Annotated[float, BeforeValidator(_number), Field(ge=0)]
 NonNegativeInt = Annotated[int, PlainValidator(_non_negative_integer)]
+#: A size (m) of a surface or a shape: in [MIN_LENGTH, MAX_LENGTH].
+Length = Annotated[float, BeforeValidator(_number), Field(gt=0), AfterValidator(_length)]
+#: A coordinate of a position (m): |x| <= MAX_LENGTH.
+Coordinate = Annotated[float, BeforeValidator(_number), AfterValidator(_coordinate)]
 #: A number that may be infinite (``.inf``, ``-.inf``); in an interval, null means unbounded.
 Bound = Annotated[float, BeforeValidator(_bound)]
 
@@ -120,9 +205,15 @@ def _increasing(interval: list[float]) -> tuple[float, float]:
 
 
 def _non_decreasing(interval: list[float]) -> tuple[float, float]:
-    if not interval[0] <= interval[1]:
+    low, high = interval
+    if low == math.inf or high == -math.inf:
+        raise ValueError(
+            f"expected [lower, upper] with a finite lower or -.inf (null) and a finite upper "
+            f"or .inf (null), got {interval}"
+        )
+    if not low <= high:
         raise ValueError(f"expected [lo, hi] with lo <= hi, got {interval}")
-    return interval[0], interval[1]
+    return low, high
 
 
 def _finite(interval: tuple[float, float]) -> tuple[float, float]:
@@ -161,8 +252,11 @@ def _unit_quaternion(q: list[float]) -> tuple[float, float, float, float]:
 
 
 def _positive_entries(vector: list[float]) -> tuple[float, ...]:
-    if not all(x > 0 for x in vector):
-        raise ValueError(f"expected positive entries, got {vector}")
+    if not all(MIN_LENGTH <= x <= MAX_LENGTH for x in vector):
+        raise ValueError(
+            f"expected positive entries, lengths in [{MIN_LENGTH:g}, {MAX_LENGTH:g}] m, "
+            f"got {vector}"
+        )
     return tuple(vector)
 
 
@@ -172,7 +266,7 @@ def _name(value: str) -> str:
     return value
 
 
-Vector3 = Annotated[list[Num], Field(min_length=3, max_length=3)]
+Vector3 = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
 UnitVector3 = Annotated[Vector3, AfterValidator(_unit_vector)]
 Quaternion = Annotated[
     list[Num], Field(min_length=4, max_length=4), AfterValidator(_unit_quaternion)
@@ -207,32 +301,32 @@ class CylinderSurface(_Strict):
     u axial in (-height/2, height/2), v arc length in (-pi r, pi r), both m."""
 
     type: Literal["cylinder"]
-    radius: Positive = Field(description="the radius (m), > 0")
-    height: Positive = Field(description="the height (m), > 0")
+    radius: Length = Field(description="the radius (m), > 0")
+    height: Length = Field(description="the height (m), > 0")
 
 
 class SphereSurface(_Strict):
     """Sphere in latitude/longitude (eq. 14): u in (-pi/2, pi/2), v in (-pi, pi), rad."""
 
     type: Literal["sphere"]
-    radius: Positive = Field(description="the radius (m), > 0")
+    radius: Length = Field(description="the radius (m), > 0")
 
 
 class EllipsoidSurface(_Strict):
     """Ellipsoid with semi-axes a, b, c along body x, y, z: a == b, or a > b > c."""
 
     type: Literal["ellipsoid"]
-    a: Positive = Field(description="the semi-axis along body x (m), > 0")
-    b: Positive = Field(description="the semi-axis along body y (m), > 0")
-    c: Positive = Field(description="the semi-axis along body z (m), > 0")
+    a: Length = Field(description="the semi-axis along body x (m), > 0")
+    b: Length = Field(description="the semi-axis along body y (m), > 0")
+    c: Length = Field(description="the semi-axis along body z (m), > 0")
 
 
 class TorusSurface(_Strict):
     """Torus about body z, minor_radius < major_radius; u, v in (-pi, pi), rad."""
 
     type: Literal["torus"]
-    major_radius: Positive = Field(description="the major radius (m), > 0")
-    minor_radius: Positive = Field(description="the minor radius (m), > 0 and < major_radius")
+    major_radius: Length = Field(description="the major radius (m), > 0")
+    minor_radius: Length = Field(description="the minor radius (m), > 0 and < major_radius")
 
 
 class PlaneSurface(_Strict):
@@ -298,22 +392,22 @@ class CapsuleShape(_ShapeSpec):
     """Points within ``radius`` of the segment of ``length`` along the shape's z (m)."""
 
     type: Literal["capsule"]
-    radius: Positive = Field(description="the radius (m), > 0")
-    length: Positive = Field(description="the length of the cylindrical part (m), > 0")
+    radius: Length = Field(description="the radius (m), > 0")
+    length: Length = Field(description="the length of the cylindrical part (m), > 0")
 
 
 class CylinderShape(_ShapeSpec):
     """Cylinder along the shape's z; ``model`` as ``models.geometry.Cylinder``."""
 
     type: Literal["cylinder"]
-    radius: Positive = Field(description="the radius (m), > 0")
-    length: Positive = Field(description="the length (m), > 0")
+    radius: Length = Field(description="the radius (m), > 0")
+    length: Length = Field(description="the length (m), > 0")
     model: Literal["capsule", "fcl"] = "capsule"
 
 
 class SphereShape(_ShapeSpec):
     type: Literal["sphere"]
-    radius: Positive = Field(description="the radius (m), > 0")
+    radius: Length = Field(description="the radius (m), > 0")
 
 
 class BoxShape(_ShapeSpec):
@@ -397,9 +491,13 @@ class GraspSpec(_Strict):
 
 
 class FrictionSpec(_Strict):
-    mu: NonNegative = Field(description="the Coulomb friction coefficient, >= 0")
-    torsional_mu: NonNegative = Field(0.0, description="the torsional friction (m), >= 0")
-    characteristic_length: Positive | None = Field(
+    mu: Annotated[NonNegative, Field(le=MAX_FRICTION)] = Field(
+        description=f"the Coulomb friction coefficient, in [0, {MAX_FRICTION:g}]"
+    )
+    torsional_mu: Annotated[NonNegative, Field(le=MAX_LENGTH)] = Field(
+        0.0, description="the torsional friction (m), >= 0"
+    )
+    characteristic_length: Length | None = Field(
         None, description="the length (m) dividing torques in the form-closure margin"
     )
 
@@ -512,8 +610,10 @@ class PlannerSpec(_Strict):
     name: Name | None = Field(
         None, description="the planner by name; default: the first that applies to the task"
     )
-    seed: NonNegativeInt = Field(0, description="the random seed, an integer >= 0")
-    time_limit: Annotated[Positive, Field(le=1e6)] = Field(
+    seed: Annotated[int, PlainValidator(_seed)] = Field(
+        0, description="the random seed, an integer >= 0"
+    )
+    time_limit: Annotated[Positive, Field(le=MAX_TIME_LIMIT)] = Field(
         60.0, description="a safety net (s), > 0: planning stops there, infeasible"
     )
     samples_per_rad: Annotated[NonNegativeInt, Field(ge=1, le=10_000)] = Field(

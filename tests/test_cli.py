@@ -251,15 +251,16 @@ def test_a_plan_with_nan_is_an_internal_error_and_writes_nothing(
 
 
 def test_a_failing_write_leaves_the_output_untouched(fake_search, tmp_path, monkeypatch, capsys):
-    from hyperjump.planner import trajectory
+    """A write that fails (the disk, not the planner) is exit 1 with the reason."""
+    from hyperjump.planner import outputs
 
     def broken_replace(src, dst):
         raise OSError("disk full (simulated)")
 
-    monkeypatch.setattr(trajectory.os, "replace", broken_replace)
+    monkeypatch.setattr(outputs.os, "replace", broken_replace)
     out, before = _good_file(tmp_path)
-    assert cli.main(["plan", str(BATON), "--out", str(out)]) == 3
-    assert "simulated" in capsys.readouterr().err
+    assert cli.main(["plan", str(BATON), "--out", str(out)]) == 1
+    assert "cannot write the outputs: disk full (simulated)" in capsys.readouterr().err
     assert out.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.csv"]
 

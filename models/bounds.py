@@ -1,0 +1,30 @@
+"""Bounds on input: the largest (and smallest) values the models accept, with their units.
+
+Values outside them are refused where they enter (``problems.schema``, the shape classes of
+``models.geometry``, ``models.form_closure``), with a message that names the bound. They are
+not tolerances (those live in ``models.tolerances``): they keep the numerics in a range where
+nothing overflows and where the native libraries behave (python-fcl 0.7 crashes the process
+for a sphere, capsule or box of size 1e200 m or a pose 1e200 m away, measured here; its signed
+distance never returns for a capsule of radius 100 m around a 1 cm box).
+"""
+
+#: Largest length (m): a radius, a height, a box side, a coordinate of a position, a mesh
+#: vertex. A hand's task is metres at most; 1e3 m leaves room and keeps FCL away from sizes
+#: where its bounding boxes overflow.
+MAX_LENGTH = 1e3
+
+#: Smallest positive size (m) of a surface or a collision shape: a micrometre. Below it FCL's
+#: distances are rounding noise (a 1e-12 m capsule inside a 1 cm box: depth 8.5e-13 m).
+MIN_LENGTH = 1e-6
+
+#: Largest magnitude of any number in a task file (a parameter, a joint value, a rate, a
+#: count): products of a few such numbers stay far from overflow (1e18 << 1.8e308).
+MAX_MAGNITUDE = 1e9
+
+#: Largest Coulomb friction coefficient (dimensionless). Real contacts stay below about 2; the
+#: form-closure test's friction cones are built with it (``models.form_closure``).
+MAX_FRICTION = 10.0
+
+#: Farthest a collision body may be placed from the palm origin (m): FCL is never given a
+#: pose beyond it (``models.geometry.CollisionScene.set_poses``).
+MAX_POSE_DISTANCE = 1e6
