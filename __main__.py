@@ -1,7 +1,5 @@
-"""``python -m hyperjump``: the ``hyperjump`` command."""
-
-import sys
+"""``python -m hyperjump``: the ``hyperjump`` command (``cli.main`` ends the process)."""
 
 from hyperjump.cli import main
 
-sys.exit(main())
+main()

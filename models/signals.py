@@ -10,7 +10,10 @@ and a recorded signal is raised again, so it acts as if it had arrived just then
 
 The command line ends on Ctrl-C, SIGTERM and SIGHUP alike: ``install_handlers`` makes the
 last two raise ``Terminated``, a KeyboardInterrupt, and ``exit_status`` gives the shell's
-code (128 + the signal).
+code (128 + the signal). Native code may still swallow the exception raised in a Python
+callback it calls (CasADi's IPOPT interface turns it into a failed solve and a warning,
+measured with CasADi 3.7): the handlers also record the signal, and ``raise_if_received``,
+called where a phase ends (after planning, before writing), raises it again.
 """
 
 from __future__ import annotations
@@ -68,21 +71,34 @@ def exit_status(stop: KeyboardInterrupt) -> int:
     return 128 + int(getattr(stop, "signum", signal.SIGINT))
 
 
-def _terminated(signum: int, frame: object) -> None:
-    raise Terminated(signum)
+#: The signals the handlers of ``install_handlers`` received (the first one counts).
+_received: list[int] = []
+
+
+def _stop(signum: int) -> KeyboardInterrupt:
+    return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
+
+
+def _handler(signum: int, frame: object) -> None:
+    _received.append(signum)
+    raise _stop(signum)
+
+
+def raise_if_received() -> None:
+    """Raise the signal a handler received, even if the exception it raised then was
+    swallowed by native code (see the module docstring)."""
+    if _received:
+        raise _stop(_received[0])
 
 
 def install_handlers() -> dict[int, object] | None:
-    """Ctrl-C raises KeyboardInterrupt (Python's own handler), SIGTERM and SIGHUP raise
-    ``Terminated``; returns the handlers they replace (None off the main thread, where
-    nothing is changed)."""
+    """Ctrl-C raises KeyboardInterrupt, SIGTERM and SIGHUP raise ``Terminated``, each
+    recorded for ``raise_if_received`` (cleared now); returns the handlers they replace
+    (None off the main thread, where nothing is changed)."""
     if threading.current_thread() is not threading.main_thread():
         return None
-    previous = {}
-    for held in HELD:
-        handler = signal.default_int_handler if held == signal.SIGINT else _terminated
-        previous[held] = signal.signal(held, handler)
-    return previous
+    _received.clear()
+    return {held: signal.signal(held, _handler) for held in HELD}
 
 
 def restore_handlers(previous: dict[int, object] | None) -> None:

@@ -37,6 +37,7 @@ from hyperjump.models.signals import (
     deferred_signals,
     exit_status,
     install_handlers,
+    raise_if_received,
     restore_handlers,
 )
 
@@ -262,7 +263,9 @@ def _run(argv: list[str]) -> int:
             from hyperjump.problems import InfeasibleTaskError, TaskFileError
 
             try:
-                return commands[args.command](args)
+                code = commands[args.command](args)
+                raise_if_received()  # a signal that native code swallowed still counts
+                return code
             except (BadInput, TaskFileError, OutputError) as error:
                 if debug:  # the traceback too, and still the exit code of the outcome
                     traceback.print_exc()
@@ -350,6 +353,7 @@ def _commit(files: list[tuple[Path, Any]]) -> None:
     a directory gone) is the user's to fix: BadInput."""
     from hyperjump.planner.outputs import commit
 
+    raise_if_received()  # no output after a signal, even one native code swallowed
     try:
         commit(files)
     except OSError as error:
@@ -479,7 +483,9 @@ def _plan(args: argparse.Namespace) -> int:
                 marked = {**info, "partial_csv": partial.given}  # outcome: infeasible
                 files.append((summary_path, trajectory.json_text(marked)))
             _commit(files)
-            note = f"the {len(result.segments)} segments found are in {partial.given}" + (
+            n = len(result.segments)
+            found = f"the {n} segment{'' if n == 1 else 's'} found"
+            note = f"{found} {'is' if n == 1 else 'are'} in {partial.given}" + (
                 f", the summary in {args.json}" if summary_path is not None else ""
             )
         raise Infeasible(f"{result.reason or 'no plan found'} ({note})")

@@ -16,6 +16,7 @@ A new planner goes in a module of its own and one line here.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 from typing import Protocol
@@ -24,6 +25,7 @@ from hyperjump.planner.gaiting import GaitingPlanner
 from hyperjump.planner.plan import Plan, PlanStatus
 from hyperjump.planner.within_mode import WithinModePlanner
 from hyperjump.problems import Problem
+from hyperjump.problems.schema import MAX_TIME_LIMIT
 
 
 class Planner(Protocol):
@@ -106,6 +108,8 @@ def plan(
     started = time.perf_counter()
     seed = problem.seed if seed is None else int(seed)
     limit = problem.time_limit if time_limit is None else float(time_limit)
+    if not (math.isfinite(limit) and 0 < limit <= MAX_TIME_LIMIT):  # OMPL ends at once beyond
+        raise ValueError(f"time_limit: expected a time in (0, {MAX_TIME_LIMIT:g}] s, got {limit!r}")
     chosen, reason = choose(problem, planner)
     if chosen is None:
         system = problem.system

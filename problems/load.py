@@ -27,6 +27,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from hyperjump.models import geometry, se3
+from hyperjump.models.bounds import MAX_MAGNITUDE
 from hyperjump.models.chain import Chain, Joint, JointType
 from hyperjump.models.contact import contact_body_jacobian, contact_guess, contact_transform
 from hyperjump.models.display import cut, is_plain_key, printable, shown
@@ -43,7 +44,7 @@ from hyperjump.models.surface import (
     Torus,
 )
 from hyperjump.models.system import Finger, GraspedSystem
-from hyperjump.models.tolerances import CLOSURE_TOL
+from hyperjump.models.tolerances import CLOSURE_TOL, GOAL_TOL
 from hyperjump.problems import schema
 from hyperjump.problems.errors import InfeasibleTaskError, TaskFileError
 from hyperjump.problems.goals import Goal, OrientGoal, PoseGoal, RotateGoal, WaypointsGoal
@@ -805,9 +806,27 @@ class _Builder:
         motion at all); the message names the goal's key."""
         kind = self.spec.goal.kind
         try:
-            problem.goal.path(problem.T_PO0, problem.length_scale)
+            path = problem.goal.path(problem.T_PO0, problem.length_scale)
         except ValueError as error:
             raise TaskFileError(self.path, [f"{self.file}: goal.{kind}: {error}"]) from None
+        if path.length <= GOAL_TOL:
+            raise TaskFileError(
+                self.path,
+                [
+                    f"{self.file}: goal.{kind}: the goal is {path.length:.3g} from the start "
+                    f"(rad, or m over the length scale), within the goal tolerance {GOAL_TOL:g}: "
+                    "there is nothing to do"
+                ],
+            )
+        duration = sum(piece.length / piece.speed for piece in path.pieces)
+        if not duration <= MAX_MAGNITUDE:
+            raise TaskFileError(
+                self.path,
+                [
+                    f"{self.file}: goal.{kind}: the goal takes {duration:.3g} s at its rates; "
+                    f"expected at most {MAX_MAGNITUDE:g} s (faster rates)"
+                ],
+            )
 
     # -- all of it
     def build(self) -> Problem:
