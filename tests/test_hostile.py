@@ -366,9 +366,15 @@ def test_ctrl_c_during_start_up_is_exit_130_without_a_traceback(tmp_path):
 
 
 def test_check_returns_when_link_capsules_overlap(tmp_path, capsys):
-    """gap: 0 in the ball's hand makes a finger's link capsules overlap at the joints."""
-    err = _bad(tmp_path, capsys, _set(["parameters", "gap"], 0), base=BALL, code=2)
-    assert "solidity:f1_link1-f1_link2 is crossed" in err
+    """gap: 0 in the ball's hand makes a finger's link capsules overlap at the joints (the
+    signed distance of overlapping capsules used to loop). A link and its parent touch by
+    construction, so the pair is left out of the checks and the grasp is fine."""
+    task = variant(BALL, tmp_path, _set(["parameters", "gap"], 0))
+    assert cli.main(["check", str(task)]) == 0
+    out = capsys.readouterr().out
+    assert "f1_link1-f1_link2" not in out
+    scene = load(task).collision_scene()
+    assert scene.is_excluded("f1_link1", "f1_link2")
 
 
 def test_check_returns_when_the_batons_capsule_swallows_the_fingertips(tmp_path, capsys):
