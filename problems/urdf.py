@@ -36,6 +36,7 @@ Errors name the task file, the key path and value, the URDF file and its element
 
 from __future__ import annotations
 
+import io
 import logging
 import math
 import re
@@ -49,6 +50,7 @@ import numpy as np
 
 from hyperjump.models import geometry, se3
 from hyperjump.models.chain import Chain, Joint, JointType
+from hyperjump.models.files import InputFileError, read_limited
 from hyperjump.problems import schema
 from hyperjump.problems.errors import TaskFileError
 from hyperjump.problems.problem import OBJECT_BODY, CollisionBody
@@ -67,6 +69,9 @@ SUPPORTED = (*MOVABLE, "fixed")
 _MAX_NAMES = 12
 
 _OBSTACLE = re.compile(r"^obstacle\d+$")
+
+#: Largest URDF file read (bytes); the bundled hand's is about 9 kB.
+MAX_URDF_BYTES = 10_000_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,14 +159,20 @@ class _Reader:
         import yourdfpy
         from lxml import etree
 
+        try:  # a FIFO, a device or a huge file is refused before parsing
+            data = read_limited(self.path, MAX_URDF_BYTES)
+        except (OSError, InputFileError) as error:
+            self.fail(key, f"expected a readable URDF file: {error}")
+            self.stop()
         try:  # yourdfpy falls back to a lenient parse of broken XML: check it first
-            etree.parse(str(self.path))
-        except (OSError, etree.XMLSyntaxError) as error:
+            etree.fromstring(data, parser=etree.XMLParser(resolve_entities=False))
+        except etree.XMLSyntaxError as error:
             self.fail(key, f"expected a URDF (XML) file: {error}")
             self.stop()
         try:
             urdf = yourdfpy.URDF.load(
-                str(self.path),
+                io.BytesIO(data),
+                mesh_dir=str(self.path.parent),
                 build_scene_graph=False,
                 build_collision_scene_graph=False,
                 load_meshes=False,
