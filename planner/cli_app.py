@@ -73,6 +73,13 @@ class _Parser(argparse.ArgumentParser):
             super()._print_message(printable_lines(message), file)
 
 
+def _version() -> str:
+    """The installed distribution's version (``hyperjump.__version__``)."""
+    from hyperjump import __version__
+
+    return __version__
+
+
 def _parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument(
@@ -86,6 +93,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Planner for multi-fingered in-hand manipulation (Montana's kinematics).",
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
+    parser.add_argument("--version", action="version", version=f"hyperjump {_version()}")
     commands = parser.add_subparsers(dest="command", required=True)
     commands.add_parser(
         "selfcheck",
@@ -450,25 +458,23 @@ def _plan(args: argparse.Namespace) -> int:
     problem = _load(args.task, args.overrides)
     _check_inputs(outputs, problem.input_files)
     planner = _planner_name(args, problem)
+    from hyperjump.planner.progress import progress_reporter
     from hyperjump.planner.registry import plan as run_plan
 
-    def progress(message: str) -> None:
-        if not args.quiet:
-            print(f"hyperjump: {message}", file=sys.stderr, flush=True)
-
     start = time.perf_counter()
-    result = run_plan(
-        problem,
-        planner=planner,
-        seed=args.seed,
-        time_limit=args.time_limit,
-        progress=progress,
-    )
-    if args.smooth and result.segments:
-        from hyperjump.planner.smooth import smooth_plan
-        from hyperjump.planner.verify import verify
+    with progress_reporter(problem.name, quiet=args.quiet) as progress:
+        result = run_plan(
+            problem,
+            planner=planner,
+            seed=args.seed,
+            time_limit=args.time_limit,
+            progress=progress,
+        )
+        if args.smooth and result.segments:
+            from hyperjump.planner.smooth import smooth_plan
+            from hyperjump.planner.verify import verify
 
-        result = verify(problem, smooth_plan(problem, result, progress))
+            result = verify(problem, smooth_plan(problem, result, progress))
     elapsed = time.perf_counter() - start
     info = trajectory.summary(result)
     _print_summary(problem, info, elapsed)

@@ -45,6 +45,7 @@ from hyperjump.models.tolerances import (
 from hyperjump.planner import jumps
 from hyperjump.planner.manifold import seed_ompl
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
+from hyperjump.planner.progress import ProgressMessage
 from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.stopwatch import Stopwatch, measure, search_clock
 from hyperjump.planner.timing import rest_to_rest
@@ -186,7 +187,13 @@ class _Search:
 
     def _append(self, segment: Segment, what: str) -> tuple[np.ndarray, float]:
         self.segments.append(segment)
-        self.report(f"segment {len(self.segments)}: {what}")
+        jumps = sum(s.kind is SegmentKind.JUMP for s in self.segments)
+        fraction = self.s / self.path.length if self.path.length > 0 else 1.0
+        self.report(
+            ProgressMessage(
+                f"segment {len(self.segments)}: {what}", fraction, len(self.segments), jumps
+            )
+        )
         return segment.q[-1], float(segment.t[-1])
 
     def _guard(self) -> None:

@@ -1,0 +1,139 @@
+"""hyperjump as a Python package: one import name in the wheel, the command three ways.
+
+The wheel is built from this checkout (``pip wheel``) and unpacked into a directory of its
+own, so that what is imported there is the wheel's code and data, not the repository's.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+
+from tests.paths import BATON
+
+ROOT = Path(__file__).resolve().parent.parent
+
+#: A hang detector for one subprocess (s); building the wheel takes ~15 s.
+TIMEOUT = 300
+
+
+def _run(argv: list[str], cwd: Path, env: dict[str, str] | None = None):
+    return subprocess.run(
+        argv, capture_output=True, text=True, check=False, cwd=cwd, env=env, timeout=TIMEOUT
+    )
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("wheel")
+    done = _run(
+        [sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(out), str(ROOT)],
+        cwd=out,
+    )
+    if done.returncode != 0 and "No matching distribution" in done.stderr:
+        pytest.skip("pip cannot fetch the build backend (setuptools) here: no package index")
+    assert done.returncode == 0, done.stderr
+    (path,) = out.glob("hyperjump-*.whl")
+    return path
+
+
+def test_the_wheel_installs_hyperjump_and_nothing_else(wheel):
+    names = zipfile.ZipFile(wheel).namelist()
+    version = metadata.version("hyperjump")
+    tops = {name.split("/")[0] for name in names}
+    assert tops == {"hyperjump", f"hyperjump-{version}.dist-info"}
+    for needed in (
+        "hyperjump/__init__.py",
+        "hyperjump/__main__.py",
+        "hyperjump/cli.py",
+        "hyperjump/models/system.py",
+        "hyperjump/planner/gaiting.py",
+        "hyperjump/problems/baton.yaml",
+        "hyperjump/problems/sweeps/baton_radii.yaml",
+        "hyperjump/problems/hands/allegro_like.urdf",
+        "hyperjump/problems/hands/meshes/finger_distal.stl",
+        "hyperjump/planner/view_assets/three.min.js",
+    ):
+        assert needed in names, needed
+    assert not [n for n in names if n.startswith("hyperjump/tests/") or "/.venv/" in n]
+    entry_points = zipfile.ZipFile(wheel).read(f"hyperjump-{version}.dist-info/entry_points.txt")
+    assert b"hyperjump = hyperjump.cli:main" in entry_points
+
+
+def test_the_installed_wheel_imports_and_plans_from_its_own_files(wheel, tmp_path):
+    """The wheel's own imports and data work outside the repository: ``import hyperjump``
+    comes from the unpacked wheel, and its bundled tasks (the baton; the URDF hand with its
+    meshes) load from there."""
+    site = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(site)
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    probe = (
+        "import hyperjump, pathlib; "
+        "print(pathlib.Path(hyperjump.__file__).resolve().parent); "
+        "from hyperjump.problems import load; "
+        "print(load(pathlib.Path(hyperjump.__file__).parent / 'problems' / 'urdf_hand_ball.yaml')"
+        ".system.m); "
+        "print(hyperjump.plan(hyperjump.load(pathlib.Path(hyperjump.__file__).parent / "
+        "'problems' / 'baton.yaml')).status.value)"
+    )
+    done = _run([sys.executable, "-c", probe], cwd=tmp_path, env=env)
+    assert done.returncode == 0, done.stderr
+    where, fingers, status = done.stdout.split()
+    assert Path(where) == (site / "hyperjump").resolve()
+    assert fingers == "4"
+    assert status == "planned"
+    baton = site / "hyperjump" / "problems" / "baton.yaml"
+    done = _run([sys.executable, "-m", "hyperjump", "check", str(baton)], cwd=tmp_path, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.rstrip().endswith("ok")
+
+
+def test_version_is_the_distributions():
+    done = _run([sys.executable, "-m", "hyperjump", "--version"], cwd=ROOT)
+    assert done.returncode == 0
+    assert done.stdout.strip() == f"hyperjump {metadata.version('hyperjump')}"
+
+
+@pytest.mark.parametrize(
+    ("args", "code"),
+    [
+        (["check", str(BATON)], 0),
+        (["check", str(BATON), "--set", "r_o=-1"], 1),
+        (["plan", "no/such/task.yaml"], 1),
+        (["--version"], 0),
+    ],
+)
+def test_python_m_hyperjump_is_the_hyperjump_command(args, code):
+    script = shutil.which("hyperjump", path=str(Path(sys.executable).parent))
+    if script is None:
+        pytest.skip("the hyperjump console script is not installed beside this interpreter")
+    by_module = _run([sys.executable, "-m", "hyperjump", *args], cwd=ROOT)
+    by_script = _run([script, *args], cwd=ROOT)
+    assert by_module.returncode == by_script.returncode == code
+    assert by_module.stdout == by_script.stdout
+    assert by_module.stderr == by_script.stderr
+
+
+def test_python_m_hyperjump_plan_writes_what_hyperjump_plan_writes(tmp_path):
+    script = shutil.which("hyperjump", path=str(Path(sys.executable).parent))
+    if script is None:
+        pytest.skip("the hyperjump console script is not installed beside this interpreter")
+    outputs = []
+    for name, entry in (("module", [sys.executable, "-m", "hyperjump"]), ("script", [script])):
+        csv = tmp_path / f"{name}.csv"
+        done = _run([*entry, "plan", str(BATON), "--out", str(csv), "--quiet"], cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        lines = [
+            line
+            for line in done.stdout.splitlines()
+            if not line.lstrip().startswith(("time ", "written "))
+        ]
+        outputs.append((csv.read_bytes(), lines))
+    assert outputs[0] == outputs[1]
