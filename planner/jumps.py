@@ -767,7 +767,9 @@ class _Reengagement:
             anchors=[self.q[self.slice]],
             space=settings.space,
             max_attempts=settings.candidate_attempts,
-            interior=False,
+            # OMPL's states clamped onto the box's boundary stay out: 2-13x more draws on the
+            # baton, but with them seed 7 of five half turns takes 32 segments, not the 30
+            interior=True,
         )
         states = np.vstack([np.array(seeds), samples.states]) if seeds else samples.states
         return states, samples.attempts
