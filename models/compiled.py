@@ -20,6 +20,7 @@ logged once.
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import hashlib
 import logging
@@ -27,11 +28,14 @@ import os
 import shutil
 import subprocess
 import tempfile
+import time
 from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
+
+from hyperjump.models.display import printable
 
 log = logging.getLogger(__name__)
 
@@ -39,15 +43,43 @@ log = logging.getLogger(__name__)
 #: (results must equal the CasADi virtual machine's to rounding).
 _CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99"]
 
+#: Wall time spent building kernels in this process (s; ``build_seconds``).
+_BUILD_SECONDS = [0.0]
+
 _casadi_int = ctypes.c_longlong
 _warned_no_compiler = False
 
 
+_private_cache: Path | None = None
+
+
 def cache_dir() -> Path:
-    """Where compiled libraries are kept (created on demand)."""
+    """Where compiled libraries are kept (created on demand).
+
+    When that place cannot be used (it is a file, it cannot be created or written) the
+    libraries go to a temporary directory of this process instead, with one warning: the run
+    goes on, only without a cache for the next one.
+    """
+    global _private_cache
     path = Path(os.environ.get("HYPERJUMP_CACHE", Path.home() / ".cache" / "hyperjump"))
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise PermissionError("not writable")
+        return path
+    except OSError as error:
+        if _private_cache is None:
+            _private_cache = Path(tempfile.mkdtemp(prefix="hyperjump-cache-"))
+            atexit.register(shutil.rmtree, _private_cache, ignore_errors=True)
+            reason = error.strerror or str(error)
+            log.warning(
+                "the cache %s cannot be used (%s): compiled kernels are kept in %s for this "
+                "run only (set HYPERJUMP_CACHE to a writable directory)",
+                printable(str(path)),
+                reason,
+                _private_cache,
+            )
+        return _private_cache
 
 
 def _compiler() -> str | None:
@@ -71,8 +103,10 @@ class CompiledFunction:
         self.name = function.name()
         self._in_shapes = [function.size_in(i) for i in range(function.n_in())]
         self._out_shapes = [function.size_out(i) for i in range(function.n_out())]
+        started = time.perf_counter()
         self._dense = _densified(function)
         self._lib = _load(self._dense, library)
+        _BUILD_SECONDS[0] += time.perf_counter() - started
         if self._lib is None:
             self._call = self._dense
             return
@@ -252,6 +286,12 @@ def structure_digest(*parts: object) -> str:
     return digest.hexdigest()[:24]
 
 
+def build_seconds() -> float:
+    """Seconds (wall) this process has spent building kernels: their expressions, the
+    generated C and the compiler; loading a cached library does not count."""
+    return _BUILD_SECONDS[0]
+
+
 def compile_cached(name: str, key: str, build: Callable[[], ca.Function]) -> CompiledFunction:
     """The compiled function ``name`` whose expression is determined by ``key`` (a string of
     everything it is built from), loaded from the cache without building it when it is there;
@@ -268,7 +308,9 @@ def compile_cached(name: str, key: str, build: Callable[[], ca.Function]) -> Com
         except (OSError, AttributeError) as error:  # a damaged file: build it again
             log.warning("cached %s is not usable (%s): building it again", library.name, error)
             library.unlink(missing_ok=True)
+    started = time.perf_counter()
     function = build()
+    _BUILD_SECONDS[0] += time.perf_counter() - started
     if function.name() != name:
         raise ValueError(f"build: expected a function named {name!r}, got {function.name()!r}")
     return CompiledFunction(function, library)

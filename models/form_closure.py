@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -71,6 +72,12 @@ logger = logging.getLogger(__name__)
 MARGIN_UNIT = "N/N (wrench, torques divided by L, per N of summed normal force)"
 #: Iteration cap of the support search and of Wolfe's algorithm, per primitive (count).
 _ITERATIONS_PER_POINT = 20
+
+#: Qhull's options for the support search's subset hulls: Q0, no pre-merging of facets, is
+#: about 3.5x faster in six dimensions (1.6 ms against 5.6 ms for a 24-wrench grasp) and gives
+#: the same facets' offsets to rounding; where it meets a precision error, qhull raises and
+#: the full hull with its default merging decides (``wrench_closure``).
+_SUBSET_HULL_OPTIONS = "Q0"
 
 _DIRECTIONS = np.vstack([np.eye(6), -np.eye(6)])
 
@@ -315,7 +322,10 @@ def min_norm_point(W: ArrayLike) -> tuple[np.ndarray, float]:
             break
         support.append(j)
         lam = np.append(lam, 0.0)
-        while True:
+        # Each minor cycle drops at least one point of the support, so it ends within
+        # len(support) cycles in exact arithmetic; the cap guards against rounding (huge
+        # friction, nearly dependent points), where theta can come out 0 or NaN.
+        for _minor in range(len(support) + 1):
             Ps = P[support]
             n = len(support)
             A = np.ones((n + 1, n + 1))
@@ -332,9 +342,15 @@ def min_norm_point(W: ArrayLike) -> tuple[np.ndarray, float]:
             lam = lam + theta * (a - lam)
             keep = lam > WOLFE_WEIGHT_TOL
             if not keep.any():
-                keep[int(np.argmax(lam))] = True
+                keep[int(np.argmax(np.nan_to_num(lam, nan=-np.inf)))] = True
             support = [s for s, k in zip(support, keep, strict=True) if k]
-            lam = lam[keep] / lam[keep].sum()
+            total = float(lam[keep].sum())
+            if not (math.isfinite(total) and total > 0.0):  # rounding broke the weights
+                support, lam = support[:1], np.ones(1)
+                break
+            lam = lam[keep] / total
+        else:
+            logger.debug("min_norm_point: minor-cycle cap reached")
         x = lam @ P[support]
     else:
         logger.warning("min_norm_point: iteration cap reached; distance may be inexact")
@@ -399,7 +415,7 @@ def _support_search(
     # The subset hull is rebuilt each step: scipy's incremental qhull (add_points) was ~1.7x
     # faster here but segfaulted on nearly degenerate wrench sets (scipy 1.17).
     for _ in range(_ITERATIONS_PER_POINT * P.shape[0]):
-        equations = ConvexHull(P[idx]).equations
+        equations = ConvexHull(P[idx], qhull_options=_SUBSET_HULL_OPTIONS).equations
         normals, offsets = equations[:, :6], -equations[:, 6]
         k = int(np.argmin(offsets))
         d, u = float(offsets[k]), normals[k]

@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from hyperjump.models.bounds import MAX_RESAMPLED_ROWS
 from hyperjump.planner.interpolant import segment_states
 from hyperjump.planner.plan import Plan, Segment, SegmentKind
 from hyperjump.problems import Problem
@@ -38,6 +39,11 @@ def uniform_times(t_start: float, t_end: float, rate: float, past_end: bool) -> 
     count = math.floor(span + 1e-9)
     if past_end and count < span - 1e-9:
         count += 1
+    if count + 1 > MAX_RESAMPLED_ROWS:
+        raise ResampleError(
+            f"rate: {rate:g} Hz over {t_end - t_start:.6g} s would be {count + 1} rows, more "
+            f"than {MAX_RESAMPLED_ROWS}"
+        )
     return t_start + np.arange(count + 1) / rate
 
 

@@ -171,6 +171,9 @@ class Problem:
     excluded_pairs
         Body-name pairs left out of the collision checks: bodies that touch by construction
         (a link and its parent link at their joint) or are fixed to each other.
+    input_files
+        Every file the task was built from: the task file first, then the meshes (and any
+        other file it names). No output of a run may be one of them.
     """
 
     name: str
@@ -191,6 +194,7 @@ class Problem:
     settings: PlannerSettings
     bodies: tuple[CollisionBody, ...]
     excluded_pairs: tuple[tuple[str, str], ...] = ()
+    input_files: tuple[Path, ...] = ()
 
     @property
     def seed(self) -> int:
