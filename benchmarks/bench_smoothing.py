@@ -14,8 +14,9 @@ warm-up plan (compiled kernels, the time-law NLPs built):
   velocity segment: NLP construction, solve, and the closure residual of its interpolant
   between nodes (the chain must close within 1e-9).
 
-Medians over ``--repeats`` seeds; the figure to read is the ratio smoothing / planning
-(target: below 1).
+Medians over ``--repeats`` seeds; the figures to read are the ratios smoothing / planning and
+(smoothing + the fine-grid check's extra time) / planning (target: below 1). The warm-up
+plan's smoothing is reported too: it builds the time-law NLPs a process needs.
 
 Run: ``python benchmarks/bench_smoothing.py [--repeats 3] [--cases baton ball] [--nodes 20]``.
 """
@@ -96,7 +97,7 @@ def main() -> None:
     chosen = {k: v for k, v in CASES.items() if any(k.startswith(c) for c in args.cases)}
     for name, (task, overrides) in chosen.items():
         problem = problems.load(task, overrides=overrides)
-        one_run(problem, 0)  # warm-up: kernels compiled, the time-law NLP built
+        warm_up = one_run(problem, 0)  # kernels compiled, the time-law NLPs built
         rows = [one_run(problem, seed) for seed in range(args.repeats)]
         planning = [r[0].planning_time_s for r in rows]
         smoothing = [r[2] for r in rows]
@@ -107,6 +108,18 @@ def main() -> None:
         print(
             f"  verify              {statistics.median(r[3] for r in rows):7.3f} s raw, "
             f"{statistics.median(r[4] for r in rows):.3f} s smoothed (fine-grid check)"
+        )
+        verify_added = [r[4] - r[3] for r in rows]
+        extra = [s + v for s, v in zip(smoothing, verify_added, strict=True)]
+        ratio = statistics.median(e / p for e, p in zip(extra, planning, strict=True))
+        print(
+            f"  smoothing + check   {statistics.median(extra):7.3f} s   ratio {ratio:.2f} "
+            "(all that smoothing by default adds)"
+        )
+        print(
+            f"  first plan          {warm_up[1].smoothing.time_s:7.3f} s smoothing, of which "
+            f"{warm_up[1].smoothing.build_time_s:.3f} s building the time-law NLPs (once per "
+            "process and size)"
         )
         raw, smoothed = rows[0][0], rows[0][1]
         print(
