@@ -1,9 +1,10 @@
 """Benchmark: planning time of the bundled and test tasks, side by side with a baseline checkout.
 
 Each plan runs in its own process (``python -m hyperjump plan ... --json``), as users run it.
-The time compared is the JSON's ``planning_time_s`` (planning only: no interpreter start-up;
-the compiled kernels are in the cache after a warm-up run); the whole process's wall time
-(start-up, imports, loading the task, planning, writing) is reported beside it, and this
+The time compared is the JSON's ``planning_time_s`` (planning only: no interpreter start-up)
+less the time spent compiling kernels the cache did not have (``timings_s["compile"]``); the
+whole process's wall time (start-up, imports, loading the task, planning, writing) is
+reported beside it, and this
 checkout's breakdown by stage (``timings_s``: velocity segments, release tests,
 re-engagement sampling, look-ahead, refinement, transit, per-sample diagnostics). Runs of
 this checkout and of the baseline alternate, so that both see the same machine load; the
@@ -79,7 +80,12 @@ def run(checkout: Path, task: str, overrides: dict[str, str], seed: int) -> dict
         wall = time.perf_counter() - started
         if not out.exists():
             return {"outcome": f"exit {done.returncode}", "reason": done.stderr.strip()[-300:]}
-        return {**json.loads(out.read_text()), "process_wall_s": wall}
+        summary = json.loads(out.read_text())
+        # a case whose kernels are not in the cache yet compiles them during its first plan:
+        # that is not planning (older checkouts do not report it: 0)
+        compiling = summary.get("timings_s", {}).get("compile", 0.0)
+        summary["search_s"] = summary["planning_time_s"] - compiling
+        return {**summary, "process_wall_s": wall}
 
 
 def _median(results: list[dict], key: str) -> float | None:
@@ -93,6 +99,13 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="seeds per case (0, 1, …)")
     parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
     parser.add_argument("--json", type=Path, help="write the results here")
+    parser.add_argument(
+        "--skip-baseline",
+        nargs="*",
+        default=[],
+        choices=list(CASES),
+        help="cases the baseline does not run (the ball's full turn takes it minutes)",
+    )
     args = parser.parse_args()
     checkouts = {"this": ROOT}
     if args.baseline is not None:
@@ -106,7 +119,7 @@ def main() -> None:
         runs: dict[str, list[dict]] = {name: [] for name in checkouts}
         for seed in seeds:
             for name, checkout in checkouts.items():
-                if name == "baseline" and not baseline_too:
+                if name == "baseline" and (not baseline_too or case in args.skip_baseline):
                     continue
                 runs[name].append(run(checkout, task, overrides, seed))
         entry = {"seeds": seeds}
@@ -119,7 +132,8 @@ def main() -> None:
             entry[name] = {
                 "planned": len(planned),
                 "runs": len(found),
-                "median_s": _median(found, "planning_time_s"),
+                "median_s": _median(found, "search_s"),
+                "median_planning_s": _median(found, "planning_time_s"),
                 "median_process_s": _median(found, "process_wall_s"),
                 "segments": [r.get("segments") for r in found],
                 "jumps": [r.get("jumps") for r in found],

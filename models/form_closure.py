@@ -487,9 +487,9 @@ def wrench_closure(
             break
         except QhullError as err:
             first_line = str(err).splitlines()[0]
-            logger.warning(
-                "qhull (%s, %s) failed on a rank-%d set: %s", name, options, rank, first_line
-            )
+            # the support search's unmerged hulls may meet rounding: the full hull decides
+            log = logger.debug if name == "support" else logger.warning
+            log("qhull (%s, %s) failed on a rank-%d set: %s", name, options, rank, first_line)
             eps, how, support = None, "qhull-error", ()
     if eps is None:
         distance = min_norm_point(W)[1]

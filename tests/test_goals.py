@@ -285,3 +285,14 @@ def test_a_four_finger_hand_turns_a_ball_by_gaiting():
     _reached(problem, result)
     assert result.n_jumps >= 2
     assert len({s.released for s in result.segments if s.released}) >= 2
+
+
+def test_the_three_finger_hand_turns_an_oblate_spheroid_by_gaiting():
+    """An oblate spheroid (``tests/tasks/three_finger_spheroid.yaml``: c = 0.7 a, collision from
+    its own surface mesh; two fingers' grasps given as object points): two curvatures at each
+    contact, not the ball's one. A sixth of a turn about the vertical, every finger jumping."""
+    problem = problems.load(TEST_TASKS / "three_finger_spheroid.yaml", {"turns": "1/6"})
+    result = plan(problem)
+    _reached(problem, result)
+    assert result.n_jumps >= 3
+    assert {s.released for s in result.segments if s.released} == {"f1", "f2", "f3"}

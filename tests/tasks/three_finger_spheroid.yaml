@@ -114,10 +114,15 @@ grasp:
   # during a jump hold as soft fingers.
   contact_type: point_with_friction
   holding_contact_type: soft_finger
-  fingers:      # joint values given: the contact coordinates follow from closure
-    f1: {joints: [-stagger, theta1, theta2]}
+  # f2 at zero abduction touches the equator (the tip centre is r_ball + r_tip from the
+  # centre, level with it). Abduction keeps the tip on a sphere about the centre, which the
+  # spheroid's surface leaves off the equator: f1 and f3 are given the object points to touch
+  # instead (on the equator, at the longitudes the ball's grasp has), their staggered joints as
+  # the posture to stay near; the loader solves their joints and contacts.
+  fingers:
+    f1: {u_o: [0, 0.1112], joints: [-stagger, theta1, theta2]}
     f2: {joints: [0, theta1, theta2]}
-    f3: {joints: [stagger, theta1, theta2]}
+    f3: {u_o: [0, 1.9832], joints: [stagger, theta1, theta2]}
 
 friction:
   # Two soft fingers 120 deg apart on the equator hold the ball only if the chord between
