@@ -23,3 +23,52 @@ def test_the_reference_names_every_goal_and_every_planner_setting():
         assert f"| `{kind}` |" in page
     for key in schema.PlannerSpec.model_fields:
         assert f"| `{key}` |" in page
+
+
+TUTORIAL = ROOT / "docs" / "tutorial.md"
+TUTORIAL_DIR = ROOT / "docs" / "tutorial"
+
+
+def _yaml_blocks(text: str) -> list[str]:
+    """The ```yaml blocks of a Markdown page, in order, without their fences."""
+    import re
+
+    return re.findall(r"^```yaml\n(.*?)^```$", text, flags=re.MULTILINE | re.DOTALL)
+
+
+def test_the_tutorial_shows_its_final_file_whole_and_every_step_is_a_piece_of_it():
+    page = TUTORIAL.read_text()
+    final = (TUTORIAL_DIR / "gripper.yaml").read_text()
+    urdf_task = (TUTORIAL_DIR / "gripper_urdf.yaml").read_text()
+    marker = "<!-- the file: docs/tutorial/gripper.yaml -->\n"
+    assert marker in page
+    whole = _yaml_blocks(page.split(marker, 1)[1])[0]
+    assert whole == final
+    steps = _yaml_blocks(page.split(marker, 1)[0])
+    assert len(steps) >= 7
+    for block in steps:
+        assert block in final or block in urdf_task, block
+
+
+def test_the_tutorial_task_checks_and_plans(tmp_path, capsys):
+    from hyperjump import cli, problems
+
+    task = TUTORIAL_DIR / "gripper.yaml"
+    problem = problems.load(task)
+    assert [f.name for f in problem.system.fingers] == ["thumb", "index", "middle"]
+    assert cli.main(["check", str(task)]) == 0
+    assert "18 of 18: determined" in capsys.readouterr().out
+    out = tmp_path / "short.csv"
+    # the tutorial's `--set angle=pi/6`: one velocity segment, a second or two
+    assert cli.main(["plan", str(task), "--set", "angle=pi/6", "--out", str(out), "--quiet"]) == 0
+    summary = capsys.readouterr().out
+    assert "gripper: planned" in summary
+    assert "1 velocity, 0 jumps" in summary
+    assert "+0.523599 rad (+30.00°)" in summary
+    assert out.stat().st_size > 0
+
+
+def test_the_tutorial_urdf_task_checks():
+    from hyperjump import cli
+
+    assert cli.main(["check", str(TUTORIAL_DIR / "gripper_urdf.yaml")]) == 0

@@ -33,8 +33,8 @@ object:
 hand:
   fingers:
     - name: thumb
-      base: {position: [R_b*cos(0), R_b*sin(0), 0],
-             quaternion: [cos((0 + pi)/2), 0, 0, sin((0 + pi)/2)]}
+      # the base frame on the palm: x points inwards (towards the palm's z axis), z up
+      base: {position: [R_b, 0, 0], quaternion: [0, 0, 0, 1]}   # turned by pi about z
       joints:
         - {name: thumb_yaw, type: revolute, axis: [0, 0, 1], limits: [-pi/3, pi/3]}
         - {name: thumb_mcp, type: revolute, axis: [0, 1, 0], limits: [-pi/6, pi/2]}
@@ -49,7 +49,7 @@ hand:
            pose: {position: [0, 0, l1/2]}, attach: 1}
         - {type: capsule, radius: r_link, length: l2 - r_tip - 3*r_link - 0.002,
            pose: {position: [0, 0, (l2 - r_tip + r_link - 0.002)/2]}, attach: 2}
-    - name: index
+    - name: index      # at azimuth a_index, its base turned by a_index + pi about z
       base: {position: [R_b*cos(a_index), R_b*sin(a_index), 0],
              quaternion: [cos((a_index + pi)/2), 0, 0, sin((a_index + pi)/2)]}
       joints:
