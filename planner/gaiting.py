@@ -398,7 +398,10 @@ class _Search:
                 progress=segment.progress[cut],
                 event=f"back-off before {segment.event}",
             )
-            self.report(f"backed off to {fraction:.0%} of the segment to jump")
+            self.report(
+                f"segment {len(self.segments)}: backed off to {fraction:.0%} of the segment to "
+                f"jump, progress {s_k:.6g} of {self.path.length:.6g}"
+            )
             return jump, shorter
         raise Infeasible(f"{failure} (also after shortening the segment)") from None
 
