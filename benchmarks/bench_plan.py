@@ -93,6 +93,18 @@ def _median(results: list[dict], key: str) -> float | None:
     return statistics.median(values) if values else None
 
 
+def _describe(checkout: Path) -> str:
+    """A checkout by its commit (and its path)."""
+    done = subprocess.run(
+        ["git", "-C", str(checkout), "rev-parse", "--short", "HEAD"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    commit = done.stdout.strip() or "unknown commit"
+    return f"{commit} ({checkout.name})"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", type=Path, help="a baseline checkout with its .venv")
@@ -158,7 +170,7 @@ def main() -> None:
             "cpus": os.cpu_count(),
             "load_average": os.getloadavg(),
         },
-        "baseline": str(args.baseline) if args.baseline else None,
+        "baseline": _describe(args.baseline) if args.baseline else None,
         "cases": results,
     }
     if args.json:

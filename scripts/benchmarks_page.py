@@ -38,9 +38,8 @@ def render(report: dict) -> str:
         "rerun both to update. Each plan runs in its own process, as `hyperjump plan` does;",
         "planning time is the summary's `planning_time_s` (no interpreter start-up) less the",
         "time spent compiling kernels the cache did not have yet (`timings_s.compile`). The",
-        "baseline is another checkout measured in",
-        "the same run, its plans alternating with these, so the ratio is the figure to read:",
-        "the machines here are shared and noisy.",
+        "baseline is another checkout measured in the same run, its plans alternating with",
+        "these, so the ratio is the figure to read: the machines here are shared and noisy.",
         "",
         f"Measured {report['date']} on {machine['platform']}, Python {machine['python']},",
         f"{machine['cpus']} CPUs, load average {load} at the end;",
@@ -74,6 +73,7 @@ def render(report: dict) -> str:
         for case, values in stages.items():
             cells = " | ".join(f"{values.get(k, 0.0):.2f}" for k in names)
             lines.append(f"| {case} | {cells} |")
+    lines += _targets(report["cases"])
     failures = [
         (case, reason)
         for case, entry in report["cases"].items()
@@ -83,6 +83,56 @@ def render(report: dict) -> str:
         lines += ["", "Runs that did not plan:", ""]
         lines += [f"- {case}: {reason}" for case, reason in failures]
     return "\n".join(lines) + "\n"
+
+
+def _targets(cases: dict) -> list[str]:
+    """The speed targets that the cases measure: the figure, the target, met or not."""
+
+    def median(case: str, who: str = "this") -> float | None:
+        return cases.get(case, {}).get(who, {}).get("median_s")
+
+    def ratio(a: float | None, b: float | None) -> float | None:
+        return None if a is None or b is None or b == 0 else a / b
+
+    rows = [
+        (
+            "baton, one half turn, baseline / this",
+            ratio(median("baton N=1", "baseline"), median("baton N=1")),
+            ">= 5",
+            lambda v: v >= 5,
+        ),
+        (
+            "baton, ten half turns / one half turn",
+            ratio(median("baton N=10"), median("baton N=1")),
+            "<= 11",
+            lambda v: v <= 11,
+        ),
+        (
+            "ball 1/6 turn, baseline / this",
+            ratio(median("ball 1/6 turn", "baseline"), median("ball 1/6 turn")),
+            ">= 10",
+            lambda v: v >= 10,
+        ),
+        ("ball full turn (s)", median("ball full turn"), "< 30", lambda v: v < 30),
+        (
+            "four-finger / three-finger ball, full turn",
+            ratio(median("four-finger ball full turn"), median("ball full turn")),
+            "< 2",
+            lambda v: v < 2,
+        ),
+    ]
+    out = [
+        "",
+        "Targets (ratios of medians measured in this run):",
+        "",
+        "| figure | measured | target | met |",
+        "|---|---|---|---|",
+    ]
+    for name, value, target, met in rows:
+        if value is None:
+            continue
+        out.append(f"| {name} | {value:.2f} | {target} | {'yes' if met(value) else 'no'} |")
+    return out if len(out) > 5 else []
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -54,6 +54,10 @@ BASES = {
     )
 }
 
+#: Mutated task files checked per run: ~0.5 s each. The suite's share is kept small (CI's
+#: budget); a long fuzzing run sets HYPERJUMP_FUZZ_EXAMPLES (thousands) for the same test.
+MUTATED_TASKS = int(os.environ.get("HYPERJUMP_FUZZ_EXAMPLES", "80"))
+
 FUZZ = settings(
     derandomize=True,
     database=None,
@@ -294,7 +298,7 @@ def raw_documents(draw) -> bytes:
 # ---------------------------------------------------------------- the task files
 
 
-@settings(FUZZ, max_examples=200)
+@settings(FUZZ, max_examples=MUTATED_TASKS)
 @given(task=mutated_tasks())
 def test_mutated_task_files_keep_the_contract(task):
     name, data = task
