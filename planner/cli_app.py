@@ -162,7 +162,7 @@ def _parser() -> argparse.ArgumentParser:
         "--sample-rate",
         type=_rate,
         metavar="HZ",
-        help="write the trajectory at this uniform rate (its own values between the samples)",
+        help="write --out at this uniform rate (the trajectory's own values between the samples)",
     )
 
     plot = commands.add_parser(

@@ -47,8 +47,9 @@ def test_two_processes_and_two_time_limits_give_the_same_bytes(tmp_path):
 @pytest.mark.parametrize("seed", [0, 1, 2, 7])
 def test_five_half_turns_give_the_papers_gait_for_every_seed(seed):
     """N = 5: 30 segments, 15 jumps releasing f3, f1, f2 in turn, exactly 5π (the paper's gait
-    did not come out for every seed before: a jump that is always possible was missed)."""
-    result = plan(problems.load(BATON, {"half_turns": "5"}), seed=seed)
+    did not come out for every seed before: a jump that is always possible was missed). The
+    search's gait only: not smoothed (``test_search`` smooths five half turns)."""
+    result = plan(problems.load(BATON, {"half_turns": "5"}), seed=seed, smooth=False)
     assert result.status.value == "planned", result.reason
     assert (len(result.segments), result.n_jumps) == (30, 15)
     assert [s.released for s in result.segments if s.released] == ["f3", "f1", "f2"] * 5

@@ -103,7 +103,16 @@ def fake_search(monkeypatch, baton_plan):
 
     calls = {"result": baton_plan, "called": False, "during": None}
 
-    def plan(problem, *, planner=None, seed=None, time_limit=None, progress=None):
+    def plan(
+        problem,
+        *,
+        planner=None,
+        seed=None,
+        time_limit=None,
+        progress=None,
+        smooth=None,
+        smooth_fallback=False,
+    ):
         calls["called"] = True
         if calls["during"] is not None:
             calls["during"]()

@@ -133,7 +133,8 @@ def test_python_m_hyperjump_plan_writes_what_hyperjump_plan_writes(tmp_path):
         lines = [
             line
             for line in done.stdout.splitlines()
-            if not line.lstrip().startswith(("time ", "written "))
+            # wall times: the time line, smoothing's cost
+            if not line.lstrip().startswith(("time ", "written ", "smoothing "))
         ]
         outputs.append((csv.read_bytes(), lines))
     assert outputs[0] == outputs[1]

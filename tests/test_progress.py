@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
 import pty
 import select
+import struct
 import subprocess
 import sys
+import termios
 
 from hyperjump.planner.progress import ProgressMessage
 from tests.paths import BATON
@@ -24,6 +27,8 @@ def _plan_stderr(tmp_path, terminal: bool, *extra: str) -> str:
         assert done.returncode == 0, done.stderr
         return done.stderr
     leader, follower = pty.openpty()
+    # a terminal 100 columns wide (a fresh pty may say 0: tqdm then draws no bar)
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
     process = subprocess.Popen(
         argv, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=follower, stdin=subprocess.DEVNULL
     )
@@ -48,13 +53,16 @@ def test_a_terminal_shows_a_bar_with_segments_and_jumps(tmp_path):
     err = _plan_stderr(tmp_path, terminal=True)
     assert "100%|" in err
     assert "segments 6, jumps 3" in err
-    assert "hyperjump: segment 1" not in err  # the segments are in the bar, not lines
+    assert "hyperjump: segment 1: velocity" not in err  # the segments are in the bar, not lines
+    # smoothing has no position on the path: a line per velocity segment above the bar
+    assert err.count("smoothed, at rest at both ends") == 3
 
 
 def test_without_a_terminal_each_segment_is_a_line(tmp_path):
     err = _plan_stderr(tmp_path, terminal=False)
     lines = [line for line in err.splitlines() if line.startswith("hyperjump: segment")]
-    assert len(lines) == 6
+    assert len(lines) == 6 + 3  # six segments, then smoothing each velocity segment
+    assert all("smoothed" in line for line in lines[6:])
     assert "%|" not in err
 
 
