@@ -177,7 +177,8 @@ def test_a_fast_goal_is_slowed_to_the_joint_velocity_limits(tmp_path):
     the same), every sample is within the limits, and the theta columns, differentiated, are
     the thetadot columns: their trapezoidal-rule discrepancy is the rule's own error, which
     falls as h² when the sampling is made finer (a rate column cut at a limit while the
-    positions move on would not fall)."""
+    positions move on would not fall). Velocity control's own samples: not smoothed (its
+    time law resamples the path; ``test_rest_to_rest`` checks the smoothed plans' limits)."""
 
     def task(density):
         def change(data):
@@ -188,7 +189,7 @@ def test_a_fast_goal_is_slowed_to_the_joint_velocity_limits(tmp_path):
         return problems.load(variant(BATON, tmp_path, change, f"fast{density}.yaml"))
 
     problem = task(60)
-    result = plan(problem)
+    result = plan(problem, smooth=False)
     _reached(problem, result)
     limits = np.asarray(problem.joint_velocity_limits)
     for s in result.segments:
@@ -196,11 +197,14 @@ def test_a_fast_goal_is_slowed_to_the_joint_velocity_limits(tmp_path):
     velocity = [s for s in result.segments if s.kind is SegmentKind.VELOCITY]
     assert min(s.slowdown for s in velocity) < 0.5  # the rate was cut
     finer = task(240)
-    coarse, fine = rate_discrepancy(problem, result), rate_discrepancy(finer, plan(finer))
+    coarse, fine = (
+        rate_discrepancy(problem, result),
+        rate_discrepancy(finer, plan(finer, smooth=False)),
+    )
     assert coarse < 1e-3
     assert fine < coarse / 8  # second order: 16 times smaller for 4 times the samples
     # the same path as at the nominal rate: the paper's configurations at the segment ends
-    slow = plan(problems.load(BATON))
+    slow = plan(problems.load(BATON), smooth=False)
     period = 2 * math.pi * problem.parameters["r_o"]  # the object's v is periodic
     system = problem.system
     for a, b in zip(result.segments, slow.segments, strict=True):
