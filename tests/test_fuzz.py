@@ -242,7 +242,10 @@ def mutated_tasks(draw) -> tuple[str, dict]:
         elif action == "scale" and isinstance(parent[key], int | float | str):
             factor = draw(st.sampled_from([0, -1, 1e-3, 1e3, 1e6, 1e-9]))
             old = parent[key]
-            parent[key] = f"({old}) * {factor}" if isinstance(old, str) else old * factor
+            try:
+                parent[key] = f"({old}) * {factor}" if isinstance(old, str) else old * factor
+            except OverflowError:  # an earlier mutation put a huge int there (10**400)
+                parent[key] = f"({old}) * {factor}"
         elif action == "rename" and isinstance(parent, dict):
             parent[draw(st.sampled_from(HOSTILE_KEYS))] = parent.pop(key)
     return name, data
