@@ -162,7 +162,8 @@ def _parser() -> argparse.ArgumentParser:
         "--sample-rate",
         type=_rate,
         metavar="HZ",
-        help="write --out at this uniform rate (the trajectory's own values between the samples)",
+        help="write --out at this uniform rate (the trajectory's own values between the "
+        "samples; needs --out)",
     )
 
     plot = commands.add_parser(
@@ -482,6 +483,11 @@ def _plan(args: argparse.Namespace) -> int:
     from hyperjump.planner import trajectory
 
     flags = {"--out": args.out, "--plot": args.plot, "--json": args.json, "--html": args.html}
+    if args.sample_rate is not None and args.out is None:
+        raise BadInput(
+            f"--sample-rate {args.sample_rate:g}: the rate of the CSV's rows; expected --out "
+            "PLAN.csv with it"
+        )
     outputs = _outputs({**flags, "--partial": args.partial}, [args.task])
     out, figure, summary_path, page = (
         outputs[flag].path if flag in outputs else None for flag in flags

@@ -312,6 +312,9 @@ def test_a_rate_that_is_not_positive_or_skips_a_segment_is_refused(
 ):
     assert cli.main(["plan", str(BATON), "--sample-rate", "0", "--quiet"]) == 1
     assert "positive rate" in capsys.readouterr().err
+    # the rate of the CSV's rows: without --out it would do nothing, so it is refused at once
+    assert cli.main(["plan", str(BATON), "--sample-rate", "500", "--quiet"]) == 1
+    assert "expected --out PLAN.csv with it" in capsys.readouterr().err
     with pytest.raises(ResampleError, match="less than the sampling period"):
         resample(baton_problem, baton_plan, 1.0)  # the jumps last about 0.5 s
 
