@@ -69,7 +69,7 @@ from hyperjump.models.tolerances import (
     ROOM_TIE_RTOL,
     START_MARGIN_TOL,
 )
-from hyperjump.planner.manifold import KernelConstraint, sample_manifold
+from hyperjump.planner.manifold import KernelConstraint, box_space, sample_manifold
 from hyperjump.planner.stopwatch import measure, measured, search_clock
 from hyperjump.planner.velocity import Limit, Status, follow, patch_limits
 from hyperjump.problems import Problem
@@ -1114,12 +1114,7 @@ def transit(
             return None
     lower = np.maximum(chain.lower, np.minimum(lift_a, lift_b) - 0.1)
     upper = np.minimum(chain.upper, np.maximum(lift_a, lift_b) + 0.1)
-    space = ob.RealVectorStateSpace(n)
-    bounds = ob.RealVectorBounds(n)
-    for j in range(n):
-        bounds.setLow(j, float(lower[j]))
-        bounds.setHigh(j, float(upper[j]))
-    space.setBounds(bounds)
+    space = box_space(lower, upper)
     setup = og.SimpleSetup(space)
     checks = [0]
 

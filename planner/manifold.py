@@ -118,6 +118,18 @@ class ManifoldSamples:
     max_residual: float
 
 
+def box_space(lower: np.ndarray, upper: np.ndarray) -> ob.RealVectorStateSpace:
+    """OMPL's real vector space on the box [lower, upper] (shape (n,) each, finite)."""
+    n = len(lower)
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for i in range(n):
+        bounds.setLow(i, float(lower[i]))
+        bounds.setHigh(i, float(upper[i]))
+    space.setBounds(bounds)
+    return space
+
+
 def _constrained_space(kind: str, ambient: ob.StateSpace, constraint: ob.Constraint):
     if kind == "projected":
         space = ob.ProjectedStateSpace(ambient, constraint)
@@ -177,12 +189,7 @@ def sample_manifold(
         raise ValueError("bounds: expected lower < upper in every coordinate")
     if space in ("atlas", "tangent_bundle") and not anchors:
         raise ValueError(f"space {space!r}: expected at least one anchor state on the manifold")
-    ambient = ob.RealVectorStateSpace(n)
-    bounds = ob.RealVectorBounds(n)
-    for i in range(n):
-        bounds.setLow(i, float(lower[i]))
-        bounds.setHigh(i, float(upper[i]))
-    ambient.setBounds(bounds)
+    ambient = box_space(lower, upper)
     constraint.setTolerance(PROJECTION_TOL)
     constraint.setMaxIterations(SAMPLE_PROJECTION_ITERATIONS)
     css, csi = _constrained_space(space, ambient, constraint)

@@ -33,7 +33,12 @@ from hyperjump.models.contact import contact_transform
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.motion import pose_error
 from hyperjump.models.tolerances import CLOSURE_TOL, PROJECTION_TOL, RANK_RTOL
-from hyperjump.planner.manifold import PROJECTION_ITERATIONS, KernelConstraint, seed_ompl
+from hyperjump.planner.manifold import (
+    PROJECTION_ITERATIONS,
+    KernelConstraint,
+    box_space,
+    seed_ompl,
+)
 from hyperjump.planner.plan import Plan, PlanStatus, Segment
 from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.timing import at_velocity_limits
@@ -242,12 +247,7 @@ class _Mechanism:
         for label, th in (("start", theta_start), ("goal", theta_goal)):
             if not self.valid(th):
                 return f"the {label} configuration collides"
-        ambient = ob.RealVectorStateSpace(n)
-        bounds = ob.RealVectorBounds(n)
-        for k in range(n):
-            bounds.setLow(k, float(self.lower[k]))
-            bounds.setHigh(k, float(self.upper[k]))
-        ambient.setBounds(bounds)
+        ambient = box_space(self.lower, self.upper)  # kept alive beside the projected space
         space = ob.ProjectedStateSpace(ambient, self.constraint)
         info = ob.ConstrainedSpaceInformation(space)
         setup = og.SimpleSetup(info)
