@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -25,6 +25,48 @@ class SegmentKind(enum.Enum):
 
     VELOCITY = "velocity"
     JUMP = "jump"
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    """Where θ_i and φ_i of every finger sit in q = [θ_1; φ_1; …; θ_m; φ_m].
+
+    The layout of ``GraspedSystem`` (``theta_slice``, ``phi_slice``, ``theta_index``), derived
+    from the fingers' joint counts alone, for a plan without its system (a plan read from a
+    CSV, a plot). The only place outside ``GraspedSystem`` that derives it.
+
+    Attributes
+    ----------
+    theta, phi
+        Per finger, the slice of q holding θ_i (n_i entries) and φ_i = [u_oi; u_fi; ψ_i] (5).
+    joints
+        Per finger, the slice of θ = q[theta_index] (Σ n_i,) holding θ_i: the columns of
+        ``Segment.theta_dot``.
+    n_q
+        Σ (n_i + 5).
+    """
+
+    theta: tuple[slice, ...]
+    phi: tuple[slice, ...]
+    joints: tuple[slice, ...]
+    n_q: int
+
+    @classmethod
+    def of(cls, joint_counts: Sequence[int]) -> StateLayout:
+        """The layout for fingers with these numbers of joints (finger order)."""
+        theta, phi, joints, start, joint = [], [], [], 0, 0
+        for n in joint_counts:
+            theta.append(slice(start, start + n))
+            phi.append(slice(start + n, start + n + 5))
+            joints.append(slice(joint, joint + n))
+            start += n + 5
+            joint += n
+        return cls(theta=tuple(theta), phi=tuple(phi), joints=tuple(joints), n_q=start)
+
+    @property
+    def theta_index(self) -> np.ndarray:
+        """Where every joint value sits in q: θ = q[theta_index], shape (Σ n_i,)."""
+        return np.concatenate([np.arange(self.n_q)[s] for s in self.theta])
 
 
 class SegmentPath(Protocol):
@@ -289,6 +331,11 @@ class Plan:
     goal_error: tuple[float, float] | None = None
     timings: Mapping[str, float] = field(default_factory=dict)
     smoothing: Smoothing | None = None
+
+    @property
+    def layout(self) -> StateLayout:
+        """Where every finger's θ_i and φ_i sit in the segments' q (``StateLayout``)."""
+        return StateLayout.of([len(names) for names in self.joint_names])
 
     @property
     def n_jumps(self) -> int:

@@ -127,15 +127,6 @@ def _series(plan: Plan, index: slice | int, field: str = "q") -> tuple[np.ndarra
     return np.concatenate(ts), np.vstack(vs)
 
 
-def _layout(plan: Plan) -> tuple[list[slice], list[slice]]:
-    theta, phi, start = [], [], 0
-    for names in plan.joint_names:
-        theta.append(slice(start, start + len(names)))
-        phi.append(slice(start + len(names), start + len(names) + 5))
-        start += len(names) + 5
-    return theta, phi
-
-
 def _joint_unit(problem: Any | None, i: int) -> str:
     if problem is None:
         return "m or rad"
@@ -146,7 +137,8 @@ def _joint_unit(problem: Any | None, i: int) -> str:
 
 
 def _finger_panels(left, right, plan: Plan, problem: Any | None, i: int, name: str) -> None:
-    theta, phi = _layout(plan)
+    layout = plan.layout
+    theta, phi = layout.theta, layout.phi
     colour = _COLOURS[i % len(_COLOURS)]
     t, values = _series(plan, theta[i])
     styles = ("-", "--", ":", "-.")

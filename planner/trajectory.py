@@ -54,7 +54,7 @@ import numpy as np
 from hyperjump.models import se3
 from hyperjump.models.tolerances import ROTATION_TOL
 from hyperjump.planner.interpolant import knot_accelerations
-from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
+from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind, StateLayout
 
 _PHI_NAMES = ("uo1", "uo2", "uf1", "uf2", "psi")
 _OBJECT_NAMES = ("obj_x", "obj_y", "obj_z", "obj_qw", "obj_qx", "obj_qy", "obj_qz")
@@ -122,22 +122,13 @@ def csv_header(finger_names: Sequence[str], joint_counts: Sequence[int]) -> list
     return names + list(_OBJECT_NAMES) + list(_TAIL_NAMES)
 
 
-def _layout(plan: Plan) -> tuple[list[slice], list[slice], int]:
-    """θ and φ slices per finger in q, and n_q, from the plan's joint names."""
-    theta, phi, start = [], [], 0
-    for names in plan.joint_names:
-        theta.append(slice(start, start + len(names)))
-        phi.append(slice(start + len(names), start + len(names) + 5))
-        start += len(names) + 5
-    return theta, phi, start
-
-
 def _check_plan(plan: Plan) -> None:
     """Shapes and finiteness of every segment; ValueError naming what is wrong."""
     m = len(plan.finger_names)
     if len(plan.joint_names) != m:
         raise ValueError(f"plan: {m} finger names but {len(plan.joint_names)} joint-name groups")
-    theta, _, n_q = _layout(plan)
+    layout = plan.layout
+    n_q = layout.n_q
     n_theta = sum(len(n) for n in plan.joint_names)
     for s, seg in enumerate(plan.segments):
         k = np.asarray(seg.t).shape[0] if np.ndim(seg.t) == 1 else -1
@@ -154,7 +145,7 @@ def _check_plan(plan: Plan) -> None:
         }
         for name, shape in expected.items():
             if name == "theta_ddot":
-                value = _accelerations(seg, theta)
+                value = _accelerations(seg, layout)
             else:
                 value = np.asarray(getattr(seg, name))
             if value.shape != shape or k < 1:
@@ -173,18 +164,18 @@ def _check_plan(plan: Plan) -> None:
 
 
 def _rows(plan: Plan) -> Iterator[list[str]]:
-    theta, phi, _ = _layout(plan)
-    joints = np.cumsum([0] + [len(n) for n in plan.joint_names])
+    layout = plan.layout
+    theta, phi, joints = layout.theta, layout.phi, layout.joints
     for s, seg in enumerate(plan.segments):
         contact = ["1" if on else "0" for on in np.asarray(seg.in_contact, dtype=bool)]
-        accelerations = _accelerations(seg, theta)
+        accelerations = _accelerations(seg, layout)
         for k in range(seg.t.shape[0]):
             q, qd, qdd, T = seg.q[k], seg.theta_dot[k], accelerations[k], seg.T_PO[k]
             row = [repr(float(seg.t[k])), str(s), seg.kind.value]
             for i in range(len(plan.finger_names)):
                 row += [repr(float(x)) for x in q[theta[i]]]
-                row += [repr(float(x)) for x in qd[joints[i] : joints[i + 1]]]
-                row += [repr(float(x)) for x in qdd[joints[i] : joints[i + 1]]]
+                row += [repr(float(x)) for x in qd[joints[i]]]
+                row += [repr(float(x)) for x in qdd[joints[i]]]
             for i in range(len(plan.finger_names)):
                 row.append(contact[i])
                 row += [repr(float(x)) for x in q[phi[i]]]
@@ -199,15 +190,14 @@ def _rows(plan: Plan) -> Iterator[list[str]]:
             yield row
 
 
-def _accelerations(segment: Segment, theta: Sequence[slice]) -> np.ndarray:
+def _accelerations(segment: Segment, layout: StateLayout) -> np.ndarray:
     """The joint accelerations at the samples: the segment's, or its Hermite interpolant's
-    (``planner.interpolant.knot_accelerations``) when it has none; ``theta`` are the joints'
-    slices of q per finger."""
+    (``planner.interpolant.knot_accelerations``) when it has none; ``layout`` is the plan's
+    (``Plan.layout``)."""
     if segment.theta_ddot is not None:
         return np.asarray(segment.theta_ddot, dtype=float)
     q = np.asarray(segment.q, dtype=float)
-    index = np.concatenate([np.arange(q.shape[1])[s] for s in theta])
-    return knot_accelerations(segment.t, q[:, index], segment.theta_dot)
+    return knot_accelerations(segment.t, q[:, layout.theta_index], segment.theta_dot)
 
 
 def write_csv(plan: Plan, path: str | Path) -> None:
@@ -292,9 +282,7 @@ def read_csv(
     joint_names = tuple(tuple(names) for names in joint_names)
     if [len(n) for n in joint_names] != counts:
         raise ValueError(f"{file}: joint names {joint_names} do not match the columns")
-    m = len(fingers)
-    n_theta = sum(counts)
-    n_q = n_theta + 5 * m
+    layout = StateLayout.of(counts)
     width = len(header)
     groups: list[list[list[str]]] = []
     for line, row in enumerate(rows, start=2):
@@ -319,7 +307,8 @@ def read_csv(
         raise ValueError(f"{file}: {len(groups)} segments but {len(slowdowns)} slowdowns")
     segments = [
         dataclasses.replace(
-            _segment(group, fingers, counts, n_q, events[s], file), slowdown=float(slowdowns[s])
+            _segment(group, fingers, counts, layout, events[s], file),
+            slowdown=float(slowdowns[s]),
         )
         for s, group in enumerate(groups)
     ]
@@ -342,7 +331,12 @@ def read_csv(
 
 
 def _segment(
-    rows: list[list[str]], fingers: list[str], counts: list[int], n_q: int, event: str, file: str
+    rows: list[list[str]],
+    fingers: list[str],
+    counts: list[int],
+    layout: StateLayout,
+    event: str,
+    file: str,
 ) -> Segment:
     m = len(fingers)
     kind_text = rows[0][2]
@@ -365,25 +359,19 @@ def _segment(
         raise ValueError(f"{file}: segment {rows[0][1]}: a value that is not finite")
     t = numbers[:, 0]
     col = 1
-    q = np.empty((k, n_q))
+    q = np.empty((k, layout.n_q))
     theta_dot = np.empty((k, n_theta))
     theta_ddot = np.empty((k, n_theta))
-    start, joint = 0, 0
-    for n in counts:
-        q[:, start : start + n] = numbers[:, col : col + n]
-        theta_dot[:, joint : joint + n] = numbers[:, col + n : col + 2 * n]
-        theta_ddot[:, joint : joint + n] = numbers[:, col + 2 * n : col + 3 * n]
-        col += 3 * n
-        start += n + 5
-        joint += n
-    contact = np.empty((k, m))
-    start = 0
     for i, n in enumerate(counts):
-        start += n
+        q[:, layout.theta[i]] = numbers[:, col : col + n]
+        theta_dot[:, layout.joints[i]] = numbers[:, col + n : col + 2 * n]
+        theta_ddot[:, layout.joints[i]] = numbers[:, col + 2 * n : col + 3 * n]
+        col += 3 * n
+    contact = np.empty((k, m))
+    for i in range(m):
         contact[:, i] = numbers[:, col]
-        q[:, start : start + 5] = numbers[:, col + 1 : col + 6]
+        q[:, layout.phi[i]] = numbers[:, col + 1 : col + 6]
         col += 6
-        start += 5
     if not np.all((contact == 0) | (contact == 1)) or np.any(contact != contact[0]):
         raise ValueError(
             f"{file}: segment {rows[0][1]}: contact_F must be 0 or 1 and constant in a segment"
