@@ -197,3 +197,70 @@ BOUNDED_START_RTOL = 1e-9
 #: ``models.reach.nearest_point``: an unbounded solution outside the coordinate box by at most
 #: this fraction of the box's size is rounding and is clipped onto the box. Dimensionless.
 REACH_BOX_RTOL = 1e-12
+
+#: Gauss-Newton steps that project a drifted sample of velocity control back onto the
+#: closure manifold (``planner.velocity.project_to_closure``) at most (count); it stops
+#: earlier when the residual is below ``PROJECTION_TOL``.
+CLOSURE_PROJECTION_ITERATIONS = 20
+
+#: Newton iterations OMPL may use to project a state of a within-mode path onto the closure
+#: manifold (``planner.within_mode``), count.
+OMPL_STATE_PROJECTION_ITERATIONS = 50
+
+#: Newton iterations OMPL may use to project a random sample onto the closure manifold
+#: (``planner.manifold.sample_manifold``), count: from a random point Newton either
+#: converges in a few steps or not at all.
+OMPL_SAMPLE_PROJECTION_ITERATIONS = 12
+
+#: Velocity control's samples whose closure residual (largest entry, m or rad) exceeds this
+#: are projected back onto the closure manifold (``planner.velocity``).
+DRIFT_TOL = CLOSURE_TOL
+
+#: A limit event of velocity control fires where the margin reaches minus this (its unit),
+#: not zero: a limit that starts on its boundary and is not crossed (a contact that does not
+#: move) must not end the motion on rounding noise.
+EVENT_SLACK = 1e-13
+
+#: A limit on its boundary at the start is crossed at once when its margin falls by more than
+#: this times the probe's length (``planner.velocity.START_PROBE``) over the probe: a rate of
+#: 1e-9 of the motion, far above rounding (its unit per m or rad).
+START_DESCENT_RTOL = 1e-9
+
+#: ODE tolerances of the re-engagement look-ahead (``planner.jumps``; ``solve_ivp`` rtol,
+#: dimensionless, and atol, m or rad): it ranks candidates, it is not a plan.
+LOOKAHEAD_RTOL = 1e-8
+LOOKAHEAD_ATOL = 1e-11
+
+#: IPOPT's convergence tolerance in the collocation smoother (``planner.smooth``): its scaled
+#: NLP error, in practice the dual infeasibility (the objective is normalised to 1 at the
+#: initial guess and the variables to order one). Dimensionless.
+SMOOTH_IPOPT_TOL = 1e-8
+
+#: IPOPT's absolute tolerance on the constraint violation in the collocation smoother (m,
+#: rad, m/s, rad/s).
+SMOOTH_CONSTR_VIOL_TOL = 1e-11
+
+#: IPOPT's warm-start bound push and fraction (variables and slacks), multiplier bound push
+#: and initial barrier parameter in the collocation smoother's warm-started solves
+#: (dimensionless): a warm start begins this close to the previous solution's active bounds.
+SMOOTH_WARM_START_PUSH = 1e-9
+
+#: A solved collocation segment counts as a success when the closure and eq. 45 residuals on
+#: its nodes and midpoints are at most this (m, rad, m/s, rad/s).
+SMOOTH_NODE_RESIDUAL_TOL = CLOSURE_TOL
+
+#: IPOPT's convergence tolerance on a time law (``planner.timelaw``): its scaled NLP error
+#: (the objective is normalised by the guess's, the variables by the nominal speed).
+#: Dimensionless.
+TIME_LAW_IPOPT_TOL = 1e-9
+
+#: IPOPT's iteration limit for one time law (count).
+TIME_LAW_MAX_ITER = 500
+
+#: Two pieces of a rest-to-rest path (``planner.timing``) whose directions differ by less than
+#: this (1 - cosine, dimensionless) are merged.
+COLLINEAR_TOL = 1e-12
+
+#: Uniform resampling (``planner.resample.uniform_times``) counts a sample instant within this
+#: many sample periods of the end as on it (dimensionless).
+SAMPLE_COUNT_TOL = 1e-9

@@ -57,6 +57,8 @@ from hyperjump.models.tolerances import (
     CROSSING_TOL,
     EXTENT_FLOOR,
     LIFT_TOL,
+    LOOKAHEAD_ATOL,
+    LOOKAHEAD_RTOL,
     LSQ_TOL,
     MIRROR_IK_TOL,
     POSE_SOLVE_ITERATIONS,
@@ -85,9 +87,6 @@ MIN_ROOM = 1e-3
 REFINEMENTS_PER_VERIFIED = 4
 #: How far (m or rad) from where they are the released finger's joints are sampled.
 REACH = 0.5
-#: ODE tolerances of the look-ahead (relative; m or rad): it ranks, it is not a plan.
-LOOKAHEAD_RTOL = 1e-8
-LOOKAHEAD_ATOL = 1e-11
 #: Distance checks OMPL may make for one transit (count).
 TRANSIT_CHECKS = 20_000
 #: A checked point of a transit keeps this much more (m) than the clearance from

@@ -22,18 +22,12 @@ from ompl import base as ob
 from ompl import util as ou
 
 from hyperjump.models.compiled import CompiledFunction
-from hyperjump.models.tolerances import PROJECTION_TOL
+from hyperjump.models.tolerances import OMPL_SAMPLE_PROJECTION_ITERATIONS, PROJECTION_TOL
 
 log = logging.getLogger(__name__)
 
 #: The constrained state spaces that may be chosen by name.
 SPACES = ("projected", "atlas", "tangent_bundle")
-
-#: Newton iterations OMPL may use to project a state onto the manifold (count): a path's
-#: state (``within_mode``) and a sample (``sample_manifold``), where Newton from a random
-#: point either converges in a few steps or not at all.
-PROJECTION_ITERATIONS = 50
-SAMPLE_PROJECTION_ITERATIONS = 12
 
 #: OMPL's seed generator takes seeds in [1, 2**32 - 1]; a seed of 0 would be ignored.
 _SEED_RANGE = 2**32 - 1
@@ -191,7 +185,7 @@ def sample_manifold(
         raise ValueError(f"space {space!r}: expected at least one anchor state on the manifold")
     ambient = box_space(lower, upper)
     constraint.setTolerance(PROJECTION_TOL)
-    constraint.setMaxIterations(SAMPLE_PROJECTION_ITERATIONS)
+    constraint.setMaxIterations(OMPL_SAMPLE_PROJECTION_ITERATIONS)
     css, csi = _constrained_space(space, ambient, constraint)
 
     def checker(state) -> bool:

@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from hyperjump.models.bounds import MAX_RESAMPLED_ROWS
+from hyperjump.models.tolerances import SAMPLE_COUNT_TOL
 from hyperjump.planner.interpolant import segment_states
 from hyperjump.planner.plan import Plan, Segment, SegmentKind
 from hyperjump.problems import Problem
@@ -32,12 +33,12 @@ class ResampleError(ValueError):
 
 def uniform_times(t_start: float, t_end: float, rate: float, past_end: bool) -> np.ndarray:
     """t_start + k / rate for k = 0 … K, K the last with t_k <= t_end (to a rounding of
-    1e-9 periods), and K + 1 too when ``past_end`` and t_K < t_end."""
+    ``SAMPLE_COUNT_TOL`` periods), and K + 1 too when ``past_end`` and t_K < t_end."""
     if not (math.isfinite(rate) and rate > 0):
         raise ResampleError(f"rate: expected a positive number of samples per second, got {rate}")
     span = (t_end - t_start) * rate
-    count = math.floor(span + 1e-9)
-    if past_end and count < span - 1e-9:
+    count = math.floor(span + SAMPLE_COUNT_TOL)
+    if past_end and count < span - SAMPLE_COUNT_TOL:
         count += 1
     if count + 1 > MAX_RESAMPLED_ROWS:
         raise ResampleError(

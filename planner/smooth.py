@@ -101,29 +101,37 @@ from hyperjump.models.limits import (
     patch_margins,
 )
 from hyperjump.models.system import GraspedSystem
-from hyperjump.models.tolerances import CLOSURE_TOL, SMOOTH_MARGIN_TOL
+from hyperjump.models.tolerances import (
+    CLOSURE_TOL,
+    SMOOTH_CONSTR_VIOL_TOL,
+    SMOOTH_IPOPT_TOL,
+    SMOOTH_MARGIN_TOL,
+    SMOOTH_NODE_RESIDUAL_TOL,
+    SMOOTH_WARM_START_PUSH,
+)
 from hyperjump.planner.interpolant import (
+    SplinePath,
     cubic_hermite,
     evaluate,
     fine_times,
     interval_accelerations,
     knot_accelerations,
 )
-from hyperjump.planner.plan import Plan, SegmentKind
-
-#: IPOPT's convergence tolerance (its scaled NLP error, in practice the dual infeasibility:
-#: the objective is normalised to 1 at the initial guess and the variables to order one).
-IPOPT_TOL = 1e-8
-
-#: IPOPT's absolute tolerance on the constraint violation (m, rad, m/s, rad/s).
-IPOPT_CONSTR_VIOL_TOL = 1e-11
+from hyperjump.planner.plan import (
+    Plan,
+    PlanStatus,
+    Segment,
+    SegmentKind,
+    SegmentPath,
+    SmoothedSegment,
+    Smoothing,
+)
+from hyperjump.planner.segments import SegmentBuilder
+from hyperjump.planner.timelaw import TimeLaw, rest_guess, timing_nlp
+from hyperjump.problems import Problem
 
 #: Sub-samples per interval for the fine-grid re-check of the interpolant.
 CHECK_SAMPLES = 10
-
-#: A solved segment counts as a success when the closure and eq. 45 residuals on the nodes
-#: and midpoints are at most this (m, rad, m/s, rad/s) and no limit is crossed on the nodes.
-NODE_RESIDUAL_TOL = CLOSURE_TOL
 
 
 _SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
@@ -249,6 +257,143 @@ class SmoothResult:
     def duration(self) -> float:
         """T = times[-1] - times[0] (s)."""
         return float(self.times[-1] - self.times[0])
+
+
+@dataclass(frozen=True)
+class SegmentCheck:
+    """The re-check of a smoother's nodes outside the optimiser (``SegmentSmoother.check``).
+
+    Attributes
+    ----------
+    max_closure_residual, max_eq45_residual
+        Largest entry of the closure residual (eq. 35; m or rad) and of Q~ J~ φ̇ (eq. 45; m/s
+        or rad/s) on the fine grid of the Hermite interpolant.
+    node_closure_residual, node_eq45_residual
+        The same on the nodes (closure) and on the nodes and midpoints (eq. 45).
+    min_margin
+        The smallest imposed limit margin on the fine grid (the unit of ``tightest``); +inf
+        when no limit is imposed.
+    tightest
+        The limit of ``min_margin``, or None.
+    why
+        What fails on the nodes, in words ("" when nothing does).
+    """
+
+    max_closure_residual: float
+    max_eq45_residual: float
+    node_closure_residual: float
+    node_eq45_residual: float
+    min_margin: float
+    tightest: Margin | None
+    why: str
+
+    @property
+    def ok(self) -> bool:
+        """True when the node residuals are within ``SMOOTH_NODE_RESIDUAL_TOL`` and no limit is
+        crossed on the nodes."""
+        return not self.why
+
+
+@dataclass(frozen=True)
+class _Symbols:
+    """The expressions of the collocation NLP (``SegmentSmoother._build_nlp``), built once.
+
+    T (s), cost_ref and the scales L (n_q,), v_scale, a_scale and w_sqrt (n_θ,) from x and p;
+    the node values Q and rates D (n_q, N); the interval length h (s); the intervals' start
+    and end values and rates Qa, Qb, Da, Db (n_q, N - 1); the joints' increments delta and
+    their rates at both ends v0, v1 (n_θ, N - 1).
+    """
+
+    T: ca.MX
+    cost_ref: ca.MX
+    L: ca.MX
+    v_scale: ca.MX
+    a_scale: ca.MX
+    w_sqrt: ca.MX
+    Q: ca.MX
+    D: ca.MX
+    h: ca.MX
+    Qa: ca.MX
+    Qb: ca.MX
+    Da: ca.MX
+    Db: ca.MX
+    delta: ca.MX
+    v0: ca.MX
+    v1: ca.MX
+
+
+@dataclass(frozen=True)
+class _Guess:
+    """The checked guess of ``SegmentSmoother.solve``: times (M,) in s, q (M, n_q), its
+    duration ``T_guess`` (s), the duration the solve starts from ``T`` (s) and, with a free
+    duration, its bounds (s)."""
+
+    times: np.ndarray
+    q: np.ndarray
+    T_guess: float
+    T: float
+    T_bounds: tuple[float, float] | None
+
+
+@dataclass
+class _NodeGuess:
+    """The initial guess on the nodes: node fractions s (N,) in [0, 1], Q0 and D0 (N, n_q)."""
+
+    s_nodes: np.ndarray
+    Q0: np.ndarray
+    D0: np.ndarray
+
+
+@dataclass(frozen=True)
+class _NodeBounds:
+    """Bounds of one solve, unscaled: the limits' bounds lbq, ubq (n_q,); the node bounds
+    LBQ, UBQ, LBD, UBD (N, n_q) (fixed nodes have equal bounds); the parameter vector p; the
+    per-joint velocity and acceleration limits (Σ n_i,) or None."""
+
+    lbq: np.ndarray
+    ubq: np.ndarray
+    LBQ: np.ndarray
+    UBQ: np.ndarray
+    LBD: np.ndarray
+    UBD: np.ndarray
+    p: np.ndarray
+    v_max: np.ndarray | None
+    a_max: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class _Scaled:
+    """The solver's arguments (x0, p, lbx, ubx, lbg, ubg and warm-start multipliers) in its
+    scaled variables q / L and q̇ T_ref / L; L (n_q,) and T_ref (s)."""
+
+    args: dict[str, object]
+    L: np.ndarray
+    T_ref: float
+
+
+@dataclass(frozen=True)
+class _Run:
+    """One IPOPT call: the scaled solution x and multipliers, IPOPT's status and iterations,
+    and the call's wall time (s)."""
+
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    ipopt_status: str
+    iterations: int
+    solve_time: float
+
+
+def _classify(ipopt_status: str, check: SegmentCheck) -> tuple[SmoothStatus, str]:
+    """The outcome of a solve from IPOPT's status and the re-check of its nodes."""
+    if ipopt_status in _SUCCESS and check.ok:
+        return SmoothStatus.SOLVED, "solved"
+    if ipopt_status in _INFEASIBLE:
+        message = f"IPOPT: {ipopt_status} (no segment inside the limits reaches the end)"
+        return SmoothStatus.INFEASIBLE, message
+    if ipopt_status in _SUCCESS:
+        return SmoothStatus.FAILED, f"IPOPT converged but {check.why}"
+    return SmoothStatus.FAILED, f"IPOPT: {ipopt_status}"
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -417,20 +562,67 @@ class SegmentSmoother:
         self.f_twist = ca.Function("object_twist", [q, qd], [twist])
 
     def _build_nlp(self, max_iter: int, extra: dict) -> None:
-        N, n_q, n_th = self.n_nodes, self.system.n_q, self.n_theta
+        """The collocation NLP (module docstring) and its IPOPT solver: x = [q / L at the
+        nodes, q̇ T_ref / L at the nodes, T if free], p as laid out by ``_parameter_layout``.
+
+        Every expression is built once and shared by the constraints and the objective
+        (``_Symbols``): the expanded graph, and so IPOPT's iterates, depend on it.
+        """
+        N, n_q = self.n_nodes, self.system.n_q
         nx = 2 * n_q * N + (1 if self.free_duration else 0)
         x = ca.MX.sym("x", nx)
-        # p = [T (or the time weight), cost_ref, T_ref, L (n_q), T_PO_end (12),
-        #      velocity scale (n_θ), acceleration scale (n_θ), √ effort weights (n_θ),
-        #      object poses (12 N), object twists (6 N)]
+        n_p = self._parameter_layout()
+        p = ca.MX.sym("p", n_p)
+        sym = self._symbols(x, p)
+        q_fixed = [True] + [False] * (N - 2) + [self.end is EndMode.CONFIGURATION]
+        d_fixed = [self.start_at_rest] + [False] * (N - 2) + [self.end_at_rest]
+        g: list[ca.MX] = []
+        self._g_names = []
+        self._add_equalities(g, sym, p, q_fixed, d_fixed)
+        self.n_equalities = int(sum(n for _, n in self._g_names))
+        self._add_hulls(g, sym)
+        effort = _hermite_cost(
+            ca.repmat(sym.w_sqrt, 1, N - 1) * sym.delta,
+            ca.repmat(sym.w_sqrt, 1, N - 1) * sym.v0,
+            ca.repmat(sym.w_sqrt, 1, N - 1) * sym.v1,
+            sym.h,
+        )
+        objective = effort
+        if self.free_duration:
+            # the time term's weight rides in p[0] (unused as T when the duration is free)
+            objective = effort + p[0] * sym.T
+        self.f_cost = ca.Function("cost", [x, p], [effort])
+        self.n_g = int(sum(n for _, n in self._g_names))
+        nlp = {"x": x, "p": p, "f": objective / sym.cost_ref, "g": ca.vertcat(*g)}
+        options = self._solver_options(max_iter, extra)
+        self.solver = ca.nlpsol("smooth", "ipopt", nlp, options)
+        self._nlp, self._options = nlp, options
+        self._warm_solver: ca.Function | None = None
+        #: The arguments (x0, p, lbx, ubx, lbg, ubg) of the last solver call, in the solver's
+        #: scaled variables: for baselines (``benchmarks/bench_smooth.py``) and debugging.
+        self.last_arguments: dict[str, object] = {}
+        self._q_fixed, self._d_fixed = q_fixed, d_fixed
+        self.n_x, self.n_p = nx, n_p
+
+    def _parameter_layout(self) -> int:
+        """Set the offsets of p's blocks; returns its length.
+
+        p = [T (or the time weight), cost_ref, T_ref, L (n_q), T_PO_end (12), velocity scale
+        (n_θ), acceleration scale (n_θ), √ effort weights (n_θ), object poses (12 N), object
+        twists (6 N)].
+        """
+        n_q, n_th = self.system.n_q, self.n_theta
         self._p_L = 3
         self._p_end = 3 + n_q
         self._p_vel = self._p_end + 12
         self._p_acc = self._p_vel + n_th
         self._p_weight = self._p_acc + n_th
         self._p_path = self._p_weight + n_th
-        n_p = self._p_path + (18 * N if self.object_path else 0)
-        p = ca.MX.sym("p", n_p)
+        return self._p_path + (18 * self.n_nodes if self.object_path else 0)
+
+    def _symbols(self, x: ca.MX, p: ca.MX) -> _Symbols:
+        """The NLP's expressions of x and p (``_Symbols``)."""
+        N, n_q = self.n_nodes, self.system.n_q
         T = x[-1] if self.free_duration else p[0]
         cost_ref, T_ref, L = p[1], p[2], p[self._p_L : self._p_end]
         v_scale = p[self._p_vel : self._p_acc]
@@ -440,22 +632,54 @@ class SegmentSmoother:
         Q = L * ca.reshape(x[: n_q * N], n_q, N)
         D = L / T_ref * ca.reshape(x[n_q * N : 2 * n_q * N], n_q, N)
         h = T / (N - 1)
-        q_fixed = [True] + [False] * (N - 2) + [self.end is EndMode.CONFIGURATION]
-        d_fixed = [self.start_at_rest] + [False] * (N - 2) + [self.end_at_rest]
+        Qa, Qb, Da, Db = Q[:, :-1], Q[:, 1:], D[:, :-1], D[:, 1:]
+        theta = self.theta_index.tolist()
+        Th, Vh = Q[theta, :], D[theta, :]
+        delta, v0, v1 = Th[:, 1:] - Th[:, :-1], Vh[:, :-1], Vh[:, 1:]
+        return _Symbols(
+            T=T,
+            cost_ref=cost_ref,
+            L=L,
+            v_scale=v_scale,
+            a_scale=a_scale,
+            w_sqrt=w_sqrt,
+            Q=Q,
+            D=D,
+            h=h,
+            Qa=Qa,
+            Qb=Qb,
+            Da=Da,
+            Db=Db,
+            delta=delta,
+            v0=v0,
+            v1=v1,
+        )
+
+    def _add(self, g: list[ca.MX], name: str, value: ca.SX | ca.MX) -> None:
+        """Append the constraint rows ``value`` named ``name`` (none when it is empty)."""
+        if value.numel():
+            g.append(ca.vec(value))
+            self._g_names.append((name, int(value.numel())))
+
+    def _add_equalities(
+        self,
+        g: list[ca.MX],
+        sym: _Symbols,
+        p: ca.MX,
+        q_fixed: list[bool],
+        d_fixed: list[bool],
+    ) -> None:
+        """Closure (eq. 35) and its rate (eq. 36) on the nodes the bounds do not fix, eq. 45
+        on the nodes and midpoints (Hermite-Simpson), the end pose and the object path."""
+        N = self.n_nodes
+        Q, D, h = sym.Q, sym.D, sym.h
         q_free = [k for k in range(N) if not q_fixed[k]]
         d_free = [k for k in range(N) if not (q_fixed[k] and d_fixed[k])]
-
-        g, self._g_names = [], []
-
-        def add(name: str, value: ca.SX | ca.MX) -> None:
-            if value.numel():
-                g.append(ca.vec(value))
-                self._g_names.append((name, int(value.numel())))
-
+        add = lambda name, value: self._add(g, name, value)  # noqa: E731
         add("closure", self.f_closure.map(len(q_free))(Q[:, q_free]))
         add("closure_rate", self.f_closure_rate.map(len(d_free))(Q[:, d_free], D[:, d_free]))
         add("eq45_node", self.f_phys.map(len(d_free))(Q[:, d_free], D[:, d_free]))
-        Qa, Qb, Da, Db = Q[:, :-1], Q[:, 1:], D[:, :-1], D[:, 1:]
+        Qa, Qb, Da, Db = sym.Qa, sym.Qb, sym.Da, sym.Db
         Qm = 0.5 * (Qa + Qb) + h / 8 * (Da - Db)
         Dm = 1.5 / h * (Qb - Qa) - 0.25 * (Da + Db)
         add("eq45_mid", self.f_phys.map(N - 1)(Qm, Dm))
@@ -469,62 +693,51 @@ class SegmentSmoother:
                 "object_twist",
                 self.f_twist.map(len(d_free))(Q[:, d_free], D[:, d_free]) - twists[:, d_free],
             )
-        self.n_equalities = int(sum(n for _, n in self._g_names))
-        # limits on the whole interpolant, through Bernstein (Bézier) coefficients: a
-        # polynomial on [0, 1] lies between the smallest and largest of its coefficients
-        theta = self.theta_index.tolist()
-        Th, Vh = Q[theta, :], D[theta, :]
-        delta, v0, v1 = Th[:, 1:] - Th[:, :-1], Vh[:, :-1], Vh[:, 1:]
+
+    def _add_hulls(self, g: list[ca.MX], sym: _Symbols) -> None:
+        """The limits on the whole interpolant, through Bernstein (Bézier) coefficients: a
+        polynomial on [0, 1] lies between the smallest and largest of its coefficients.
+
+        The rows are divided by the velocity and acceleration limits and by L, so that their
+        bounds (``_g_bounds``) are ±1 and the patches' and joint limits' bounds over L.
+        """
+        N, h = self.n_nodes, sym.h
+        delta, v0, v1 = sym.delta, sym.v0, sym.v1
         # the rate is a quadratic with coefficients v0, c, v1 (c = 3Δ/h - v0 - v1); split at
         # the middle (de Casteljau) its coefficients are v0, (v0 + c)/2, v(1/2), (c + v1)/2, v1
         # (the ends are node bounds)
         c = 3 * delta / h - v0 - v1
         rate_hull = ca.horzcat(0.5 * (v0 + c), 0.25 * (v0 + 2 * c + v1), 0.5 * (c + v1))
-        add("velocity_hull", rate_hull / ca.repmat(v_scale, 1, 3 * (N - 1)))
+        self._add(g, "velocity_hull", rate_hull / ca.repmat(sym.v_scale, 1, 3 * (N - 1)))
         # the acceleration is linear in each interval: its ends bound it
         a_start = (6 * delta / h - 4 * v0 - 2 * v1) / h
         a_end = (-6 * delta / h + 2 * v0 + 4 * v1) / h
-        add("acceleration", ca.horzcat(a_start, a_end) / ca.repmat(a_scale, 1, 2 * (N - 1)))
+        accelerations = ca.horzcat(a_start, a_end) / ca.repmat(sym.a_scale, 1, 2 * (N - 1))
+        self._add(g, "acceleration", accelerations)
         # the values: cubic Bézier coefficients q_k, q_k + h q̇_k / 3, q_k+1 - h q̇_k+1 / 3, q_k+1
         hull = self.hull_index.tolist()
+        Qa, Qb, Da, Db = sym.Qa, sym.Qb, sym.Da, sym.Db
         inner = ca.horzcat(Qa[hull, :] + h / 3 * Da[hull, :], Qb[hull, :] - h / 3 * Db[hull, :])
-        add("position_hull", inner / ca.repmat(L[hull], 1, 2 * (N - 1)))
-        effort = _hermite_cost(
-            ca.repmat(w_sqrt, 1, N - 1) * delta,
-            ca.repmat(w_sqrt, 1, N - 1) * v0,
-            ca.repmat(w_sqrt, 1, N - 1) * v1,
-            h,
-        )
-        objective = effort
-        if self.free_duration:
-            # the time term's weight rides in p[0] (unused as T when the duration is free)
-            objective = effort + p[0] * T
-        self.f_cost = ca.Function("cost", [x, p], [effort])
-        self.n_g = int(sum(n for _, n in self._g_names))
-        nlp = {"x": x, "p": p, "f": objective / cost_ref, "g": ca.vertcat(*g)}
-        options = {
+        self._add(g, "position_hull", inner / ca.repmat(sym.L[hull], 1, 2 * (N - 1)))
+
+    def _solver_options(self, max_iter: int, extra: dict) -> dict[str, object]:
+        """CasADi's and IPOPT's options (``extra`` are IPOPT options without "ipopt.")."""
+        options: dict[str, object] = {
             "expand": self._expand,
             "print_time": False,
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "ipopt.linear_solver": "mumps",
-            "ipopt.tol": IPOPT_TOL,
+            "ipopt.tol": SMOOTH_IPOPT_TOL,
             "ipopt.mu_strategy": "adaptive",
-            "ipopt.constr_viol_tol": IPOPT_CONSTR_VIOL_TOL,
+            "ipopt.constr_viol_tol": SMOOTH_CONSTR_VIOL_TOL,
             "ipopt.max_iter": int(max_iter),
             "ipopt.hessian_approximation": self.hessian,
             # the limits are met by the returned iterate itself, not by a relaxed bound
             "ipopt.bound_relax_factor": 0.0,
         }
         options.update({f"ipopt.{k}": v for k, v in extra.items()})
-        self.solver = ca.nlpsol("smooth", "ipopt", nlp, options)
-        self._nlp, self._options = nlp, options
-        self._warm_solver: ca.Function | None = None
-        #: The arguments (x0, p, lbx, ubx, lbg, ubg) of the last solver call, in the solver's
-        #: scaled variables: for baselines (``benchmarks/bench_smooth.py``) and debugging.
-        self.last_arguments: dict[str, object] = {}
-        self._q_fixed, self._d_fixed = q_fixed, d_fixed
-        self.n_x, self.n_p = nx, n_p
+        return options
 
     def _g_bounds(
         self,
@@ -610,8 +823,44 @@ class SegmentSmoother:
         -------
         SmoothResult
         """
-        system, N, n_q = self.system, self.n_nodes, self.system.n_q
         limits = limits or SegmentLimits()
+        guess = self._checked_guess(times, q, duration, duration_bounds, object_path)
+        nodes = self._node_guess(guess, qdot)
+        bounds = self._node_bounds(guess, limits, time_weight, acceleration_weights)
+        if self.end is EndMode.CONFIGURATION:
+            crossed = self._fix_end_configuration(guess, nodes, bounds, q_end)
+            if crossed:
+                return self._not_run(
+                    self.n_nodes,
+                    guess.T,
+                    guess.times[0],
+                    nodes.Q0,
+                    nodes.D0,
+                    f"the end configuration crosses {crossed}",
+                )
+        elif self.end is EndMode.OBJECT_POSE:
+            T_end = self.system.object_pose(guess.q[-1]) if T_PO_end is None else T_PO_end
+            bounds.p[self._p_end : self._p_vel] = _pose_vector(T_end)
+        self._fix_rest(nodes, bounds)
+        if self.object_path:
+            self._fill_object_path(nodes.s_nodes * guess.T, bounds.p, object_path)  # type: ignore[arg-type]
+        T = self._apply_warm_start(guess, nodes, bounds, warm_start)
+        scaled = self._scaled_arguments(guess, nodes, bounds, T, time_weight, warm_start)
+        self.last_arguments = scaled.args
+        run = self._run(scaled.args, warm_start)
+        return self._result(guess, bounds, scaled, run, T, limits)
+
+    # ------------------------------------------------------------------ solve: stages
+    def _checked_guess(
+        self,
+        times: Sequence[float] | np.ndarray,
+        q: Sequence[Sequence[float]] | np.ndarray,
+        duration: float | None,
+        duration_bounds: tuple[float, float] | None,
+        object_path: Callable[[float], tuple[np.ndarray, np.ndarray]] | None,
+    ) -> _Guess:
+        """The guess's arrays, checked, and the duration the solve starts from (s)."""
+        n_q = self.system.n_q
         times = np.asarray(times, dtype=float).ravel()
         q = np.asarray(q, dtype=float)
         if times.size < 2 or q.shape != (times.size, n_q):
@@ -624,6 +873,7 @@ class SegmentSmoother:
         if np.any(np.diff(times) <= 0):
             raise ValueError("times: expected strictly increasing values")
         T_guess = float(times[-1] - times[0])
+        T_bounds = None
         if self.free_duration:
             if duration_bounds is None:
                 raise ValueError("duration_bounds: required with a free duration")
@@ -631,16 +881,21 @@ class SegmentSmoother:
             if not 0 < T_lo <= T_hi < math.inf:
                 raise ValueError(f"duration_bounds: expected 0 < lo <= hi, got {duration_bounds}")
             T = min(max(duration if duration is not None else T_guess, T_lo), T_hi)
+            T_bounds = (T_lo, T_hi)
         else:
             T = float(duration) if duration is not None else T_guess
             if not T > 0:
                 raise ValueError(f"duration: expected > 0, got {T}")
         if self.object_path and object_path is None:
             raise ValueError("object_path: required by a smoother built with object_path=True")
+        return _Guess(times=times, q=q, T_guess=T_guess, T=T, T_bounds=T_bounds)
 
-        # ---- the guess on the nodes
-        s_guess = (times - times[0]) / T_guess
-        s_nodes = np.linspace(0.0, 1.0, N)
+    def _node_guess(self, guess: _Guess, qdot: np.ndarray | None) -> _NodeGuess:
+        """The guess resampled to the N nodes (a cubic spline in the time fraction); the
+        start must close the chain (eq. 35)."""
+        times, q, T = guess.times, guess.q, guess.T
+        s_guess = (times - times[0]) / guess.T_guess
+        s_nodes = np.linspace(0.0, 1.0, self.n_nodes)
         spline = scipy.interpolate.make_interp_spline(s_guess, q, k=min(3, times.size - 1))
         Q0 = spline(s_nodes)
         if qdot is None:
@@ -651,23 +906,32 @@ class SegmentSmoother:
                 raise ValueError(f"qdot: expected shape {q.shape}, got {qdot.shape}")
             D0 = scipy.interpolate.make_interp_spline(s_guess, qdot, k=min(3, times.size - 1))(
                 s_nodes
-            ) * (T_guess / T)
+            ) * (guess.T_guess / T)
         Q0[0] = q[0]
-        start_residual = float(np.abs(system.closure_residual(q[0])).max(initial=0.0))
+        start_residual = float(np.abs(self.system.closure_residual(q[0])).max(initial=0.0))
         if start_residual > CLOSURE_TOL:
             raise ValueError(
                 f"q[0]: the start does not close the chain (residual {start_residual:.3g} m or "
                 f"rad > {CLOSURE_TOL:g})"
             )
+        return _NodeGuess(s_nodes=s_nodes, Q0=Q0, D0=D0)
 
-        # ---- bounds
+    def _node_bounds(
+        self,
+        guess: _Guess,
+        limits: SegmentLimits,
+        time_weight: float,
+        acceleration_weights: Sequence[float] | np.ndarray | None,
+    ) -> _NodeBounds:
+        """The limits as bounds on every node, the start fixed, and the parameters p."""
+        N = self.n_nodes
         lbq, ubq = self._q_bounds(limits)
         lbd, ubd = self._qdot_bounds(limits)
         LBQ, UBQ = np.tile(lbq, (N, 1)), np.tile(ubq, (N, 1))
         LBD, UBD = np.tile(lbd, (N, 1)), np.tile(ubd, (N, 1))
-        LBQ[0] = UBQ[0] = q[0]
+        LBQ[0] = UBQ[0] = guess.q[0]
         p = np.zeros(self.n_p)
-        p[0] = time_weight if self.free_duration else T
+        p[0] = time_weight if self.free_duration else guess.T
         v_max = self._per_joint(limits.joint_velocity, "joint_velocity")
         a_max = self._per_joint(limits.joint_acceleration, "joint_acceleration")
         p[self._p_vel : self._p_acc] = 1.0 if v_max is None else v_max
@@ -676,52 +940,94 @@ class SegmentSmoother:
             1.0 if acceleration_weights is None else acceleration_weights, "acceleration_weights"
         )
         p[self._p_weight : self._p_path] = np.sqrt(weights)
-        if self.end is EndMode.CONFIGURATION:
-            q_end = q[-1] if q_end is None else np.asarray(q_end, dtype=float).ravel()
-            if q_end.shape != (n_q,):
-                raise ValueError(f"q_end: expected shape ({n_q},), got {q_end.shape}")
-            end_residual = float(np.abs(system.closure_residual(q_end)).max(initial=0.0))
-            if end_residual > CLOSURE_TOL:
-                raise ValueError(
-                    f"q_end: does not close the chain (residual {end_residual:.3g} m or rad)"
-                )
-            crossed = self._crossed(q_end, lbq, ubq)
-            if crossed:
-                return self._not_run(
-                    N, T, times[0], Q0, D0, f"the end configuration crosses {crossed}"
-                )
-            LBQ[-1] = UBQ[-1] = Q0[-1] = q_end
-        elif self.end is EndMode.OBJECT_POSE:
-            T_end = system.object_pose(q[-1]) if T_PO_end is None else T_PO_end
-            p[self._p_end : self._p_vel] = _pose_vector(T_end)
+        return _NodeBounds(
+            lbq=lbq, ubq=ubq, LBQ=LBQ, UBQ=UBQ, LBD=LBD, UBD=UBD, p=p, v_max=v_max, a_max=a_max
+        )
+
+    def _fix_end_configuration(
+        self, guess: _Guess, nodes: _NodeGuess, bounds: _NodeBounds, q_end: np.ndarray | None
+    ) -> str:
+        """Fix the last node at q_end (default the guess's end); the crossed limit, if the end
+        lies beyond one ("" otherwise, and then the node is fixed)."""
+        n_q = self.system.n_q
+        q_end = guess.q[-1] if q_end is None else np.asarray(q_end, dtype=float).ravel()
+        if q_end.shape != (n_q,):
+            raise ValueError(f"q_end: expected shape ({n_q},), got {q_end.shape}")
+        end_residual = float(np.abs(self.system.closure_residual(q_end)).max(initial=0.0))
+        if end_residual > CLOSURE_TOL:
+            raise ValueError(
+                f"q_end: does not close the chain (residual {end_residual:.3g} m or rad)"
+            )
+        crossed = self._crossed(q_end, bounds.lbq, bounds.ubq)
+        if not crossed:
+            bounds.LBQ[-1] = bounds.UBQ[-1] = nodes.Q0[-1] = q_end
+        return crossed
+
+    def _fix_rest(self, nodes: _NodeGuess, bounds: _NodeBounds) -> None:
+        """q̇ = 0 at the first / last node when the segment starts / ends at rest."""
         if self.start_at_rest:
-            LBD[0] = UBD[0] = D0[0] = 0.0
+            bounds.LBD[0] = bounds.UBD[0] = nodes.D0[0] = 0.0
         if self.end_at_rest:
-            LBD[-1] = UBD[-1] = D0[-1] = 0.0
-        if self.object_path:
-            local = s_nodes * T
-            motion = [object_path(float(t)) for t in local]
-            p[self._p_path : self._p_path + 12 * N] = np.concatenate(
-                [_pose_vector(Tk) for Tk, _ in motion]
-            )
-            p[self._p_path + 12 * N :] = np.concatenate(
-                [np.asarray(v, dtype=float).reshape(6) for _, v in motion]
-            )
-        if warm_start is not None:
-            Q0, D0 = warm_start.q.copy(), warm_start.qdot.copy()
-            Q0[0] = LBQ[0]
-            if self.end is EndMode.CONFIGURATION:
-                Q0[-1] = LBQ[-1]
-            T = min(max(warm_start.duration, T_lo), T_hi) if self.free_duration else T
-        # scaling: the solver's variables are q / L and q̇ T_ref / L
-        L = self.scale(Q0)
+            bounds.LBD[-1] = bounds.UBD[-1] = nodes.D0[-1] = 0.0
+
+    def _fill_object_path(
+        self,
+        local: np.ndarray,
+        p: np.ndarray,
+        object_path: Callable[[float], tuple[np.ndarray, np.ndarray]],
+    ) -> None:
+        """The object's pose (12 per node) and body twist (6 per node) at the local node
+        times ``local`` (N,) (s) into the parameters p."""
+        N = self.n_nodes
+        motion = [object_path(float(t)) for t in local]
+        p[self._p_path : self._p_path + 12 * N] = np.concatenate(
+            [_pose_vector(Tk) for Tk, _ in motion]
+        )
+        p[self._p_path + 12 * N :] = np.concatenate(
+            [np.asarray(v, dtype=float).reshape(6) for _, v in motion]
+        )
+
+    def _apply_warm_start(
+        self,
+        guess: _Guess,
+        nodes: _NodeGuess,
+        bounds: _NodeBounds,
+        warm_start: SmoothResult | None,
+    ) -> float:
+        """Start from a previous result's nodes (the fixed ends kept); the duration (s) the
+        solve starts from."""
+        if warm_start is None:
+            return guess.T
+        nodes.Q0, nodes.D0 = warm_start.q.copy(), warm_start.qdot.copy()
+        nodes.Q0[0] = bounds.LBQ[0]
+        if self.end is EndMode.CONFIGURATION:
+            nodes.Q0[-1] = bounds.LBQ[-1]
+        if self.free_duration:
+            T_lo, T_hi = guess.T_bounds  # type: ignore[misc]
+            return min(max(warm_start.duration, T_lo), T_hi)
+        return guess.T
+
+    def _scaled_arguments(
+        self,
+        guess: _Guess,
+        nodes: _NodeGuess,
+        bounds: _NodeBounds,
+        T: float,
+        time_weight: float,
+        warm_start: SmoothResult | None,
+    ) -> _Scaled:
+        """The solver's arguments in its scaled variables q / L and q̇ T_ref / L, with the
+        objective's reference value (its value at the guess)."""
+        p = bounds.p
+        L = self.scale(nodes.Q0)
         T_ref = T
         p[2], p[self._p_L : self._p_end] = T_ref, L
         qs, ds = 1.0 / L, T_ref / L
-        lbx = np.r_[(LBQ * qs).ravel(), (LBD * ds).ravel()]
-        ubx = np.r_[(UBQ * qs).ravel(), (UBD * ds).ravel()]
-        x0 = np.r_[(Q0 * qs).ravel(), (D0 * ds).ravel()]
+        lbx = np.r_[(bounds.LBQ * qs).ravel(), (bounds.LBD * ds).ravel()]
+        ubx = np.r_[(bounds.UBQ * qs).ravel(), (bounds.UBD * ds).ravel()]
+        x0 = np.r_[(nodes.Q0 * qs).ravel(), (nodes.D0 * ds).ravel()]
         if self.free_duration:
+            T_lo, T_hi = guess.T_bounds  # type: ignore[misc]
             lbx, ubx, x0 = np.r_[lbx, T_lo], np.r_[ubx, T_hi], np.r_[x0, T]
         x0 = np.clip(x0, lbx, ubx)
         p[1] = 1.0
@@ -731,15 +1037,21 @@ class SegmentSmoother:
             p[1] = 1.0
         # the interpolant's bounds contain the given ends (a segment that ends on a limit
         # reaches it within the planner's event tolerance, possibly a rounding beyond)
-        ends = [q[0]] + ([LBQ[-1]] if self.end is EndMode.CONFIGURATION else [])
+        ends = [guess.q[0]] + ([bounds.LBQ[-1]] if self.end is EndMode.CONFIGURATION else [])
         lbg, ubg = self._g_bounds(
-            np.minimum.reduce([lbq, *ends]), np.maximum.reduce([ubq, *ends]), L, v_max, a_max
+            np.minimum.reduce([bounds.lbq, *ends]),
+            np.maximum.reduce([bounds.ubq, *ends]),
+            L,
+            bounds.v_max,
+            bounds.a_max,
         )
         args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if warm_start is not None and warm_start.lam_x is not None:
             args["lam_x0"], args["lam_g0"] = warm_start.lam_x, warm_start.lam_g
+        return _Scaled(args=args, L=L, T_ref=T_ref)
 
-        self.last_arguments = args
+    def _run(self, args: dict[str, object], warm_start: SmoothResult | None) -> _Run:
+        """One IPOPT call (the warm-start solver when the warm start has multipliers)."""
         solver = self.solver
         if warm_start is not None and warm_start.lam_x is not None:
             solver = self.warm_solver
@@ -747,37 +1059,47 @@ class SegmentSmoother:
         sol = solver(**args)
         solve_time = time.perf_counter() - t0
         stats = solver.stats()
-        ipopt_status = str(stats.get("return_status", "unknown"))
-        iterations = int(stats.get("iter_count", -1))
-        xs = np.asarray(sol["x"], dtype=float).ravel()
+        return _Run(
+            x=np.asarray(sol["x"], dtype=float).ravel(),
+            lam_x=np.asarray(sol["lam_x"], dtype=float).ravel(),
+            lam_g=np.asarray(sol["lam_g"], dtype=float).ravel(),
+            ipopt_status=str(stats.get("return_status", "unknown")),
+            iterations=int(stats.get("iter_count", -1)),
+            solve_time=solve_time,
+        )
+
+    def _result(
+        self,
+        guess: _Guess,
+        bounds: _NodeBounds,
+        scaled: _Scaled,
+        run: _Run,
+        T: float,
+        limits: SegmentLimits,
+    ) -> SmoothResult:
+        """The solver's nodes unscaled, re-checked (``check``) and classified."""
+        N, n_q = self.n_nodes, self.system.n_q
+        xs, L = run.x, scaled.L
         Qs = xs[: n_q * N].reshape(N, n_q) * L
-        Ds = xs[n_q * N : 2 * n_q * N].reshape(N, n_q) * (L / T_ref)
-        Qs[0] = q[0]  # exactly (the scaling's rounding aside)
+        Ds = xs[n_q * N : 2 * n_q * N].reshape(N, n_q) * (L / scaled.T_ref)
+        Qs[0] = guess.q[0]  # exactly (the scaling's rounding aside)
         if self.end is EndMode.CONFIGURATION:
-            Qs[-1] = LBQ[-1]
+            Qs[-1] = bounds.LBQ[-1]
         Ts = float(xs[-1]) if self.free_duration else T
-        effort = float(self.f_cost(xs, p))
-        node_times = times[0] + s_nodes * Ts
+        effort = float(self.f_cost(xs, bounds.p))
+        node_times = guess.times[0] + np.linspace(0.0, 1.0, N) * Ts
         theta_ddot = knot_accelerations(
             node_times, Qs[:, self.theta_index], Ds[:, self.theta_index]
         )
         cost = acceleration_cost(node_times, Qs[:, self.theta_index], Ds[:, self.theta_index])
         check = self.check(Qs, Ds, Ts, limits)
-        if ipopt_status in _SUCCESS and check["ok"]:
-            status, message = SmoothStatus.SOLVED, "solved"
-        elif ipopt_status in _INFEASIBLE:
-            status = SmoothStatus.INFEASIBLE
-            message = f"IPOPT: {ipopt_status} (no segment inside the limits reaches the end)"
-        elif ipopt_status in _SUCCESS:
-            status, message = SmoothStatus.FAILED, f"IPOPT converged but {check['why']}"
-        else:
-            status, message = SmoothStatus.FAILED, f"IPOPT: {ipopt_status}"
+        status, message = _classify(run.ipopt_status, check)
         return SmoothResult(
             status=status,
-            ipopt_status=ipopt_status,
+            ipopt_status=run.ipopt_status,
             message=message,
-            iterations=iterations,
-            solve_time=solve_time,
+            iterations=run.iterations,
+            solve_time=run.solve_time,
             times=node_times,
             q=Qs,
             qdot=Ds,
@@ -785,14 +1107,14 @@ class SegmentSmoother:
             cost=cost,
             effort=effort,
             theta_ddot=theta_ddot,
-            max_closure_residual=check["closure"],
-            max_eq45_residual=check["eq45"],
-            node_closure_residual=check["node_closure"],
-            node_eq45_residual=check["node_eq45"],
-            min_margin=check["margin"],
-            tightest=check["tightest"],
-            lam_x=np.asarray(sol["lam_x"], dtype=float).ravel(),
-            lam_g=np.asarray(sol["lam_g"], dtype=float).ravel(),
+            max_closure_residual=check.max_closure_residual,
+            max_eq45_residual=check.max_eq45_residual,
+            node_closure_residual=check.node_closure_residual,
+            node_eq45_residual=check.node_eq45_residual,
+            min_margin=check.min_margin,
+            tightest=check.tightest,
+            lam_x=run.lam_x,
+            lam_g=run.lam_g,
         )
 
     @property
@@ -803,12 +1125,12 @@ class SegmentSmoother:
             options.update(
                 {
                     "ipopt.warm_start_init_point": "yes",
-                    "ipopt.warm_start_bound_push": 1e-9,
-                    "ipopt.warm_start_bound_frac": 1e-9,
-                    "ipopt.warm_start_slack_bound_push": 1e-9,
-                    "ipopt.warm_start_slack_bound_frac": 1e-9,
-                    "ipopt.warm_start_mult_bound_push": 1e-9,
-                    "ipopt.mu_init": 1e-9,
+                    "ipopt.warm_start_bound_push": SMOOTH_WARM_START_PUSH,
+                    "ipopt.warm_start_bound_frac": SMOOTH_WARM_START_PUSH,
+                    "ipopt.warm_start_slack_bound_push": SMOOTH_WARM_START_PUSH,
+                    "ipopt.warm_start_slack_bound_frac": SMOOTH_WARM_START_PUSH,
+                    "ipopt.warm_start_mult_bound_push": SMOOTH_WARM_START_PUSH,
+                    "ipopt.mu_init": SMOOTH_WARM_START_PUSH,
                 }
             )
             self._warm_solver = ca.nlpsol("smooth_warm", "ipopt", self._nlp, options)
@@ -898,9 +1220,7 @@ class SegmentSmoother:
         )
 
     # ------------------------------------------------------------------ re-check
-    def check(
-        self, Q: np.ndarray, D: np.ndarray, T: float, limits: SegmentLimits
-    ) -> dict[str, object]:
+    def check(self, Q: np.ndarray, D: np.ndarray, T: float, limits: SegmentLimits) -> SegmentCheck:
         """Residuals and margins of the nodes (Q, D (N, n_q), duration T) outside the optimiser.
 
         The cubic Hermite interpolant (``planner.interpolant``) is sampled ``CHECK_SAMPLES``
@@ -909,6 +1229,19 @@ class SegmentSmoother:
         ``patch_margins``, the joint velocity limits) are evaluated, and the joint
         acceleration limits at both ends of every interval (where the linear acceleration is
         largest).
+
+        Parameters
+        ----------
+        Q, D : shape (N, n_q)
+            The node configurations and their rates.
+        T
+            The duration (s).
+        limits
+            The limits imposed (``SegmentLimits``).
+
+        Returns
+        -------
+        SegmentCheck
         """
         N = self.n_nodes
         h = T / (N - 1)
@@ -930,22 +1263,21 @@ class SegmentSmoother:
         node_margins = self._margins(Q, D, limits)
         node_margin = min((m.value for m in node_margins), default=math.inf)
         why = []
-        if node_closure > NODE_RESIDUAL_TOL:
+        if node_closure > SMOOTH_NODE_RESIDUAL_TOL:
             why.append(f"the node closure residual is {node_closure:.3g}")
-        if node_eq45 > NODE_RESIDUAL_TOL:
+        if node_eq45 > SMOOTH_NODE_RESIDUAL_TOL:
             why.append(f"the node eq. 45 residual is {node_eq45:.3g}")
         if node_margin < SMOOTH_MARGIN_TOL:
             why.append(f"a limit is crossed on the nodes ({node_margin:.3g})")
-        return {
-            "closure": amax(r_fine),
-            "eq45": amax(e_fine),
-            "node_closure": node_closure,
-            "node_eq45": node_eq45,
-            "margin": margin,
-            "tightest": tightest,
-            "ok": not why,
-            "why": "; ".join(why),
-        }
+        return SegmentCheck(
+            max_closure_residual=amax(r_fine),
+            max_eq45_residual=amax(e_fine),
+            node_closure_residual=node_closure,
+            node_eq45_residual=node_eq45,
+            min_margin=margin,
+            tightest=tightest,
+            why="; ".join(why),
+        )
 
     def _margins(
         self,
@@ -1013,19 +1345,20 @@ def smoother_for(
 
     The cache holds the system weakly; the keywords are those of ``SegmentSmoother``.
     """
-    key = (
-        int(n_nodes),
-        EndMode(end),
-        bool(object_path),
-        bool(free_duration),
-        bool(start_at_rest),
-        bool(end_at_rest),
-        str(hessian),
-        int(max_iter),
-    )
+    structure = {
+        "n_nodes": int(n_nodes),
+        "end": EndMode(end),
+        "object_path": bool(object_path),
+        "free_duration": bool(free_duration),
+        "start_at_rest": bool(start_at_rest),
+        "end_at_rest": bool(end_at_rest),
+        "hessian": str(hessian),
+        "max_iter": int(max_iter),
+    }
+    key = tuple(structure.values())
     per_system = _CACHE.setdefault(system, {})
     if key not in per_system:
-        per_system[key] = SegmentSmoother(system, *key)
+        per_system[key] = SegmentSmoother(system, **structure)
     return per_system[key]
 
 
@@ -1058,7 +1391,7 @@ def _shifted(segment, start: float):
 
 
 def smooth_plan(
-    problem,
+    problem: Problem,
     plan_: Plan,
     progress: Callable[[str], None] | None = None,
     *,
@@ -1113,119 +1446,29 @@ def smooth_plan(
         The smoothed plan, with ``smoothing`` filled in; infeasible when a segment could not
         be smoothed and ``fallback`` is false.
     """
-    from hyperjump.planner.interpolant import SplinePath
-    from hyperjump.planner.plan import PlanStatus, SmoothedSegment, Smoothing
-    from hyperjump.planner.segments import SegmentBuilder
-    from hyperjump.planner.timelaw import rest_guess, timing_nlp
-
     report = progress or (lambda message: None)
     started = time.perf_counter()
-    settings = problem.settings
-    theta_index = problem.system.theta_index
-    v_max = np.asarray(problem.joint_velocity_limits, dtype=float)
-    a_max = np.asarray(problem.joint_acceleration_limits, dtype=float)
-    weight = float(settings.smooth_effort_weight)
-    fewest = int(settings.smooth_nodes)
-    build_time = 0.0
+    settings = _TimeLawSettings.of(problem)
     builder = SegmentBuilder(problem)
+    build_time = 0.0
     segments, records, failures = [], [], []
     clock = plan_.segments[0].t[0] if plan_.segments else 0.0
     for k, segment in enumerate(plan_.segments):
         if segment.kind is not SegmentKind.VELOCITY:
             segments.append(_shifted(segment, clock))
-            clock = segments[-1].t[-1]
-            continue
-        solve_started = time.perf_counter()
-        path = segment.path or SplinePath.through(segment.t, segment.q)
-        # the grid: the segment's own samples (their diagnostics stay valid: the same
-        # configurations), each interval cut in equal parts so that there are at least
-        # smooth_nodes intervals
-        knots = np.asarray(path.knots, dtype=float)
-        parts = max(1, math.ceil(fewest / (len(knots) - 1)))
-        fractions = np.arange(parts) / parts
-        grid = np.r_[(knots[:-1, None] + np.diff(knots)[:, None] * fractions).ravel(), knots[-1]]
-        raw_index = np.full(grid.size, -1)
-        raw_index[::parts] = np.arange(len(knots))
-        intervals = grid.size - 1
-        built = time.perf_counter()
-        nlp = timing_nlp(intervals, theta_index.size)  # built once per process and size
-        build_time += time.perf_counter() - built
-        points = nlp.points(grid)
-        q_points, d1_all, d2_all = path(points)
-        d1, d2 = d1_all[:, theta_index], d2_all[:, theta_index]
-        # the fastest the path may go by the velocity limits, and the time to get there
-        peak = np.abs(d1).max(axis=0)
-        moving = peak > 0
-        cruise = min([path.speed, *(v_max[moving] / peak[moving])])
-        ramp = float(np.max(peak * cruise / a_max, initial=0.0))
-        result = nlp.solve(
-            grid,
-            path.speed,
-            d1,
-            d2,
-            v_max,
-            a_max,
-            weight,
-            settings.smooth_max_stretch * (segment.duration + ramp),
-            rest_guess(grid, cruise, ramp),
-        )
-        law = result.law
-        record = SmoothedSegment(
-            segment=k,
-            status="solved" if result.success else "failed",
-            ipopt_status=result.ipopt_status,
-            message="solved" if result.success else f"IPOPT: {result.ipopt_status}",
-            iterations=result.iterations,
-            nodes=intervals + 1,
-            solve_time_s=time.perf_counter() - solve_started,
-            duration_before_s=segment.duration,
-            duration_after_s=law.duration if result.success else segment.duration,
-            effort=result.effort if result.success else math.nan,
-            kept=not result.success and fallback,
-        )
-        if result.success:
-            on_grid = slice(0, 2 * intervals + 1, 2)
-            q, D1, D2 = q_points[on_grid], d1_all[on_grid], d2_all[on_grid]
-            rate = law.rate
-            left = np.r_[law.accel[:1], law.accel]  # s̈ with which each grid point is reached
-            q_dot = D1 * rate[:, None]
-            q_ddot = D2 * (rate**2)[:, None] + D1 * left[:, None]
-            s_progress = None
-            if segment.progress is not None:
-                s_progress = np.interp(law.s, knots, segment.progress)
-            segments.append(
-                builder.velocity(
-                    t=clock + law.t,
-                    q=q,
-                    q_dot=q_dot,
-                    theta_dot=q_dot[:, theta_index],
-                    theta_ddot=q_ddot[:, theta_index],
-                    event=segment.event,
-                    event_limit=segment.event_limit,
-                    progress=s_progress,
-                    slowdown=segment.slowdown,
-                    rest_to_rest=True,
-                    path=path,
-                    time_law=law,
-                    same_as=(segment, raw_index),
-                )
-            )
-            report(
-                f"segment {k + 1}: smoothed, at rest at both ends: {segment.duration:.3g} s -> "
-                f"{law.duration:.3g} s ({result.iterations} IPOPT iterations, "
-                f"{record.solve_time_s:.2f} s)"
-            )
         else:
-            why = f"segment {k + 1}: smoothing failed (IPOPT: {result.ipopt_status})"
-            failures.append(why)
-            report(why + (": kept as planned (--smooth-fallback)" if fallback else ""))
-            segments.append(_shifted(segment, clock))
+            timed = _time_velocity_segment(k, segment, clock, settings, builder, fallback)
+            build_time += timed.build_time
+            if timed.failure:
+                failures.append(timed.failure)
+            report(timed.line)
+            segments.append(timed.segment)
+            records.append(timed.record)
         clock = segments[-1].t[-1]
-        records.append(record)
     smoothing = Smoothing(
         time_s=time.perf_counter() - started,
         build_time_s=build_time,
-        effort_weight=weight,
+        effort_weight=settings.weight,
         fallback=fallback,
         segments=tuple(records),
     )
@@ -1234,3 +1477,188 @@ def smooth_plan(
         reason = "smoothing failed: " + "; ".join(failures)
         smoothed = dataclasses.replace(smoothed, status=PlanStatus.INFEASIBLE, reason=reason)
     return smoothed
+
+
+@dataclass(frozen=True)
+class _TimeLawSettings:
+    """What every time law of a plan shares: the joints' indices in q (Σ n_i,), their
+    velocity and acceleration limits (Σ n_i,) (m/s or rad/s, m/s² or rad/s²), the effort
+    weight w, the fewest grid intervals and the duration's stretch (``smooth_max_stretch``)."""
+
+    theta_index: np.ndarray
+    v_max: np.ndarray
+    a_max: np.ndarray
+    weight: float
+    fewest: int
+    max_stretch: float
+
+    @classmethod
+    def of(cls, problem: Problem) -> _TimeLawSettings:
+        """The settings of a task (``Problem.settings`` and its joint limits)."""
+        settings = problem.settings
+        return cls(
+            theta_index=problem.system.theta_index,
+            v_max=np.asarray(problem.joint_velocity_limits, dtype=float),
+            a_max=np.asarray(problem.joint_acceleration_limits, dtype=float),
+            weight=float(settings.smooth_effort_weight),
+            fewest=int(settings.smooth_nodes),
+            max_stretch=settings.smooth_max_stretch,
+        )
+
+
+@dataclass(frozen=True)
+class _TimedSegment:
+    """One velocity segment after ``_time_velocity_segment``: the segment to keep (timed, or
+    as planned when its time law failed), its record, its progress line, the failure in words
+    ("" when solved) and the time spent building the time law's NLP (s)."""
+
+    segment: Segment
+    record: SmoothedSegment
+    line: str
+    failure: str
+    build_time: float
+
+
+def _time_law_grid(knots: np.ndarray, fewest: int) -> tuple[np.ndarray, np.ndarray]:
+    """The time law's grid: the path's knots (k,), each interval cut in equal parts so that
+    there are at least ``fewest`` intervals.
+
+    Returns the grid (K + 1,) and, for each grid point, the index of its knot (-1 between
+    knots).
+    """
+    parts = max(1, math.ceil(fewest / (len(knots) - 1)))
+    fractions = np.arange(parts) / parts
+    grid = np.r_[(knots[:-1, None] + np.diff(knots)[:, None] * fractions).ravel(), knots[-1]]
+    raw_index = np.full(grid.size, -1)
+    raw_index[::parts] = np.arange(len(knots))
+    return grid, raw_index
+
+
+def _cruise_and_ramp(
+    speed: float, d1: np.ndarray, settings: _TimeLawSettings
+) -> tuple[float, float]:
+    """The fastest ds/dt the path allows by the joint velocity limits (never above the goal's
+    ``speed``) and the time (s) the joints need to reach it at their acceleration limits;
+    d1 (P, Σ n_i) is dθ/ds at the time law's points."""
+    peak = np.abs(d1).max(axis=0)
+    moving = peak > 0
+    cruise = min([speed, *(settings.v_max[moving] / peak[moving])])
+    ramp = float(np.max(peak * cruise / settings.a_max, initial=0.0))
+    return cruise, ramp
+
+
+def _time_velocity_segment(
+    k: int,
+    segment: Segment,
+    clock: float,
+    settings: _TimeLawSettings,
+    builder: SegmentBuilder,
+    fallback: bool,
+) -> _TimedSegment:
+    """Time velocity segment ``k`` from rest to rest along its path, starting at ``clock``
+    (s) (``smooth_plan``)."""
+    solve_started = time.perf_counter()
+    path = segment.path or SplinePath.through(segment.t, segment.q)
+    # the grid: the segment's own samples (their diagnostics stay valid: the same
+    # configurations), each interval cut in equal parts so that there are at least
+    # smooth_nodes intervals
+    knots = np.asarray(path.knots, dtype=float)
+    grid, raw_index = _time_law_grid(knots, settings.fewest)
+    intervals = grid.size - 1
+    built = time.perf_counter()
+    theta_index = settings.theta_index
+    nlp = timing_nlp(intervals, theta_index.size)  # built once per process and size
+    build_time = time.perf_counter() - built
+    points = nlp.points(grid)
+    q_points, d1_all, d2_all = path(points)
+    d1, d2 = d1_all[:, theta_index], d2_all[:, theta_index]
+    cruise, ramp = _cruise_and_ramp(path.speed, d1, settings)
+    result = nlp.solve(
+        grid,
+        path.speed,
+        d1,
+        d2,
+        settings.v_max,
+        settings.a_max,
+        settings.weight,
+        settings.max_stretch * (segment.duration + ramp),
+        rest_guess(grid, cruise, ramp),
+    )
+    law = result.law
+    record = SmoothedSegment(
+        segment=k,
+        status="solved" if result.success else "failed",
+        ipopt_status=result.ipopt_status,
+        message="solved" if result.success else f"IPOPT: {result.ipopt_status}",
+        iterations=result.iterations,
+        nodes=intervals + 1,
+        solve_time_s=time.perf_counter() - solve_started,
+        duration_before_s=segment.duration,
+        duration_after_s=law.duration if result.success else segment.duration,
+        effort=result.effort if result.success else math.nan,
+        kept=not result.success and fallback,
+    )
+    if not result.success:
+        why = f"segment {k + 1}: smoothing failed (IPOPT: {result.ipopt_status})"
+        line = why + (": kept as planned (--smooth-fallback)" if fallback else "")
+        return _TimedSegment(_shifted(segment, clock), record, line, why, build_time)
+    on_grid = slice(0, 2 * intervals + 1, 2)
+    timed = _timed_samples(
+        builder,
+        segment,
+        path,
+        law,
+        (q_points[on_grid], d1_all[on_grid], d2_all[on_grid]),
+        clock,
+        theta_index,
+        knots,
+        raw_index,
+    )
+    line = (
+        f"segment {k + 1}: smoothed, at rest at both ends: {segment.duration:.3g} s -> "
+        f"{law.duration:.3g} s ({result.iterations} IPOPT iterations, "
+        f"{record.solve_time_s:.2f} s)"
+    )
+    return _TimedSegment(timed, record, line, "", build_time)
+
+
+def _timed_samples(
+    builder: SegmentBuilder,
+    segment: Segment,
+    path: SegmentPath,
+    law: TimeLaw,
+    on_grid: tuple[np.ndarray, np.ndarray, np.ndarray],
+    clock: float,
+    theta_index: np.ndarray,
+    knots: np.ndarray,
+    raw_index: np.ndarray,
+) -> Segment:
+    """The velocity segment of the path's grid points timed by ``law`` from ``clock`` (s).
+
+    ``on_grid`` is q, dq/ds and d²q/ds² at the grid points ((K + 1, n_q) each); the rates
+    are q̇ = q' ṡ and q̈ = q'' ṡ² + q' s̈ (s̈ the acceleration with which each grid point is
+    reached).
+    """
+    q, D1, D2 = on_grid
+    rate = law.rate
+    left = np.r_[law.accel[:1], law.accel]  # s̈ with which each grid point is reached
+    q_dot = D1 * rate[:, None]
+    q_ddot = D2 * (rate**2)[:, None] + D1 * left[:, None]
+    s_progress = None
+    if segment.progress is not None:
+        s_progress = np.interp(law.s, knots, segment.progress)
+    return builder.velocity(
+        t=clock + law.t,
+        q=q,
+        q_dot=q_dot,
+        theta_dot=q_dot[:, theta_index],
+        theta_ddot=q_ddot[:, theta_index],
+        event=segment.event,
+        event_limit=segment.event_limit,
+        progress=s_progress,
+        slowdown=segment.slowdown,
+        rest_to_rest=True,
+        path=path,
+        time_law=law,
+        same_as=(segment, raw_index),
+    )

@@ -44,14 +44,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from hyperjump.models.tolerances import TIME_LAW_LIMIT_MARGIN
-
-#: IPOPT's convergence tolerance on the time law (its scaled NLP error: the objective is
-#: normalised by the guess's, the variables by the nominal speed).
-TIMING_IPOPT_TOL = 1e-9
-
-#: IPOPT's iteration limit for one time law (count).
-TIMING_MAX_ITER = 500
+from hyperjump.models.tolerances import (
+    TIME_LAW_IPOPT_TOL,
+    TIME_LAW_LIMIT_MARGIN,
+    TIME_LAW_MAX_ITER,
+)
 
 _SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 
@@ -192,8 +189,8 @@ class TimingNLP:
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "ipopt.linear_solver": "mumps",
-            "ipopt.tol": TIMING_IPOPT_TOL,
-            "ipopt.max_iter": TIMING_MAX_ITER,
+            "ipopt.tol": TIME_LAW_IPOPT_TOL,
+            "ipopt.max_iter": TIME_LAW_MAX_ITER,
             "ipopt.mu_strategy": "adaptive",
             "ipopt.bound_relax_factor": 0.0,
         }

@@ -22,10 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hyperjump.models.tolerances import TIMING_SAMPLE_GAP_RTOL
-
-#: Pieces whose directions differ by less than this (cosine from 1) are merged.
-_COLLINEAR_TOL = 1e-12
+from hyperjump.models.tolerances import COLLINEAR_TOL, TIMING_SAMPLE_GAP_RTOL
 
 
 @dataclass(frozen=True)
@@ -67,7 +64,7 @@ def _merged(path: np.ndarray, stops: set[int]) -> tuple[np.ndarray, list[int]]:
         a = path[k] - path[keep[-1]]
         b = path[k + 1] - path[k]
         na, nb = np.linalg.norm(a), np.linalg.norm(b)
-        if nb == 0 or 1 - float(a @ b) / (na * nb) > _COLLINEAR_TOL:
+        if nb == 0 or 1 - float(a @ b) / (na * nb) > COLLINEAR_TOL:
             keep.append(k)
     if len(path) > 1 and not np.array_equal(path[-1], path[keep[-1]]):
         keep.append(len(path) - 1)

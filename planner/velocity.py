@@ -46,12 +46,15 @@ from hyperjump.models.contact_types import virtual_joint_basis
 from hyperjump.models.limits import LimitId, Patch, patch_margins
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import (
-    CLOSURE_TOL,
+    CLOSURE_PROJECTION_ITERATIONS,
     CONTACT_RESIDUAL_RTOL,
+    DRIFT_TOL,
+    EVENT_SLACK,
     INTEGRATION_ATOL,
     INTEGRATION_RTOL,
     PROJECTION_TOL,
     RANK_RTOL,
+    START_DESCENT_RTOL,
     START_MARGIN_TOL,
     TWIST_RESIDUAL_RTOL,
     VELOCITY_ATOL,
@@ -63,14 +66,9 @@ from hyperjump.models.tolerances import (
 #: The ODE method: an explicit 8th-order Runge-Kutta with 7th-order dense output.
 INTEGRATION_METHOD = "DOP853"
 
-#: After a run, samples whose closure residual (largest entry, m or rad) exceeds this are
-#: projected back onto the closure manifold.
-DRIFT_TOL = CLOSURE_TOL
-
-#: An event fires where a margin reaches minus this (its unit), not zero: a limit that starts
-#: on its boundary and is not crossed (a contact that does not move) must not end the motion
-#: on rounding noise. A limit the motion does cross from the start is found by the probe below.
-EVENT_SLACK = 1e-13
+# After a run, samples whose closure residual exceeds ``DRIFT_TOL`` are projected back onto
+# the closure manifold. A limit event fires where its margin reaches -``EVENT_SLACK``, not
+# zero; a limit the motion does cross from the start is found by the probe below.
 
 #: The power of the smooth minimum that time-scales a motion to the joint velocity limits:
 #: where two limits bind at once the motion is at most 2^(1/p) - 1 = 2.2 % slower than the
@@ -81,12 +79,8 @@ TIME_SCALING_POWER = 32
 #: along the motion to see whether the motion crosses it at once.
 START_PROBE = 1e-7
 #: ... and it is crossed when its margin falls by more than this over the probe (its unit):
-#: a rate of 1e-9 of the motion, far above rounding (a contact that does not move).
-START_DESCENT = 1e-9 * START_PROBE
-
-#: Gauss-Newton projection onto the closure manifold: stop when the residual's largest entry
-#: (m or rad) is below ``PROJECTION_TOL`` (models.tolerances) or after this many steps.
-PROJECTION_ITERATIONS = 20
+#: ``START_DESCENT_RTOL`` of the probe, far above rounding (a contact that does not move).
+START_DESCENT = START_DESCENT_RTOL * START_PROBE
 
 
 # ---------------------------------------------------------------- results
@@ -705,105 +699,16 @@ def follow(
         bounds = _vector(joint_velocity_limits, kin.theta_index.size, "joint_velocity_limits")
         if not np.all(bounds > 0):
             raise ValueError("joint_velocity_limits: expected positive numbers")
-    if callable(twist):
-        twist_fn = twist
-    else:
-        constant = _vector(twist, 6, "twist")
-
-        def twist_fn(s: float, q: np.ndarray) -> np.ndarray:
-            return constant
-
-    memo: dict[str, object] = {"key": None, "result": None}
-
-    def control(s: float, q: np.ndarray) -> ObjectVelocityResult:
-        key = (s, q.tobytes())
-        if memo["key"] != key:
-            v = _vector(twist_fn(s, q), 6, "twist(s, q)")
-            memo["key"], memo["result"] = key, _object_velocity(kin, q, v)
-        return memo["result"]  # type: ignore[return-value]
-
-    def rate(result: ObjectVelocityResult) -> float:
-        """ds/dt at a configuration: the nominal speed unless a joint holds it back, as a
-        smooth minimum (``TIME_SCALING_POWER``)."""
-        if bounds is None:
-            return speed
-        # 1/ds/dt = (1/speed^p + Σ_j (|θ'_j| / limit_j)^p)^(1/p) >= every term: smooth in q
-        # (a kinked min would spoil the integrator's accuracy) and exactly the nominal speed
-        # when every joint is far from its limit (the terms vanish against 1/speed^p)
-        ratios = np.abs(result.theta_dot) * (speed / bounds)  # |θ̇_j| / limit_j at speed
-        p = TIME_SCALING_POWER
-        return speed / float(np.sum(ratios**p) + 1.0) ** (1.0 / p)
-
-    def rhs(s: float, y: np.ndarray) -> np.ndarray:
-        result = control(s, y[:n_q])
-        delay = 1.0 / rate(result) - 1.0 / speed
-        return np.r_[result.q_dot, np.linalg.norm(result.v_object[3:]), delay]
-
-    def finish(status, event, message, s, Y, n_steps=0, nfev=0, solution=None):
-        event_limit = by_name[event].id if event in by_name else None
-        trajectory = _trajectory(
-            kin,
-            status,
-            event,
-            event_limit,
-            message,
-            s,
-            Y,
-            n_steps,
-            nfev,
-            control,
-            project,
-            speed,
-            rate,
-        )
-        if solution is None or len(s) < 2:
-            return trajectory
-        path = DensePath(
-            knots=np.asarray(s, dtype=float),
-            speed=speed,
-            samples=trajectory.q,
-            system=system,
-            solution=solution,
-            field=lambda sk, qk: control(sk, qk).q_dot,
-            project=project,
-        )
-        return dataclasses.replace(trajectory, path=path)
-
-    by_name = {limit.name: limit for limit in limits}
+    field = _ControlField(kin, _twist_function(twist), speed, bounds)
+    run = _Finisher(kin, field, {limit.name: limit for limit in limits}, project)
     y0 = np.r_[q0, 0.0, 0.0]
-    start = control(0.0, q0)
-    if not start.achievable:
-        message = f"eq. 50 residual {start.residual:.3g} > {start.tolerance:.3g} at the start"
-        return finish(Status.NOT_ACHIEVABLE, None, message, np.zeros(1), y0[None])
-    probe = q0 + START_PROBE * start.q_dot / max(float(np.abs(start.q_dot).max()), 1e-300)
-    for limit in limits:
-        value = float(limit.margin(q0))
-        if value < -START_MARGIN_TOL:
-            message = f"{limit.name} is crossed at the start (margin {value:.3g})"
-            return finish(Status.LIMIT_AT_START, limit.name, message, np.zeros(1), y0[None])
-        # On its boundary (to rounding) and about to be crossed: no sign change for the
-        # event to see, so it ends the motion here (the caller may jump first).
-        if value <= START_MARGIN_TOL and float(limit.margin(probe)) < value - START_DESCENT:
-            message = f"{limit.name} is on its boundary and the motion crosses it"
-            return finish(Status.LIMIT, limit.name, message, np.zeros(1), y0[None])
-
-    events, names = [], []
-    for limit in limits:
-        events.append(_terminal(lambda s, y, f=limit.margin: float(f(y[:n_q])) + EVENT_SLACK))
-        names.append(limit.name)
-    if goal_angle is not None:
-        events.append(_terminal(lambda s, y: goal_angle - y[n_q]))
-        names.append("goal_angle")
-
-    def achievable_margin(s: float, y: np.ndarray) -> float:
-        result = control(s, y[:n_q])
-        return 1.0 - result.residual / result.tolerance if not result.full_rank else 1.0
-
-    events.append(_terminal(achievable_margin))
-    names.append("achievable")
-
+    stopped = _stopped_at_start(field, q0, limits)
+    if stopped is not None:
+        status, event, message = stopped
+        return run.finish(status, event, message, np.zeros(1), y0[None])
+    events, names = _events(field, limits, goal_angle, n_q)
     sol = scipy.integrate.solve_ivp(
-        rhs,
+        field.rhs,
         (0.0, float(s_end)),
         y0,
         method=INTEGRATION_METHOD,
@@ -815,7 +720,7 @@ def follow(
     )
     n_steps, nfev = len(sol.t) - 1, int(sol.nfev)
     if sol.status == -1:
-        return finish(Status.SOLVER_FAILED, None, sol.message, sol.t, sol.y.T, n_steps, nfev)
+        return run.finish(Status.SOLVER_FAILED, None, sol.message, sol.t, sol.y.T, n_steps, nfev)
     status, event = Status.TIME, None
     if sol.status == 1:
         fired = [k for k, te in enumerate(sol.t_events) if te.size]
@@ -824,25 +729,198 @@ def follow(
         status = {"goal_angle": Status.GOAL_ANGLE, "achievable": Status.NOT_ACHIEVABLE}.get(
             event, Status.LIMIT
         )
+    s_samples, Y = _samples(sol, samples, y0)
+    return run.finish(status, event, sol.message, s_samples, Y, n_steps, nfev, sol.sol)
+
+
+def _twist_function(twist: TwistSource) -> Callable[[float, np.ndarray], np.ndarray]:
+    """``twist(s, q) -> (6,)``: the given function, or the constant twist (6,) checked."""
+    if callable(twist):
+        return twist
+    constant = _vector(twist, 6, "twist")
+
+    def twist_fn(s: float, q: np.ndarray) -> np.ndarray:
+        return constant
+
+    return twist_fn
+
+
+class _ControlField:
+    """The integrand of ``follow``: object-velocity control (eqs. 49-50) of the twist per unit
+    of progress, the speed ds/dt with its time scaling, and y' = [dq/ds, |ω|, τ'] for the state
+    y = [q (n_q), the accumulated rotation angle (rad), the delay τ (s)].
+
+    The last control result is kept (``control``): the solver, the events and the samples ask
+    for the same (s, q) several times.
+    """
+
+    def __init__(
+        self,
+        kin: VelocityKinematics,
+        twist_fn: Callable[[float, np.ndarray], np.ndarray],
+        speed: float,
+        bounds: np.ndarray | None,
+    ) -> None:
+        self.kin = kin
+        self.twist_fn = twist_fn
+        self.speed = speed
+        self.bounds = bounds
+        self.n_q = kin.system.n_q
+        self._key: tuple[float, bytes] | None = None
+        self._result: ObjectVelocityResult | None = None
+
+    def control(self, s: float, q: np.ndarray) -> ObjectVelocityResult:
+        """Object-velocity control of the twist at (s, q) (n_q,)."""
+        key = (s, q.tobytes())
+        if self._key != key:
+            v = _vector(self.twist_fn(s, q), 6, "twist(s, q)")
+            self._key, self._result = key, _object_velocity(self.kin, q, v)
+        return self._result  # type: ignore[return-value]
+
+    def rate(self, result: ObjectVelocityResult) -> float:
+        """ds/dt at a configuration: the nominal speed unless a joint holds it back, as a
+        smooth minimum (``TIME_SCALING_POWER``)."""
+        speed = self.speed
+        if self.bounds is None:
+            return speed
+        # 1/ds/dt = (1/speed^p + Σ_j (|θ'_j| / limit_j)^p)^(1/p) >= every term: smooth in q
+        # (a kinked min would spoil the integrator's accuracy) and exactly the nominal speed
+        # when every joint is far from its limit (the terms vanish against 1/speed^p)
+        ratios = np.abs(result.theta_dot) * (speed / self.bounds)  # |θ̇_j| / limit_j at speed
+        p = TIME_SCALING_POWER
+        return speed / float(np.sum(ratios**p) + 1.0) ** (1.0 / p)
+
+    def rhs(self, s: float, y: np.ndarray) -> np.ndarray:
+        """y' = [dq/ds, |ω|, 1/(ds/dt) - 1/speed] at (s, y)."""
+        result = self.control(s, y[: self.n_q])
+        delay = 1.0 / self.rate(result) - 1.0 / self.speed
+        return np.r_[result.q_dot, np.linalg.norm(result.v_object[3:]), delay]
+
+    def achievable_margin(self, s: float, y: np.ndarray) -> float:
+        """1 - (eq. 50 residual) / tolerance where the control is least squares, else 1."""
+        result = self.control(s, y[: self.n_q])
+        return 1.0 - result.residual / result.tolerance if not result.full_rank else 1.0
+
+
+@dataclass(frozen=True)
+class _Finisher:
+    """What ``follow`` needs to turn samples into a ``Trajectory`` (``finish``)."""
+
+    kin: VelocityKinematics
+    field: _ControlField
+    by_name: dict[str, Limit]
+    project: str
+
+    def finish(
+        self,
+        status: Status,
+        event: str | None,
+        message: str,
+        s: np.ndarray,
+        Y: np.ndarray,
+        n_steps: int = 0,
+        nfev: int = 0,
+        solution: Callable[[np.ndarray], np.ndarray] | None = None,
+    ) -> Trajectory:
+        """The trajectory of the states Y (k, n_q + 2) at the progress values s (k,), with its
+        dense path when the solver's dense output ``solution`` is given."""
+        field = self.field
+        event_limit = self.by_name[event].id if event in self.by_name else None
+        trajectory = _trajectory(
+            self.kin,
+            status,
+            event,
+            event_limit,
+            message,
+            s,
+            Y,
+            n_steps,
+            nfev,
+            field.control,
+            self.project,
+            field.speed,
+            field.rate,
+        )
+        if solution is None or len(s) < 2:
+            return trajectory
+        path = DensePath(
+            knots=np.asarray(s, dtype=float),
+            speed=field.speed,
+            samples=trajectory.q,
+            system=self.kin.system,
+            solution=solution,
+            field=lambda sk, qk: field.control(sk, qk).q_dot,
+            project=self.project,
+        )
+        return dataclasses.replace(trajectory, path=path)
+
+
+def _stopped_at_start(
+    field: _ControlField, q0: np.ndarray, limits: Sequence[Limit]
+) -> tuple[Status, str | None, str] | None:
+    """(status, event, message) when the motion cannot start at q0: the twist is not
+    achievable (eq. 50), a limit is crossed, or a limit on its boundary is crossed at once
+    (probed ``START_PROBE`` along the motion); None when it can."""
+    start = field.control(0.0, q0)
+    if not start.achievable:
+        message = f"eq. 50 residual {start.residual:.3g} > {start.tolerance:.3g} at the start"
+        return Status.NOT_ACHIEVABLE, None, message
+    probe = q0 + START_PROBE * start.q_dot / max(float(np.abs(start.q_dot).max()), 1e-300)
+    for limit in limits:
+        value = float(limit.margin(q0))
+        if value < -START_MARGIN_TOL:
+            message = f"{limit.name} is crossed at the start (margin {value:.3g})"
+            return Status.LIMIT_AT_START, limit.name, message
+        # On its boundary (to rounding) and about to be crossed: no sign change for the
+        # event to see, so it ends the motion here (the caller may jump first).
+        if value <= START_MARGIN_TOL and float(limit.margin(probe)) < value - START_DESCENT:
+            message = f"{limit.name} is on its boundary and the motion crosses it"
+            return Status.LIMIT, limit.name, message
+    return None
+
+
+def _events(
+    field: _ControlField, limits: Sequence[Limit], goal_angle: float | None, n_q: int
+) -> tuple[list[Callable[[float, np.ndarray], float]], list[str]]:
+    """The solver's terminal events and their names: every limit's margin (plus
+    ``EVENT_SLACK``), the goal angle, and the achievability of the twist."""
+    events, names = [], []
+    for limit in limits:
+        events.append(_terminal(lambda s, y, f=limit.margin: float(f(y[:n_q])) + EVENT_SLACK))
+        names.append(limit.name)
+    if goal_angle is not None:
+        events.append(_terminal(lambda s, y: goal_angle - y[n_q]))
+        names.append("goal_angle")
+    events.append(_terminal(lambda s, y: field.achievable_margin(s, y)))
+    names.append("achievable")
+    return events, names
+
+
+def _samples(
+    sol: scipy.optimize.OptimizeResult,
+    samples: int | SampleDensity | Sequence[float] | None,
+    y0: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The progress values (k,) and states (k, n_q + 2) asked for by ``samples`` (as
+    ``follow``) from ``solve_ivp``'s result ``sol`` (with its dense output), the start as
+    given and the end as the solver left it."""
     s_last = float(sol.t[-1])
     if samples is None:
-        s_samples = sol.t
-        Y = sol.y.T
+        return sol.t, sol.y.T
+    if isinstance(samples, SampleDensity):
+        count = max(samples.at_least, math.ceil(samples.per_unit * s_last) + 1)
+        s_samples = np.linspace(0.0, s_last, count)
+    elif isinstance(samples, int | np.integer):
+        if samples < 2:
+            raise ValueError(f"samples: expected at least 2, got {samples}")
+        s_samples = np.linspace(0.0, s_last, int(samples))
     else:
-        if isinstance(samples, SampleDensity):
-            count = max(samples.at_least, math.ceil(samples.per_unit * s_last) + 1)
-            s_samples = np.linspace(0.0, s_last, count)
-        elif isinstance(samples, int | np.integer):
-            if samples < 2:
-                raise ValueError(f"samples: expected at least 2, got {samples}")
-            s_samples = np.linspace(0.0, s_last, int(samples))
-        else:
-            s_samples = np.asarray(samples, dtype=float).ravel()
-            s_samples = np.r_[s_samples[(s_samples >= 0) & (s_samples < s_last)], s_last]
-        Y = sol.sol(s_samples).T
-        Y[0] = y0  # the start exactly as given
-        Y[-1] = sol.y[:, -1]  # the end state exactly as the solver (and the event) left it
-    return finish(status, event, sol.message, s_samples, Y, n_steps, nfev, sol.sol)
+        s_samples = np.asarray(samples, dtype=float).ravel()
+        s_samples = np.r_[s_samples[(s_samples >= 0) & (s_samples < s_last)], s_last]
+    Y = sol.sol(s_samples).T
+    Y[0] = y0  # the start exactly as given
+    Y[-1] = sol.y[:, -1]  # the end state exactly as the solver (and the event) left it
+    return s_samples, Y
 
 
 #: The step of the differences that give d²q/ds² along a path (``DensePath``), in the path's
@@ -947,17 +1025,17 @@ def project_to_closure(system: GraspedSystem, q: np.ndarray) -> tuple[np.ndarray
     residual : float
         Largest entry of the closure residual there (m or rad).
     iterations : int
-        Steps taken (at most ``PROJECTION_ITERATIONS``).
+        Steps taken (at most ``CLOSURE_PROJECTION_ITERATIONS``).
     """
     q = _vector(q, system.n_q, "q").copy()
     closure = system.closure_compiled
     r, J = closure(q)
-    for k in range(PROJECTION_ITERATIONS):
+    for k in range(CLOSURE_PROJECTION_ITERATIONS):
         if np.abs(r).max(initial=0.0) < PROJECTION_TOL:
             return q, float(np.abs(r).max(initial=0.0)), k
         q -= np.linalg.lstsq(J, r, rcond=RANK_RTOL)[0]
         r, J = closure(q)
-    return q, float(np.abs(r).max(initial=0.0)), PROJECTION_ITERATIONS
+    return q, float(np.abs(r).max(initial=0.0)), CLOSURE_PROJECTION_ITERATIONS
 
 
 def _trajectory(

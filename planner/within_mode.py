@@ -32,13 +32,13 @@ from hyperjump.models.compiled import compile_function
 from hyperjump.models.contact import contact_transform
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.motion import pose_error
-from hyperjump.models.tolerances import CLOSURE_TOL, PROJECTION_TOL, RANK_RTOL
-from hyperjump.planner.manifold import (
-    PROJECTION_ITERATIONS,
-    KernelConstraint,
-    box_space,
-    seed_ompl,
+from hyperjump.models.tolerances import (
+    CLOSURE_TOL,
+    OMPL_STATE_PROJECTION_ITERATIONS,
+    PROJECTION_TOL,
+    RANK_RTOL,
 )
+from hyperjump.planner.manifold import KernelConstraint, box_space, seed_ompl
 from hyperjump.planner.plan import Plan, PlanStatus, Segment
 from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.timing import at_velocity_limits
@@ -187,7 +187,7 @@ class _Mechanism:
         self.builder = SegmentBuilder(problem)
         self.constraint = KernelConstraint(self.reduced, n, self.rank)
         self.constraint.setTolerance(PROJECTION_TOL)
-        self.constraint.setMaxIterations(PROJECTION_ITERATIONS)
+        self.constraint.setMaxIterations(OMPL_STATE_PROJECTION_ITERATIONS)
         self.step = MAX_STEP_FRACTION * float(np.max(self.upper - self.lower))
 
     def configuration(self, th: np.ndarray) -> np.ndarray:

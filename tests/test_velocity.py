@@ -27,10 +27,8 @@ from hyperjump.models.examples import (
 from hyperjump.models.motion import rotation_twist
 from hyperjump.models.surface import Ellipsoid, Sphere, Torus
 from hyperjump.models.system import Finger, GraspedSystem
-from hyperjump.models.tolerances import PROJECTION_TOL
+from hyperjump.models.tolerances import DRIFT_TOL, INTEGRATION_ATOL, PROJECTION_TOL
 from hyperjump.planner.velocity import (
-    DRIFT_TOL,
-    INTEGRATION_ATOL,
     Limit,
     Status,
     contact_velocity_control,
