@@ -16,7 +16,14 @@ from hyperjump.models.examples import (
     baton_system,
 )
 from hyperjump.models.geometry import Capsule, CollisionScene
-from hyperjump.models.limits import LimitEvaluator, evaluate_limits, joint_margins, patch_margins
+from hyperjump.models.limits import (
+    LimitEvaluator,
+    evaluate_limits,
+    form_closure_margin,
+    joint_margins,
+    pair_name,
+    patch_margins,
+)
 from hyperjump.models.surface import Sphere
 from hyperjump.models.system import Finger, GraspedSystem
 from tests.test_baton_grasp import configuration_b
@@ -148,18 +155,48 @@ def test_solidity_of_the_baton_through_the_kinematics(params):
     assert solidity.value < -0.9e-3
 
 
-def test_evaluator_matches_the_one_off_route_and_the_palm_frames():
-    """Two routes: compiled object-frame contact frames vs T_PO^{-1} T_PCo from the chain."""
+def test_evaluator_matches_its_components_and_the_palm_frames():
+    """Two routes to every margin. The evaluator (compiled object-frame contact frames, the
+    form-closure test warm-started from the previous call's support set) against the margins
+    composed from the component functions: ``joint_margins``, ``patch_margins``,
+    ``form_closure_margin`` (Gauss frames of the surface in Python, no warm start) and the
+    scene's own solidity report; and its contact frames against T_PO^{-1} T_PCo from the
+    chain."""
     r_o, r_f, h, _ = BATON_SECOND
     system = baton_system(r_o, r_f, h)
     q_a = baton_configuration_a(system, r_o, r_f)
     q_b = configuration_b(system, q_a, r_o, r_f)
-    evaluator = LimitEvaluator(system, MU, characteristic_length=r_o)
+    patches = _legal_half_cylinders(system, r_f)
+    object_patch = ((-h / 2, h / 2), (-math.inf, math.inf))
+    scene = _baton_scene(system, r_o, r_f, h)
+    evaluator = LimitEvaluator(
+        system,
+        MU,
+        characteristic_length=r_o,
+        fingertip_patches=patches,
+        object_patch=object_patch,
+    )
     for q in (q_a, q_b, q_a):  # the third call is warm-started from the second
         T_OP = se3.inverse(system.object_pose(q))
         palm_route = np.array([T_OP @ system.contact_frame(q, i) for i in range(3)])
         np.testing.assert_allclose(evaluator.contact_frames(q), palm_route, atol=1e-15)
-        fast, slow = evaluator(q), evaluate_limits(system, q, MU, characteristic_length=r_o)
-        for a, b in zip(fast.margins, slow.margins, strict=True):
-            assert (a.kind, a.where) == (b.kind, b.where)
-            assert a.value == pytest.approx(b.value, abs=1e-12)
+        _pose(scene, system, q)
+        fast = evaluator(q, scene)
+        solidity = scene.solidity()
+        components = [
+            *joint_margins(system, q),
+            *patch_margins(system, q, patches, object_patch),
+            form_closure_margin(system, q, MU, characteristic_length=r_o),
+        ]
+        assert len(fast.margins) == len(components) + 1
+        for a, b in zip(fast.margins, components, strict=False):
+            assert (a.limit, a.unit) == (b.limit, b.unit)
+            if a.kind == "form_closure":
+                assert a.value == pytest.approx(b.value, abs=1e-12)
+            else:
+                assert a.value == b.value  # the same function of q
+        last = fast.margins[-1]
+        assert (last.kind, last.unit) == ("solidity", "m")
+        assert last.value == float(solidity.margin)
+        worst = solidity.worst
+        assert last.where == pair_name(worst.body_a, worst.body_b)

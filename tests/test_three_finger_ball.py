@@ -3,8 +3,9 @@ turns a ball about the vertical: the planner on a task unlike the baton.
 
 The full turn (``problems/three_finger_ball.yaml`` as written, 2π) plans in ~7 minutes (41
 segments, 40 jumps; ``benchmarks/bench_plan.py`` style numbers are in the issue note); the
-test plans 54° of it (``turns=0.15``): the first segment ends at a joint limit, then jumps of
-f3 and f2 let the turn go on.
+test plans 54° of it (``turns=0.15``): the first segment ends at f3's pip joint limit, then
+jumps of f3 and f2 (in that order, each released because its own joint limit ended the
+segment before) let the turn go on.
 """
 
 import math
@@ -33,10 +34,23 @@ def test_the_task_checks(capsys):
 
 
 def test_the_ball_turns_by_the_goal_with_jumps(short_turn):
+    """The plan as it is (seed 0): velocity control turns the ball until f3's pip joint
+    reaches its limit; f3, the finger of that limit, is released first (``jumps.release_order``
+    tries the fingers of the limit that ended the segment before the others) and re-engaged;
+    the turn goes on until f2's pip joint reaches its limit, f2 is released the same way, and
+    the last segment reaches the goal. Each jump lifts only the released finger."""
     problem, result = short_turn
     assert result.status is PlanStatus.PLANNED, result.reason
-    assert result.n_jumps >= 1
-    assert all(s.kind is SegmentKind.VELOCITY for s in result.segments[::2])
+    kinds = [s.kind for s in result.segments]
+    V, J = SegmentKind.VELOCITY, SegmentKind.JUMP
+    assert kinds == [V, J, V, J, V]
+    assert result.n_jumps == 2
+    assert [s.event for s in result.segments[::2]] == ["joint:f3_pip", "joint:f2_pip", "goal"]
+    assert [s.released for s in result.segments] == [None, "f3", None, "f2", None]
+    names = list(result.finger_names)
+    for segment in result.segments:
+        expected = [name != segment.released for name in names]
+        assert list(np.asarray(segment.in_contact, dtype=bool)) == expected
     goal = problem.goal.target_pose(np.asarray(problem.T_PO0))
     final = result.segments[-1].T_PO[-1]
     error = se3.log(se3.inverse(goal) @ final)
