@@ -1,8 +1,13 @@
-"""Benchmark: the three OMPL constrained spaces side by side on the baton's re-engagement.
+"""Benchmark: the three OMPL constrained spaces and the batched projected sampler side by side
+on the baton's re-engagement.
 
 Finger 3 re-engages at configuration b (the object held by fingers 1 and 2): sample valid
 states of its 2-D closure manifold (8 ambient coordinates, 6 equations) under form closure.
-Reports, per space, the median over repeats of the time per valid sample and the acceptance.
+Reports, per sampler, the median over repeats of the time per valid sample and the
+acceptance. "OMPL projected, inside" keeps only states strictly inside the box
+(``interior=True``), as re-engagement does; "batched, inside" is ``sample_projected``, the same
+kind of draws (uniform in the box, Newton projection) batched in numpy: what re-engagement
+uses for ``space: projected``.
 
 Run: ``PYTHONPATH=. python benchmarks/bench_manifold.py`` (it reuses the test's case).
 """
@@ -11,40 +16,60 @@ from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Callable
 
-from hyperjump.planner.manifold import SPACES, sample_manifold, seed_ompl
-from tests.test_manifold import _constraint, reengagement_case
+import numpy as np
+
+from hyperjump.planner.manifold import (
+    SPACES,
+    ManifoldSamples,
+    sample_manifold,
+    sample_projected,
+    seed_ompl,
+)
+from tests.test_manifold import _batch, _constraint, reengagement_case
 
 SAMPLES = 20
 REPEATS = 5
+ATTEMPTS = 4000
+
+
+def _measure(name: str, draw: Callable[[int], ManifoldSamples]) -> None:
+    per_sample, accepted = [], []
+    for repeat in range(REPEATS):
+        start = time.perf_counter()
+        result = draw(repeat)
+        elapsed = time.perf_counter() - start
+        per_sample.append(elapsed / max(len(result.states), 1) * 1e3)
+        accepted.append(len(result.states) / result.attempts)
+    print(
+        f"  {name:22s} {statistics.median(per_sample):8.2f} ms per valid sample, "
+        f"acceptance {statistics.median(accepted):6.1%}"
+    )
 
 
 def main() -> None:
     seed_ompl(1)
     case = reengagement_case()
+    box = (case["lower"], case["upper"], case["valid"], SAMPLES)
     print(f"baton re-engagement of finger 3 at b, {SAMPLES} valid samples, median of {REPEATS}:")
     for space in SPACES:
-        per_sample, accepted = [], []
-        for _ in range(REPEATS):
-            start = time.perf_counter()
-            result = sample_manifold(
-                _constraint(case),
-                case["lower"],
-                case["upper"],
-                case["valid"],
-                SAMPLES,
-                anchors=[case["x_b"]],
-                space=space,
-                max_attempts=4000,
-            )
-            elapsed = time.perf_counter() - start
-            n = max(len(result.states), 1)
-            per_sample.append(elapsed / n * 1e3)
-            accepted.append(len(result.states) / result.attempts)
-        print(
-            f"  {space:15s} {statistics.median(per_sample):8.2f} ms per valid sample, "
-            f"acceptance {statistics.median(accepted):6.1%}"
+        _measure(
+            f"OMPL {space}",
+            lambda _, space=space: sample_manifold(
+                _constraint(case), *box, anchors=[case["x_b"]], space=space, max_attempts=ATTEMPTS
+            ),
         )
+    _measure(
+        "OMPL projected, inside",
+        lambda _: sample_manifold(_constraint(case), *box, max_attempts=ATTEMPTS, interior=True),
+    )
+    _measure(
+        "batched, inside",
+        lambda repeat: sample_projected(
+            _batch(case), *box, np.random.default_rng(repeat), max_attempts=ATTEMPTS
+        ),
+    )
 
 
 if __name__ == "__main__":

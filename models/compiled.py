@@ -154,6 +154,11 @@ class CompiledFunction:
         )
 
     @property
+    def input_sizes(self) -> tuple[int, ...]:
+        """The number of entries of each input (rows times columns)."""
+        return tuple(r * c for r, c in self._in_shapes)
+
+    @property
     def is_compiled(self) -> bool:
         """True when calls run the compiled C code (False: the CasADi fallback)."""
         return self._lib is not None

@@ -38,6 +38,9 @@ from hyperjump.models.symbolic import as_column, as_matrix, numeric_or_symbolic
 #: at a half-turn error, where its magnitude is 2 whatever the floor.
 _HALF_TURN_FLOOR = 1e-12
 
+#: Configurations per call of ``GraspedSystem.pose_batch_compiled`` (count).
+POSE_BATCH = 64
+
 
 def _pose_error(E: Any) -> list[Any]:
     """How far E in SE(3) is from the identity: [d (m); 2 sin(θ/2) a (rad to first order)].
@@ -359,6 +362,21 @@ class GraspedSystem:
             return ca.Function("pose", [q, T], [r, ca.jacobian(r, q)])
 
         return self.compile("pose", build)
+
+    @cached_property
+    def pose_batch_compiled(self) -> CompiledFunction:
+        """``pose_compiled`` at ``POSE_BATCH`` configurations in one call (CasADi's map):
+        (Q (n_q, B) column-major, vec(T_PO) shared) -> (residuals (6m, B), Jacobians
+        (6m, n_q B), sample b in columns b n_q … (b+1) n_q - 1)."""
+
+        def build() -> ca.Function:
+            q = ca.SX.sym("q", self.n_q)
+            T = ca.SX.sym("T_PO", 16)
+            r = self.pose_residual(q, ca.reshape(T, 4, 4))
+            single = ca.Function("pose", [q, T], [r, ca.jacobian(r, q)])
+            return single.map("pose_batch", "serial", POSE_BATCH, [1], [])
+
+        return self.compile("pose_batch", build, POSE_BATCH)
 
     # ------------------------------------------------------------------ eqs. 38-39
     @numeric_or_symbolic

@@ -69,7 +69,14 @@ from hyperjump.models.tolerances import (
     ROOM_TIE_RTOL,
     START_MARGIN_TOL,
 )
-from hyperjump.planner.manifold import KernelConstraint, box_space, sample_manifold
+from hyperjump.planner.manifold import (
+    BatchKernel,
+    KernelConstraint,
+    box_space,
+    plan_generator,
+    sample_manifold,
+    sample_projected,
+)
 from hyperjump.planner.stopwatch import measure, measured, search_clock
 from hyperjump.planner.velocity import Limit, Status, follow, patch_limits
 from hyperjump.problems import Problem
@@ -758,6 +765,18 @@ class _Reengagement:
         """Samples of the manifold inside the limit box (OMPL), the deterministic seeds first;
         and the draws. Whether a sample is valid is decided later, in rank order."""
         settings = self.problem.settings
+        if settings.space == "projected":
+            samples = sample_projected(
+                BatchKernel(self.single.pose_batch_compiled, self.single.n_q, 6, [self.T_vec]),
+                self.lower,
+                self.upper,
+                self.closed,
+                settings.candidates,
+                plan_generator(),
+                max_attempts=settings.candidate_attempts,
+            )
+            states = np.vstack([np.array(seeds), samples.states]) if seeds else samples.states
+            return states, samples.attempts
         samples = sample_manifold(
             self.constraint,
             self.lower,

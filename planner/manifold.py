@@ -56,6 +56,13 @@ def seed_ompl(seed: int) -> None:
     ou.RNG.setSeed(ompl_seed(seed))
 
 
+def plan_generator() -> np.random.Generator:
+    """A numpy generator seeded from OMPL's random numbers, which restart with every plan
+    (``seed_ompl``): the same plan draws the same numbers, in a fresh process or after other
+    plans."""
+    return np.random.default_rng(ou.RNG().uniformInt(0, 2**31 - 1))
+
+
 class KernelConstraint(ob.Constraint):
     """An OMPL constraint F(x) = 0 evaluated by a compiled kernel x -> (F (k,), dF/dx (k, n)).
 
@@ -128,6 +135,134 @@ def box_space(lower: np.ndarray, upper: np.ndarray) -> ob.RealVectorStateSpace:
         bounds.setHigh(i, float(upper[i]))
     space.setBounds(bounds)
     return space
+
+
+class BatchKernel:
+    """A compiled kernel of ``batch`` configurations at once (``pose_batch_compiled``) as
+    X (k, n) -> (F (k, c), dF/dx (k, c, n)), in chunks of its batch size.
+
+    Parameters
+    ----------
+    kernel
+        (X (n, batch) column-major, *extra) -> (F (c, batch), dF/dx (c, n batch)).
+    n_ambient, n_equations
+        n and c.
+    extra
+        The kernel's further, shared inputs (e.g. a flattened object pose).
+    """
+
+    def __init__(
+        self,
+        kernel: CompiledFunction,
+        n_ambient: int,
+        n_equations: int,
+        extra: Sequence[np.ndarray] = (),
+    ) -> None:
+        self._kernel = kernel
+        self.n, self.c = int(n_ambient), int(n_equations)
+        self._extra = tuple(np.asarray(e, dtype=float).ravel(order="F") for e in extra)
+        self.batch = kernel.input_sizes[0] // self.n
+
+    def __call__(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k, n, c, b = len(X), self.n, self.c, self.batch
+        F, J = np.empty((k, c)), np.empty((k, c, n))
+        for start in range(0, k, b):
+            chunk = X[start : start + b]
+            padded = np.zeros((b, n))
+            padded[: len(chunk)] = chunk
+            r, dr = self._kernel(padded.ravel(), *self._extra)
+            used = len(chunk)
+            F[start : start + used] = r.T[:used]
+            J[start : start + used] = dr.reshape(c, b, n).transpose(1, 0, 2)[:used]
+        return F, J
+
+
+def _min_norm_steps(J: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """J^+ F for each of a stack of J (k, c, n), F (k, c) with c <= n: from the QR
+    factorisation J^T = Q R, x = Q R^-T F (the minimum-norm solution when J has full row
+    rank; 3x faster than the SVDs and as accurate: the normal equations' J J^T would square
+    the condition number); the pseudo-inverse's where a J is rank-deficient."""
+    Q, R = np.linalg.qr(J.transpose(0, 2, 1))
+    try:
+        y = np.linalg.solve(R.transpose(0, 2, 1), F[..., None])[..., 0]
+    except np.linalg.LinAlgError:  # a singular R in the stack
+        return np.einsum("kij,kj->ki", np.linalg.pinv(J), F)
+    steps = np.einsum("kic,kc->ki", Q, y)
+    if np.all(np.isfinite(steps)):
+        return steps
+    return np.einsum("kij,kj->ki", np.linalg.pinv(J), F)
+
+
+def project_batch(
+    kernel: BatchKernel, X: np.ndarray, tolerance: float, iterations: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Newton projection of every row of X onto F(x) = 0, as OMPL's ``Constraint::project``
+    does one state: while |F(x)| > tolerance and at most ``iterations`` times, x -= J(x)^+ F(x)
+    (minimum-norm steps). Rows that leave the finite numbers stop there.
+
+    Returns
+    -------
+    X : (k, n)
+        The projected rows.
+    residual : (k,)
+        |F|_inf at each (inf for a row that left the finite numbers).
+    """
+    X = np.array(X, dtype=float)
+    F, J = kernel(X)
+    alive = np.all(np.isfinite(F), axis=1) & np.all(np.isfinite(J), axis=(1, 2))
+    for _ in range(iterations):
+        active = alive & (np.einsum("ij,ij->i", F, F) > tolerance * tolerance)
+        if not active.any():
+            break
+        rows = np.flatnonzero(active)
+        X[rows] -= _min_norm_steps(J[rows], F[rows])
+        F[rows], J[rows] = kernel(X[rows])
+        finite = np.all(np.isfinite(X[rows]), axis=1) & np.all(np.isfinite(F[rows]), axis=1)
+        alive[rows] = finite & np.all(np.isfinite(J[rows]), axis=(1, 2))
+    residual = np.where(alive, np.abs(F).max(axis=1, initial=0.0), np.inf)
+    return X, residual
+
+
+def sample_projected(
+    kernel: BatchKernel,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    is_valid: Callable[[np.ndarray], bool],
+    n_samples: int,
+    rng: np.random.Generator,
+    max_attempts: int | None = None,
+) -> ManifoldSamples:
+    """Valid states of the manifold strictly inside a box, drawn as OMPL's projected space
+    draws them (uniform in the box, Newton projection, ``project_batch``), a batch at a time.
+
+    The draws come from ``rng`` (the plan's own generator), so the samples do not depend on
+    OMPL's global random numbers. A projection that ends outside the box or on its boundary is
+    left out (OMPL would clamp it onto the boundary: its artefact, not the manifold's), as is
+    one whose residual exceeds 1e3 ``PROJECTION_TOL`` or that ``is_valid`` refuses; states are
+    taken in the order drawn.
+
+    Parameters and return value as ``sample_manifold``.
+    """
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    n = lower.size
+    limit = max_attempts if max_attempts is not None else 50 * n_samples
+    out: list[np.ndarray] = []
+    attempts, worst = 0, 0.0
+    while len(out) < n_samples and attempts < limit:
+        size = min(kernel.batch, limit - attempts)
+        X = lower + (upper - lower) * rng.random((kernel.batch, n))
+        X, residual = project_batch(kernel, X[:size], PROJECTION_TOL, SAMPLE_PROJECTION_ITERATIONS)
+        inside = np.all(lower < X, axis=1) & np.all(upper > X, axis=1)
+        for x, error, ok in zip(X, residual, inside, strict=True):
+            attempts += 1
+            if ok and error <= PROJECTION_TOL * 1e3 and is_valid(x):
+                worst = max(worst, float(error))
+                out.append(x)
+                if len(out) == n_samples:
+                    break
+    log.debug("sampled %d valid states in %d attempts (batched projection)", len(out), attempts)
+    states = np.array(out) if out else np.zeros((0, n))
+    return ManifoldSamples(states, attempts, worst)
 
 
 def _constrained_space(kind: str, ambient: ob.StateSpace, constraint: ob.Constraint):

@@ -775,7 +775,9 @@ class PlannerSpec(_Strict):
         16, description="samples of the look-ahead that scores a candidate (count)"
     )
     space: Literal["projected", "atlas", "tangent_bundle"] = Field(
-        "projected", description="OMPL's constrained space for re-engagement sampling"
+        "projected",
+        description="how re-engagements are sampled on the closure manifold: projected (OMPL's "
+        "projected sampler, batched), atlas or tangent_bundle (OMPL's spaces)",
     )
     smooth: StrictBool = Field(
         True,

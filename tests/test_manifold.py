@@ -14,7 +14,14 @@ import pytest
 
 from hyperjump.models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
 from hyperjump.models.limits import LimitEvaluator
-from hyperjump.planner.manifold import SPACES, KernelConstraint, sample_manifold
+from hyperjump.planner.manifold import (
+    SPACES,
+    BatchKernel,
+    KernelConstraint,
+    project_batch,
+    sample_manifold,
+    sample_projected,
+)
 from tests.test_baton_grasp import configuration_b, configuration_from_paper
 
 #: Central-difference step (m or rad) and the tolerance it supports for the pose Jacobian.
@@ -183,3 +190,98 @@ def test_sampling_is_deterministic_per_seed():
     assert first
     assert first == second
     assert first != other
+
+
+# ---------------------------------------------------------------- the batched projected sampler
+
+
+def _batch(case):
+    return BatchKernel(case["finger3"].pose_batch_compiled, 8, 6, [case["T_PO"].ravel(order="F")])
+
+
+def _ambient(case, k, seed=0):
+    lower, upper = case["lower"], case["upper"]
+    return lower + (upper - lower) * np.random.default_rng(seed).random((k, 8))
+
+
+def test_the_batch_kernel_is_the_pose_kernel_at_every_row(reengagement):
+    """Two routes: the mapped kernel on 100 rows (more than one batch, the last one padded)
+    and ``pose_compiled`` row by row."""
+    case = reengagement
+    X = _ambient(case, 100)
+    F, J = _batch(case)(X)
+    T_vec = case["T_PO"].ravel(order="F")
+    for x, f, j in zip(X, F, J, strict=True):
+        r, dr = case["finger3"].pose_compiled(x, T_vec)
+        np.testing.assert_array_equal(f, r)
+        np.testing.assert_array_equal(j, dr)
+
+
+def test_a_batched_newton_step_is_ompls(reengagement):
+    """Two routes: one step of ``project_batch`` (minimum-norm, by QR) and one step of OMPL's
+    own ``Constraint::project`` (by SVD) from the same 60 random points of the box agree to
+    rounding. (Whole projections from far-away points are not compared: Newton's method there
+    amplifies rounding until equally good answers differ.)"""
+    from ompl import base as ob
+
+    from hyperjump.models.tolerances import PROJECTION_TOL
+
+    case = reengagement
+    X = _ambient(case, 60, seed=3)
+    stepped, _ = project_batch(_batch(case), X, PROJECTION_TOL, 1)
+    constraint = _constraint(case)
+    constraint.setTolerance(PROJECTION_TOL)
+    constraint.setMaxIterations(1)
+    space = ob.ProjectedStateSpace(ob.RealVectorStateSpace(8), constraint)
+    state = space.allocState()
+    for x, y in zip(X, stepped, strict=True):
+        state.copy([float(v) for v in x])
+        constraint.project(state)
+        ompl = np.array([state[i] for i in range(8)])
+        step = np.abs(ompl - x).max()
+        assert np.abs(y - ompl).max() <= 1e-9 * step, (x, y, ompl)  # to rounding of the step
+
+
+def test_batched_samples_are_on_the_manifold_inside_and_valid(reengagement):
+    case = reengagement
+    result = sample_projected(
+        _batch(case),
+        case["lower"],
+        case["upper"],
+        case["valid"],
+        5,
+        np.random.default_rng(1),
+        max_attempts=2000,
+    )
+    assert len(result.states) == 5, result.attempts
+    for x in result.states:
+        assert np.abs(case["finger3"].pose_residual(x, case["T_PO"])).max() < ON_MANIFOLD
+        assert np.all(x > case["lower"])
+        assert np.all(x < case["upper"])
+        assert case["valid"](x)
+    again = sample_projected(
+        _batch(case),
+        case["lower"],
+        case["upper"],
+        case["valid"],
+        5,
+        np.random.default_rng(1),
+        max_attempts=2000,
+    )
+    np.testing.assert_array_equal(again.states, result.states)
+    assert again.attempts == result.attempts
+
+
+def test_the_batched_sampler_stops_at_its_budget(reengagement):
+    case = reengagement
+    result = sample_projected(
+        _batch(case),
+        case["lower"],
+        case["upper"],
+        lambda x: False,
+        3,
+        np.random.default_rng(0),
+        max_attempts=150,
+    )
+    assert len(result.states) == 0
+    assert result.attempts == 150
