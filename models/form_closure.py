@@ -100,7 +100,8 @@ class ForceClosureResult:
         Number k of primitive wrenches.
     method
         How the answer was obtained: "support", "hull", "hull-QJ" (joggled fallback after a
-        qhull precision error), "rank-deficient", "flat", "separated" (the origin is outside)
+        qhull precision error), "bound" (``above`` was given and exceeded: ``margin`` is a lower
+        bound), "rank-deficient", "flat", "separated" (the origin is outside)
         or "qhull-error" (every qhull attempt failed: reported not closure, with its rank).
     support
         Column indices of the final subset of the support search (the hull vertices for
@@ -406,9 +407,12 @@ def _initial_subset(P: np.ndarray, hint: Sequence[int] | None) -> list[int] | No
 
 
 def _support_search(
-    P: np.ndarray, hint: Sequence[int] | None
+    P: np.ndarray, hint: Sequence[int] | None, above: float = math.inf
 ) -> tuple[float | None, str, tuple[int, ...]]:
-    """Exact ε by growing a subset hull; (None, reason, ...) when the origin is not inside."""
+    """Exact ε by growing a subset hull; (None, reason, ...) when the origin is not inside.
+
+    A subset's hull lies inside the whole hull, so its ε is a lower bound of the whole's: the
+    search stops with (that bound, "bound", ...) once it exceeds ``above``."""
     idx = _initial_subset(P, hint)
     if idx is None:
         return None, "flat", ()
@@ -428,11 +432,23 @@ def _support_search(
                 return None, "separated", tuple(idx)
         elif h - d <= SUPPORT_TOL:
             return d, "support", tuple(idx)
+        elif d > above:
+            return d, "bound", tuple(idx)
         if j in idx:
             logger.debug("support search: support point already in subset (roundoff)")
             return (d, "support", tuple(idx)) if d > MARGIN_TOL else (None, "separated", ())
         idx.append(j)
     raise RuntimeError("support search did not terminate")
+
+
+def _bound_from_directions(P: np.ndarray, above: float) -> float | None:
+    """ε of the hull of the supports along ±e_k alone (at most 12 points: cheap) when it
+    exceeds ``above`` (and ``MARGIN_TOL``): a lower bound of the whole hull's; else None."""
+    idx = _initial_subset(P, None)
+    if idx is None:
+        return None
+    d = float(np.min(-ConvexHull(P[idx], qhull_options=_SUBSET_HULL_OPTIONS).equations[:, 6]))
+    return d if d > max(above, MARGIN_TOL) else None
 
 
 def _full_hull(P: np.ndarray, options: str | None) -> tuple[float | None, str, tuple[int, ...]]:
@@ -449,6 +465,7 @@ def wrench_closure(
     W: ArrayLike,
     method: Literal["support", "hull"] = "support",
     hint: Sequence[int] | None = None,
+    above: float = math.inf,
 ) -> ForceClosureResult:
     """Force closure and the signed Ferrari-Canny margin of a primitive-wrench set.
 
@@ -461,6 +478,11 @@ def wrench_closure(
     hint : sequence of int, optional
         Column indices to start the support search from, e.g. ``result.support`` of the
         previous integration step (a warm start; the answer does not depend on it).
+    above : float, optional
+        Only whether the margin exceeds this is wanted (a decision, or the tightest of several
+        limits): the support search stops as soon as a subset of the wrenches shows it does,
+        and the margin returned is then that lower bound (``method="bound"``); a margin that
+        does not exceed ``above`` is exact.
 
     Returns
     -------
@@ -478,10 +500,19 @@ def wrench_closure(
     attempts = [("support", None)] if method == "support" else []
     attempts += [("hull", None), ("hull", "QJ")]
     eps, how, support = None, "qhull-error", ()
+    if math.isfinite(above) and method == "support":
+        # a decision: the few supports along the axes often show it before a warm start's
+        # larger subset (often every wrench) is hulled
+        try:
+            bound = _bound_from_directions(P, above)
+        except QhullError:
+            bound = None
+        if bound is not None:
+            return ForceClosureResult(True, bound, MARGIN_UNIT, rank, k, "bound", ())
     for name, options in attempts:
         try:
             if name == "support":
-                eps, how, support = _support_search(P, hint)
+                eps, how, support = _support_search(P, hint, above)
             else:
                 eps, how, support = _full_hull(P, options)
             break
@@ -507,11 +538,12 @@ def force_closure(
     bending_length: ArrayLike | None = None,
     method: Literal["support", "hull"] = "support",
     hint: Sequence[int] | None = None,
+    above: float = math.inf,
 ) -> ForceClosureResult:
     """Frictional form closure of a grasp with its signed margin.
 
     Parameters are those of :func:`primitive_wrenches` (shapes (m, 4, 4) and (m,), units m and
-    N) plus ``method`` and ``hint`` of :func:`wrench_closure`.
+    N) plus ``method``, ``hint`` and ``above`` of :func:`wrench_closure`.
 
     Returns
     -------
@@ -528,4 +560,4 @@ def force_closure(
         characteristic_length=characteristic_length,
         bending_length=bending_length,
     )
-    return wrench_closure(W, method=method, hint=hint)
+    return wrench_closure(W, method=method, hint=hint, above=above)

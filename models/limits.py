@@ -239,6 +239,7 @@ def _closure_margin(
     characteristic_length: float | None,
     hint: Sequence[int] | None = None,
     fingers: Sequence[int] | None = None,
+    above: float = math.inf,
 ) -> tuple[Margin, tuple[int, ...]]:
     result = force_closure(
         frames,
@@ -247,6 +248,7 @@ def _closure_margin(
         torsional_mu,
         characteristic_length=characteristic_length,
         hint=hint,
+        above=above,
     )
     names = "+".join(f.name for f in system.fingers)
     limit = LimitId(LimitKind.FORM_CLOSURE, names, _indices(system, fingers))
@@ -311,6 +313,38 @@ class LimitEvaluator:
         """C_co_i in the object frame, (m, 4, 4), from the compiled function."""
         (stacked,) = self._frames(q)
         return stacked.reshape(4, self.system.m, 4).transpose(1, 0, 2)
+
+    def closure(self, q: Sequence[float] | np.ndarray, above: float = math.inf) -> Margin:
+        """The form-closure margin alone at q (N/N): exact where it is at most ``above``, else
+        a lower bound above it (``force_closure``'s ``above``: enough to decide, cheaper)."""
+        q = np.asarray(q, dtype=float)
+        closure, support = _closure_margin(
+            self.system,
+            self.contact_frames(q),
+            self.mu,
+            self.torsional_mu,
+            self.characteristic_length,
+            self._support,
+            self.fingers,
+            above,
+        )
+        if support:  # a bound from the axes' supports leaves the warm start as it was
+            self._support = support
+        return closure
+
+    def tightest(self, q: Sequence[float] | np.ndarray, extra: Sequence[Margin] = ()) -> Margin:
+        """The tightest of every margin at q and ``extra`` (e.g. solidity), exactly
+        ``LimitReport((*self(q).margins, *extra)).tightest``: form closure is computed only
+        as far as it takes to show that another limit is tighter."""
+        system = self.system
+        q = np.asarray(q, dtype=float)
+        if q.shape != (system.n_q,):
+            raise ValueError(f"q: expected shape ({system.n_q},), got {q.shape}")
+        margins = joint_margins(system, q, self.fingers)
+        margins += patch_margins(system, q, self.fingertip_patches, self.object_patch, self.fingers)
+        others = min((m.value for m in (*margins, *extra)), default=math.inf)
+        closure = self.closure(q, above=others)
+        return LimitReport((*margins, closure, *extra)).tightest
 
     def __call__(
         self, q: Sequence[float] | np.ndarray, scene: CollisionScene | None = None

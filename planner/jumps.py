@@ -363,7 +363,7 @@ def lookahead(
     motion: Motion,
     horizon: float,
     runs: Sequence[_Run | None] | None = None,
-    coupled: Callable[[np.ndarray], float] | None = None,
+    coupled: Callable[[np.ndarray, float], float] | None = None,
 ) -> Lookahead | None:
     """Run velocity control from q along the motion for ``horizon`` (progress) without stopping
     at limits, and find where each finger's limits are crossed. None when the motion cannot be
@@ -373,8 +373,9 @@ def lookahead(
 
     ``runs``: the look-ahead in groups of fingers (``_run``), when some are known already (a
     jump's holding fingers are the same for every candidate); default one run of every finger.
-    ``coupled``: a margin of the whole grasp (q -> m or N/N; form closure, solidity) checked at
-    the samples up to the first finger's room: where it is crossed, every room ends there.
+    ``coupled``: a margin of the whole grasp ((q, above) -> m or N/N, exact where at most
+    ``above``, else a bound above it; form closure, solidity) checked at the samples up to the
+    first finger's room: where it is crossed, every room ends there.
     A ranking estimate: looser ODE tolerances (``LOOKAHEAD_RTOL``) than a planned segment."""
     system = problem.system
     if runs is None:
@@ -404,17 +405,18 @@ def lookahead(
         return out
 
     if coupled is not None:  # limits of the whole grasp (form closure, solidity) on the way
-        before, s_before = None, 0.0
+        s_before: float | None = None
         for s in _grid(problem, horizon):
             if s > first:
                 break
-            value = coupled(assembled(s))
-            if value < -CROSSING_TOL and before is not None:
+            value = coupled(assembled(s), -CROSSING_TOL)  # exact only where it is crossed
+            if value < -CROSSING_TOL and s_before is not None:
+                before = coupled(assembled(s_before), math.inf)
                 crossing = s_before + (s - s_before) * before / (before - value)
                 rooms = [min(r, crossing) for r in rooms]
                 first = crossing
                 break
-            before, s_before = value, s
+            s_before = s
     return Lookahead(tuple(rooms), assembled(first), tuple(limiting))
 
 
@@ -453,8 +455,9 @@ def _mirror_seeds(
     return [x] if error < CLOSURE_TOL else []
 
 
-def _closure(evaluator: LimitEvaluator, q: np.ndarray) -> float:
-    return next(m for m in evaluator(q).margins if m.limit.kind is LimitKind.FORM_CLOSURE).value
+def _closure(evaluator: LimitEvaluator, q: np.ndarray, above: float = math.inf) -> float:
+    """The form-closure margin at q: exact where at most ``above``, else a bound above it."""
+    return evaluator.closure(q, above).value
 
 
 def _rank_key(
@@ -732,17 +735,19 @@ class _Reengagement:
         solidity included: the costly part, done for ranked candidates only)."""
         if not self.closed(x):
             return False
-        report = self.problem.limit_report(self.evaluator, self.full(x), self.T_PO)
-        return report.tightest.value >= -START_MARGIN_TOL
+        tightest = self.problem.tightest_limit(self.evaluator, self.full(x), self.T_PO)
+        return tightest.value >= -START_MARGIN_TOL
 
     def travel(self, x: np.ndarray) -> float:
         """Distance the fingertip origin moves (m)."""
         tip = self.chain.forward_compiled(x[: self.chain.n_joints])[0][:3, 3]
         return float(np.linalg.norm(tip - self.p_before))
 
-    def coupled(self, q_full: np.ndarray) -> float:
-        """The margins that couple the fingers (form closure of the whole grasp, solidity)."""
-        return min(_closure(self.evaluator, q_full), self.problem.solidity(q_full).value)
+    def coupled(self, q_full: np.ndarray, above: float = math.inf) -> float:
+        """The margins that couple the fingers (form closure of the whole grasp, solidity):
+        the smaller, exact where it is at most ``above``, else a bound above it."""
+        solidity = self.problem.solidity(q_full).value
+        return min(_closure(self.evaluator, q_full, min(above, solidity)), solidity)
 
     def own_room(self, x: np.ndarray) -> float:
         """The released finger's room to its limits along the motion at its present rates."""
@@ -816,7 +821,7 @@ class _Reengagement:
             return None
         if min(rooms) < self.horizon * (1 - ROOM_TIE_RTOL):
             ends = int(np.argmin(rooms))
-            closure = _closure(self.evaluator, ahead.q_end)
+            closure = _closure(self.evaluator, ahead.q_end, above=0.0)
             holding = holding_check(problem, ahead.q_end, ends)
             if closure <= 0 or not holding.ok:
                 log.debug(

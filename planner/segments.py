@@ -51,7 +51,7 @@ class SegmentBuilder:
     def margins(self, q: np.ndarray, T_PO: np.ndarray) -> Margin:
         """The tightest limit of the whole grasp at q (n_q,) with the object at T_PO, solidity
         included."""
-        return self.problem.limit_report(self.evaluator, q, T_PO).tightest
+        return self.problem.tightest_limit(self.evaluator, q, T_PO)
 
     def holding_evaluator(self, release: int) -> LimitEvaluator:
         """The limits of the fingers that hold while ``release`` jumps (built once)."""

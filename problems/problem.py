@@ -372,6 +372,17 @@ class Problem:
             (*evaluator(q).margins, self.solidity(q, T_PO, transit)),
         )
 
+    def tightest_limit(
+        self,
+        evaluator: LimitEvaluator,
+        q: np.ndarray,
+        T_PO: np.ndarray | None = None,
+        transit: int | None = None,
+    ) -> Margin:
+        """``limit_report(...).tightest``, exactly, with form closure computed only as far as
+        it takes to show that another limit is tighter (``LimitEvaluator.tightest``)."""
+        return evaluator.tightest(q, (self.solidity(q, T_PO, transit),))
+
     @cached_property
     def _fcl_scene(self) -> CollisionScene:
         return self.collision_scene()

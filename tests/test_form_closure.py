@@ -212,6 +212,32 @@ def test_three_routes_agree_on_random_grasps():
     assert 20 < n_closure < 180  # both outcomes are exercised
 
 
+def test_a_bound_above_a_value_decides_as_the_exact_margin_does():
+    """``above``: the search may stop at a subset's margin, a lower bound of the exact one
+    that exceeds ``above``; otherwise the margin is the exact one. Either way the decision
+    margin > above is the exact margin's (200 random grasps, thresholds around their margins)."""
+    rng = np.random.default_rng(77)
+    bounded = 0
+    for _ in range(200):
+        m = int(rng.integers(2, 6))
+        T = random_grasp(rng, m)
+        types = list(rng.choice([PWF, SOFT], size=m))
+        W = primitive_wrenches(
+            T, types, float(rng.uniform(0.05, 0.8)), 0.002, n_edges=8, characteristic_length=RADIUS
+        )
+        exact = wrench_closure(W)
+        above = exact.margin + float(rng.uniform(-0.1, 0.05))
+        result = wrench_closure(W, above=above)
+        assert (result.margin > above) == (exact.margin > above)
+        assert result.is_closure == exact.is_closure
+        if result.method == "bound":
+            bounded += 1
+            assert above < result.margin <= exact.margin + 1e-12
+        else:
+            assert result.margin == pytest.approx(exact.margin, abs=1e-12)
+    assert bounded > 20  # the bound is exercised
+
+
 def test_min_norm_point_against_projection_on_a_segment():
     rng = np.random.default_rng(5)
     for _ in range(20):

@@ -16,7 +16,16 @@ from hyperjump.models.examples import (
     baton_system,
 )
 from hyperjump.models.geometry import Capsule, CollisionScene
-from hyperjump.models.limits import LimitEvaluator, evaluate_limits, joint_margins, patch_margins
+from hyperjump.models.limits import (
+    LimitEvaluator,
+    LimitId,
+    LimitKind,
+    LimitReport,
+    Margin,
+    evaluate_limits,
+    joint_margins,
+    patch_margins,
+)
 from hyperjump.models.surface import Sphere
 from hyperjump.models.system import Finger, GraspedSystem
 from tests.test_baton_grasp import configuration_b
@@ -163,3 +172,23 @@ def test_evaluator_matches_the_one_off_route_and_the_palm_frames():
         for a, b in zip(fast.margins, slow.margins, strict=True):
             assert (a.kind, a.where) == (b.kind, b.where)
             assert a.value == pytest.approx(b.value, abs=1e-12)
+
+
+def test_the_tightest_limit_without_the_whole_form_closure_is_the_reports():
+    """Two routes to the tightest limit of a configuration: ``LimitEvaluator.tightest`` (form
+    closure only as far as needed) and the full report, along the baton's phase a -> b and at
+    configurations pushed off it, with an extra margin that is sometimes the tightest."""
+    r_o, r_f, h, _ = BATON_SECOND
+    system = baton_system(r_o, r_f, h)
+    q_a = baton_configuration_a(system, r_o, r_f)
+    q_b = configuration_b(system, q_a, r_o, r_f)
+    lazy = LimitEvaluator(system, MU, characteristic_length=r_o)
+    full = LimitEvaluator(system, MU, characteristic_length=r_o)
+    rng = np.random.default_rng(4)
+    for s in np.linspace(0.0, 1.0, 15):
+        q = (1 - s) * q_a + s * q_b + rng.normal(size=q_a.shape) * 1e-3 * (s > 0.5)
+        for extra in ((), (Margin(LimitId(LimitKind.SOLIDITY, "test"), 0.002 * s, "m"),)):
+            expected = LimitReport((*full(q).margins, *extra)).tightest
+            got = lazy.tightest(q, extra)
+            assert got.limit == expected.limit
+            assert got.value == pytest.approx(expected.value, abs=1e-12)
