@@ -23,6 +23,12 @@ PROJECTION_TOL = 1e-12
 #: Rotation matrices (joint origins, base poses) must satisfy |R^T R - I| below this.
 ROTATION_TOL = 1e-9
 
+#: A rotation matrix passed through its quaternion and back (the plan CSV's T_PO, the 3-D
+#: view's poses: ``se3.quaternion_from_rotation`` then ``se3.quaternion_rotation``) changes
+#: entries by at most this: 8 ulp of 1 (dimensionless; 5 ulp measured over 20 000 random
+#: rotations, pinned by tests/test_se3.py).
+QUATERNION_ROUND_TRIP_TOL = 8 * 2.0**-52
+
 #: A grasp is in force closure when its Ferrari-Canny margin exceeds this. N of wrench per N
 #: of summed normal force (torques divided by the characteristic length).
 FORCE_CLOSURE_TOL = 1e-10

@@ -79,6 +79,22 @@ def test_bad_shapes_are_value_errors():
         se3.hodge([1.0, np.nan, 0.0])
 
 
+def test_a_rotation_through_its_quaternion_comes_back_within_the_round_trip_bound():
+    """``QUATERNION_ROUND_TRIP_TOL`` holds for 20 000 random rotations and for turns about
+    the axes (the baton's): what the plan CSV's and the view's round trips rely on."""
+    from scipy.spatial.transform import Rotation
+
+    from hyperjump.models.tolerances import QUATERNION_ROUND_TRIP_TOL
+
+    turns = [se3.rotation_about(axis, a) for axis in np.eye(3) for a in np.linspace(0, 7, 700)]
+    worst = 0.0
+    for R in [*Rotation.random(20_000, random_state=1).as_matrix(), *turns]:
+        back = se3.quaternion_rotation(se3.quaternion_from_rotation(R))
+        worst = max(worst, float(np.abs(np.asarray(back) - R).max()))
+    assert worst <= QUATERNION_ROUND_TRIP_TOL
+    assert worst > QUATERNION_ROUND_TRIP_TOL / 4  # the bound is not loose by more than 4x
+
+
 def test_quaternion_rotation_is_w_first_and_a_rotation(rng):
     np.testing.assert_allclose(se3.quaternion_rotation([1, 0, 0, 0]), np.eye(3))
     half = np.sqrt(0.5)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from hyperjump.models import se3
+from hyperjump.models.tolerances import QUATERNION_ROUND_TRIP_TOL
 from hyperjump.planner import trajectory
 from hyperjump.planner.plan import Plan, PlanStatus, SegmentKind
 from hyperjump.planner.trajectory import (
@@ -21,8 +22,8 @@ from hyperjump.planner.trajectory import (
     write_json,
 )
 
-#: The rotation block of T_PO passes through the quaternion: a few ulp (dimensionless).
-ROTATION_ROUND_TRIP_TOL = 4e-16
+#: The rotation block of T_PO passes through the quaternion (dimensionless).
+ROTATION_ROUND_TRIP_TOL = QUATERNION_ROUND_TRIP_TOL
 
 
 # ---------------------------------------------------------------- quaternions

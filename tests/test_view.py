@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from hyperjump import problems
+from hyperjump.models.tolerances import QUATERNION_ROUND_TRIP_TOL
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
 from hyperjump.planner.trajectory import read_csv, write_csv
 from hyperjump.planner.view import read_page_data, render_html, view_data
@@ -16,9 +17,9 @@ from tests.paths import TASKS
 #: The drawn poses are written to 9 significant digits (view.POSE_DIGITS): m for positions
 #: of at most ~1 m, dimensionless for quaternion entries.
 DRAWN_POSE_TOL = 2e-9
-#: The quaternion of a pose read back from the CSV passes through a rotation matrix: a few
-#: ulp (dimensionless), as in test_trajectory.
-ROTATION_ROUND_TRIP_TOL = 4e-16
+#: The quaternion of a pose read back from the CSV passes through a rotation matrix
+#: (dimensionless), as in test_trajectory.
+ROTATION_ROUND_TRIP_TOL = QUATERNION_ROUND_TRIP_TOL
 
 
 def _joint_names(problem):
