@@ -15,10 +15,12 @@ hyperspace jumps.
 
 When a rotation goal is reached with a contact on the edge of its patch, one more jump leaves
 the hand ready to continue (the paper's f -> a', "in a position to continue repeating this
-procedure indefinitely"). When no finger can be released, or no re-engagement or transit is
-found, or the search makes no progress (a segment and a jump that end at the same limit with
-no more object motion, ``PlannerSettings.max_stalls`` times), the plan ends infeasible with
-the reason and how far the object got.
+procedure indefinitely"), when one is possible (the goal is reached either way). A turn's
+jumps look half a turn ahead even near its end, as if it went on. When no finger can be
+released, or no re-engagement or transit is found, or the search makes no progress (a
+segment and a jump that end at the same limit with no more object motion,
+``PlannerSettings.max_stalls`` times), the plan ends infeasible with the reason and how far
+the object got.
 """
 
 from __future__ import annotations
@@ -175,7 +177,10 @@ class _Search:
             try:
                 jump = self.jump(q, t, segment.event_limit, total if done else total - self.s)
             except Infeasible as no_jump:
-                if done or search_clock() > self.deadline:
+                if done:  # the goal is reached: the hand just cannot be left ready to go on
+                    log.info("goal reached; no jump leaves the hand ready to continue: %s", no_jump)
+                    break
+                if search_clock() > self.deadline:
                     raise
                 # back off: end the segment earlier, where a jump may still be possible
                 jump, shorter = self.back_off(segment, no_jump)
@@ -404,7 +409,10 @@ class _Search:
         """Release a finger, re-engage it and plan its transit (``planner.jumps``)."""
         problem, system = self.problem, self.problem.system
         s = self.s if s is None else s
-        horizon = min(remaining, math.pi)
+        # a turn looks half a turn ahead even near its end, as if it went on: the hand stays
+        # ready to continue (the paper's a'), and its last jumps are chosen as the others are
+        periodic = isinstance(problem.goal, RotateGoal)
+        horizon = math.pi if periodic else min(remaining, math.pi)
         motion = jumps.Motion(self.path, s)
         reasons = []
         T_PO = system.extended_compiled(q)[0][:, :4]
