@@ -9,6 +9,7 @@ that task with its hand read from the URDF.
 
 from __future__ import annotations
 
+import math
 import shutil
 from pathlib import Path
 
@@ -82,12 +83,46 @@ def test_the_same_grasp_limits_and_collision_bodies(both):
     assert scene_b.solidity().margin == pytest.approx(scene_a.solidity().margin, abs=1e-12)
 
 
+def _ranges(surface) -> tuple[tuple[float, float], tuple[float, float]]:
+    return surface.u_range, surface.v_range
+
+
+def _periods(problem) -> np.ndarray:
+    """The period of every coordinate of q that is periodic (0 for the others): a contact
+    coordinate whose patch leaves it unbounded both ways, and every ψ (2π)."""
+    system = problem.system
+    out = np.zeros(system.n_q)
+    for i, finger in enumerate(system.fingers):
+        start = system.phi_slice(i).start
+        pairs = [
+            *zip(problem.object_patch, _ranges(system.object_surface), strict=True),
+            *zip(problem.fingertip_patches[finger.name], _ranges(finger.tip), strict=True),
+        ]
+        for k, ((low, high), (first, last)) in enumerate(pairs):
+            if math.isinf(low) and math.isinf(high):
+                out[start + k] = last - first
+        out[start + 4] = 2 * math.pi
+    return out
+
+
+def _assert_same_states(x: np.ndarray, y: np.ndarray, periods: np.ndarray) -> None:
+    """x and y (k, n_q) to 1e-9, periodic coordinates modulo their period."""
+    d = np.asarray(x, dtype=float) - np.asarray(y, dtype=float)
+    periodic = periods > 0
+    p = np.where(periodic, periods, 1.0)
+    d = np.where(periodic, (d + p / 2) % p - p / 2, d)
+    assert np.abs(d).max() <= 1e-9, np.abs(d).max()
+
+
 def test_the_same_plan():
     """Both tasks plan 54° of the turn (two jumps) to the same segments: the same velocity
-    segments, the same releases and re-engagements, to 1e-9. The free finger's path between
-    release and re-engagement is an OMPL RRTConnect path, free to differ (it does: the
-    sampling before it runs on inputs that differ by rounding)."""
+    segments, the same releases and re-engagements, to 1e-9 (a periodic coordinate, the
+    ball's longitude, modulo its period: a re-engagement sampled in a box a period wide may
+    come out a period apart on the two routes). The free finger's path between release and
+    re-engagement is an OMPL RRTConnect path, free to differ (it does: the sampling before it
+    runs on inputs that differ by rounding)."""
     a, b = (plan(load(task, {"turns": 0.15})) for task in (LISTED, FROM_URDF))
+    periods = _periods(load(LISTED, {"turns": 0.15}))
     assert a.status is b.status is PlanStatus.PLANNED, (a.reason, b.reason)
     assert a.n_jumps >= 1
     assert a.joint_names == b.joint_names
@@ -96,12 +131,11 @@ def test_the_same_plan():
     assert [s.event for s in a.segments] == [s.event for s in b.segments]
     for sa, sb in zip(a.segments, b.segments, strict=True):
         if sa.kind is SegmentKind.VELOCITY:
-            np.testing.assert_allclose(sb.q, sa.q, rtol=0, atol=1e-9)
+            _assert_same_states(sb.q, sa.q, periods)
             np.testing.assert_allclose(sb.T_PO, sa.T_PO, rtol=0, atol=1e-9)
             np.testing.assert_allclose(sb.t - sb.t[0], sa.t - sa.t[0], rtol=0, atol=1e-9)
         else:  # released from the same state, re-engaged in the same state
-            for k in (0, -1):
-                np.testing.assert_allclose(sb.q[k], sa.q[k], rtol=0, atol=1e-9)
+            _assert_same_states(sb.q[[0, -1]], sa.q[[0, -1]], periods)
 
 
 # ---------------------------------------------------------------- reading
