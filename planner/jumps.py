@@ -766,8 +766,10 @@ class _Reengagement:
 
     # -- the stages
     def draw(self, seeds: list[np.ndarray]) -> tuple[np.ndarray, int]:
-        """Samples of the manifold inside the limit box (OMPL), the deterministic seeds first;
-        and the draws. Whether a sample is valid is decided later, in rank order."""
+        """Samples of the manifold strictly inside the limit box (``space``: projected, the
+        batched sampler ``sample_projected``; atlas or tangent_bundle, OMPL's spaces), the
+        deterministic seeds first; and the draws. Whether a sample is valid is decided later,
+        in rank order."""
         settings = self.problem.settings
         if settings.space == "projected":
             samples = sample_projected(
