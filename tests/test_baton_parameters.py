@@ -8,9 +8,9 @@ Not every draw gives the paper's contact coordinates (eqs. 53-86) everywhere: wi
 fingertip (draws 1 and 4) finger 1 re-engages at d elsewhere on its patch, valid but not eq.
 79's point, and two half turns take one more jump of it. Where the paper's coordinates come
 out is pinned for two parameter sets in tests/test_search.py. Some corners of the issue's
-ranges cannot take the paper's grasp as the task writes it (a baton shorter than about π r_f,
-fingertips under ~2 mm whose tips 2 and 3 at (a) are (2π/3 - 2) r_f apart, closer than the
-task's 0.1 mm clearance; large radii against the task's ±0.1 m joint limits).
+ranges cannot take the paper's grasp as the task writes it: a baton shorter than about π r_f;
+fingertips of ~1.2 mm and less, whose tips 2 and 3 at (a) are only (2π/3 - 2) r_f apart
+against the task's 0.1 mm clearance; large radii against the task's ±0.1 m joint limits.
 """
 
 from __future__ import annotations
