@@ -328,20 +328,25 @@ class LimitEvaluator:
             self.fingers,
             above,
         )
-        if support:  # a bound from the axes' supports leaves the warm start as it was
+        if support or math.isinf(above):  # a bound from the axes' supports keeps the warm start
             self._support = support
         return closure
+
+    def _local_margins(self, q: np.ndarray) -> list[Margin]:
+        """The joint and patch margins at q (n_q,): every limit but form closure and solidity."""
+        system = self.system
+        if q.shape != (system.n_q,):
+            raise ValueError(f"q: expected shape ({system.n_q},), got {q.shape}")
+        margins = joint_margins(system, q, self.fingers)
+        margins += patch_margins(system, q, self.fingertip_patches, self.object_patch, self.fingers)
+        return margins
 
     def tightest(self, q: Sequence[float] | np.ndarray, extra: Sequence[Margin] = ()) -> Margin:
         """The tightest of every margin at q and ``extra`` (e.g. solidity), exactly
         ``LimitReport((*self(q).margins, *extra)).tightest``: form closure is computed only
         as far as it takes to show that another limit is tighter."""
-        system = self.system
         q = np.asarray(q, dtype=float)
-        if q.shape != (system.n_q,):
-            raise ValueError(f"q: expected shape ({system.n_q},), got {q.shape}")
-        margins = joint_margins(system, q, self.fingers)
-        margins += patch_margins(system, q, self.fingertip_patches, self.object_patch, self.fingers)
+        margins = self._local_margins(q)
         others = min((m.value for m in (*margins, *extra)), default=math.inf)
         closure = self.closure(q, above=others)
         return LimitReport((*margins, closure, *extra)).tightest
@@ -350,22 +355,9 @@ class LimitEvaluator:
         self, q: Sequence[float] | np.ndarray, scene: CollisionScene | None = None
     ) -> LimitReport:
         """All margins at q; ``scene``, already posed at q, adds the solidity margin."""
-        system = self.system
         q = np.asarray(q, dtype=float)
-        if q.shape != (system.n_q,):
-            raise ValueError(f"q: expected shape ({system.n_q},), got {q.shape}")
-        margins = joint_margins(system, q, self.fingers)
-        margins += patch_margins(system, q, self.fingertip_patches, self.object_patch, self.fingers)
-        closure, self._support = _closure_margin(
-            system,
-            self.contact_frames(q),
-            self.mu,
-            self.torsional_mu,
-            self.characteristic_length,
-            self._support,
-            self.fingers,
-        )
-        margins.append(closure)
+        margins = self._local_margins(q)
+        margins.append(self.closure(q))
         if scene is not None:
             margins.append(self.solidity(scene))
         return LimitReport(tuple(margins))

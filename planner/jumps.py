@@ -454,11 +454,6 @@ def _mirror_seeds(
     return [x] if error < CLOSURE_TOL else []
 
 
-def _closure(evaluator: LimitEvaluator, q: np.ndarray, above: float = math.inf) -> float:
-    """The form-closure margin at q: exact where at most ``above``, else a bound above it."""
-    return evaluator.closure(q, above).value
-
-
 def _rank_key(
     rooms: Sequence[float], own: float, travel: float, horizon: float
 ) -> tuple[float, ...]:
@@ -746,7 +741,7 @@ class _Reengagement:
         """The margins that couple the fingers (form closure of the whole grasp, solidity):
         the smaller, exact where it is at most ``above``, else a bound above it."""
         solidity = self.problem.solidity(q_full).value
-        return min(_closure(self.evaluator, q_full, min(above, solidity)), solidity)
+        return min(self.evaluator.closure(q_full, min(above, solidity)).value, solidity)
 
     def own_room(self, x: np.ndarray) -> float:
         """The released finger's room to its limits along the motion at its present rates."""
@@ -822,7 +817,7 @@ class _Reengagement:
             return None
         if min(rooms) < self.horizon * (1 - ROOM_TIE_RTOL):
             ends = int(np.argmin(rooms))
-            closure = _closure(self.evaluator, ahead.q_end, above=0.0)
+            closure = self.evaluator.closure(ahead.q_end, above=0.0).value
             holding = holding_check(problem, ahead.q_end, ends)
             if closure <= 0 or not holding.ok:
                 log.debug(

@@ -179,11 +179,11 @@ def _min_norm_steps(J: np.ndarray, F: np.ndarray) -> np.ndarray:
     Q, R = np.linalg.qr(J.transpose(0, 2, 1))
     try:
         y = np.linalg.solve(R.transpose(0, 2, 1), F[..., None])[..., 0]
+        steps = np.einsum("kic,kc->ki", Q, y)
+        if np.all(np.isfinite(steps)):
+            return steps
     except np.linalg.LinAlgError:  # a singular R in the stack
-        return np.einsum("kij,kj->ki", np.linalg.pinv(J), F)
-    steps = np.einsum("kic,kc->ki", Q, y)
-    if np.all(np.isfinite(steps)):
-        return steps
+        pass
     return np.einsum("kij,kj->ki", np.linalg.pinv(J), F)
 
 
