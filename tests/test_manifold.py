@@ -244,30 +244,21 @@ def test_a_batched_newton_step_is_ompls(reengagement):
 
 def test_batched_samples_are_on_the_manifold_inside_and_valid(reengagement):
     case = reengagement
-    result = sample_projected(
-        _batch(case),
-        case["lower"],
-        case["upper"],
-        case["valid"],
-        5,
-        np.random.default_rng(1),
-        max_attempts=2000,
-    )
+
+    def draw():
+        rng = np.random.default_rng(1)
+        return sample_projected(
+            _batch(case), case["lower"], case["upper"], case["valid"], 5, rng, max_attempts=2000
+        )
+
+    result = draw()
     assert len(result.states) == 5, result.attempts
     for x in result.states:
         assert np.abs(case["finger3"].pose_residual(x, case["T_PO"])).max() < ON_MANIFOLD
         assert np.all(x > case["lower"])
         assert np.all(x < case["upper"])
         assert case["valid"](x)
-    again = sample_projected(
-        _batch(case),
-        case["lower"],
-        case["upper"],
-        case["valid"],
-        5,
-        np.random.default_rng(1),
-        max_attempts=2000,
-    )
+    again = draw()
     np.testing.assert_array_equal(again.states, result.states)
     assert again.attempts == result.attempts
 
