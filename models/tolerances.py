@@ -106,8 +106,9 @@ REFINE_CONSTR_VIOL_TOL = 1e-13
 #: rate relative to it stays finite.
 EXTENT_FLOOR = 1e-12
 
-#: The mirrored re-engagement seed is used when the fingertip pose it asks for is reached
-#: by inverse kinematics within this (m, rad).
+#: An opposite re-engagement seed (``planner.jumps``) is used when the fingertip pose it asks
+#: for is reached by inverse kinematics within this, and is left out when its joints are within
+#: this of an earlier seed's (m, rad).
 MIRROR_IK_TOL = 1e-6
 
 #: A lifted fingertip (a jump's lift-off and approach) is where it should be within this

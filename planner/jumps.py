@@ -10,7 +10,8 @@ contact type (the baton's soft fingers, §3.5), then re-engages it elsewhere:
    closed chain onto the held object (``GraspedSystem.pose_residual``), sampled with OMPL
    (``planner.manifold``) under every limit of the new grasp, in four stages:
 
-   * *draw*: OMPL samples of the manifold (and a deterministic mirrored seed);
+   * *draw*: OMPL samples of the manifold (and deterministic seeds: the fingertip opposite
+     its present contact);
    * *rank*: every sample by a cheap estimate, the released finger's own room along the
      motion at its present rates, then its travel;
    * *verify*: the best few by looking ahead with velocity control along the goal's path:
@@ -419,39 +420,68 @@ def lookahead(
     return Lookahead(tuple(rooms), assembled(first), tuple(limiting))
 
 
-def _mirror_seeds(
+#: The deterministic re-engagements (``_opposite_seeds``): the fingertip's position turned
+#: about the object's origin by these rotations of the object's frame (a point reflection,
+#: then half turns about the object's body x, y and z axes).
+OPPOSITE_ROTATIONS = (
+    -np.eye(3),
+    np.diag([1.0, -1.0, -1.0]),
+    np.diag([-1.0, 1.0, -1.0]),
+    np.diag([-1.0, -1.0, 1.0]),
+)
+
+
+def _opposite_seeds(
     problem: Problem, q: np.ndarray, release: int, T_PO: np.ndarray
 ) -> list[np.ndarray]:
-    """Deterministic candidates besides the random ones: the fingertip moved to the point
-    opposite its present one through the object's origin (same orientation), with the
-    contact coordinates that touch there (a grid guess, ``contact_guess``, then Gauss-Newton
-    on the released finger's pose, eq. 32). An opposite contact is what a grasp that goes on
-    turning usually needs, and random samples of it can be rare."""
+    """Deterministic candidates besides the random ones: the fingertip moved to the points
+    opposite its present one (same orientation), ``OPPOSITE_ROTATIONS`` about the object's
+    origin: through the origin, and across each of the object's body axes (on a body of
+    revolution, the half turn about its axis keeps the axial coordinate and goes to the other
+    side: the paper's re-engagements, eqs. 57, 79 and 86). Each with the contact coordinates
+    that touch there (a grid guess, ``contact_guess``, then Gauss-Newton on the released
+    finger's pose, eq. 32: first with the joints kept, then with them too, where the turned
+    fingertip does not quite touch); those that do not close, or repeat an earlier one, are
+    left out.
+    An opposite contact is what a grasp that goes on turning usually needs, and random
+    samples of it can be rare."""
     system = problem.system
     finger = system.fingers[release]
     chain = finger.chain
     theta = q[system.theta_slice(release)]
-    T_PF = chain.forward_compiled(theta)[0].copy()
-    T_PF[:3, 3] = 2 * T_PO[:3, 3] - T_PF[:3, 3]
-    if chain.n_joints >= 6:
-        theta_seed, error = chain.inverse_kinematics(T_PF, theta)
-    else:  # the orientation cannot be kept: the position alone
-        theta_seed, error = chain.inverse_position(T_PF[:3, 3], theta)
-    if error > MIRROR_IK_TOL:
-        return []
-    T_PF = chain.forward_compiled(theta_seed)[0]
+    T_PF_now = chain.forward_compiled(theta)[0]
+    R_PO, centre = T_PO[:3, :3], T_PO[:3, 3]
     tip_patch = problem.fingertip_patches.get(finger.name, (finger.tip.u_range, finger.tip.v_range))
-    phi = contact_guess(
-        system.object_surface,
-        problem.object_patch,
-        finger.tip,
-        tip_patch,
-        se3.inverse(T_PF) @ T_PO,
-    )
     single = system.subsystem((release,))
-    x = _polish(single, np.r_[theta_seed, phi], T_PO)
-    error = float(np.abs(single.pose_compiled(x, T_PO.ravel(order="F"))[0]).max())
-    return [x] if error < CLOSURE_TOL else []
+    seeds: list[np.ndarray] = []
+    for rotation in OPPOSITE_ROTATIONS:
+        T_PF = T_PF_now.copy()
+        T_PF[:3, 3] = centre + R_PO @ rotation @ R_PO.T @ (T_PF_now[:3, 3] - centre)
+        if chain.n_joints >= 6:
+            theta_seed, error = chain.inverse_kinematics(T_PF, theta)
+        else:  # the orientation cannot be kept: the position alone
+            theta_seed, error = chain.inverse_position(T_PF[:3, 3], theta)
+        if error > MIRROR_IK_TOL:
+            continue
+        T_PF = chain.forward_compiled(theta_seed)[0]
+        T_FO = se3.inverse(T_PF) @ T_PO
+        phi = contact_guess(
+            system.object_surface, problem.object_patch, finger.tip, tip_patch, T_FO
+        )
+        # where the turned fingertip touches, the contact there with the joints kept; where
+        # it does not quite touch, the joints move as well
+        x = _polish(single, np.r_[theta_seed, phi], T_PO, moving=slice(chain.n_joints, None))
+        x = _polish(single, x, T_PO)
+        error = float(np.abs(single.pose_compiled(x, T_PO.ravel(order="F"))[0]).max())
+        if error >= CLOSURE_TOL:
+            continue
+        if any(
+            np.allclose(x[: chain.n_joints], y[: chain.n_joints], rtol=0, atol=MIRROR_IK_TOL)
+            for y in seeds
+        ):
+            continue
+        seeds.append(x)
+    return seeds
 
 
 def _rank_key(
@@ -865,11 +895,14 @@ class _Reengagement:
         return self.own_room(q_new[self.slice]) >= self.horizon * (1 - ROOM_TIE_RTOL)
 
 
-def _polish(single: GraspedSystem, x: np.ndarray, T_PO: np.ndarray) -> np.ndarray:
+def _polish(
+    single: GraspedSystem, x: np.ndarray, T_PO: np.ndarray, moving: slice = slice(None)
+) -> np.ndarray:
     """Gauss-Newton with minimum-norm steps on one finger's closure onto the object at T_PO
     (``pose_compiled``): a sample's, the optimiser's or the snapping's last digits removed (a
-    coordinate snapped onto its bound moves by rounding: 1e-13 m on the baton). Stops at
-    ``POSE_SOLVE_TOL`` or after ``POSE_SOLVE_ITERATIONS`` steps, keeping the best x."""
+    coordinate snapped onto its bound moves by rounding: 1e-13 m on the baton). Only the
+    entries ``moving`` of x = [θ; φ] change. Stops at ``POSE_SOLVE_TOL`` or after
+    ``POSE_SOLVE_ITERATIONS`` steps, keeping the best x."""
     T_vec = np.asarray(T_PO, dtype=float).ravel(order="F")
     best, best_error = x, math.inf
     for _ in range(POSE_SOLVE_ITERATIONS):
@@ -879,7 +912,9 @@ def _polish(single: GraspedSystem, x: np.ndarray, T_PO: np.ndarray) -> np.ndarra
             best, best_error = x, error
         if error < POSE_SOLVE_TOL:
             break
-        x = x + np.linalg.lstsq(J, -r, rcond=RANK_RTOL)[0]
+        step = np.zeros_like(x)
+        step[moving] = np.linalg.lstsq(J[:, moving], -r, rcond=RANK_RTOL)[0]
+        x = x + step
     return best
 
 
@@ -933,7 +968,7 @@ def reengage(
 
     # the deterministic candidates are always refined: the answer must not hang on sampling
     with measure("seeds"):
-        seeds = _mirror_seeds(problem, q, release, search.T_PO)
+        seeds = _opposite_seeds(problem, q, release, search.T_PO)
     for x in seeds:
         if search.closed(x):
             consider(x)
