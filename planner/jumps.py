@@ -861,6 +861,22 @@ class _Reengagement:
         key = _rank_key(rooms, self.own_room(x), self.travel(x), self.horizon)
         return _Candidate(q_new, key, rooms, refined)
 
+    def unbeatable(self, candidate: _Candidate) -> bool:
+        """True when no re-engagement can rank above the candidate but by a shorter travel: each
+        holding finger's room is its run to its own first limit (``others``; coupled limits
+        can only shorten it), and the released finger's rooms reach the horizon (within
+        ``ROOM_TIE_RTOL``)."""
+        tie = ROOM_TIE_RTOL * self.horizon
+        if any(run is None for run in self.others):
+            return False
+        keep = (i for i in range(self.problem.system.m) if i != self.release)
+        held = all(
+            candidate.rooms[i] >= run.rooms[0] - tie
+            for i, run in zip(keep, self.others, strict=True)
+        )
+        own = candidate.key[-2]
+        return held and min(candidate.rooms[self.release], own) >= self.horizon - tie
+
     def refine(self, q_candidate: np.ndarray) -> np.ndarray | None:
         """The candidate moved to the most room, then the shortest travel (``_refine``); None
         when a solve fails or the result is not valid."""
@@ -973,7 +989,7 @@ def reengage(
         if search.closed(x):
             consider(x)
     drawn, attempts = len(chosen), 0
-    for _ in range(settings.rounds):
+    for _ in range(0 if any(search.unbeatable(c) for c in chosen) else settings.rounds):
         if search_clock() > deadline:
             break
         with measure("sampling"):
