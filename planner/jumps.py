@@ -488,8 +488,9 @@ def _rank_key(
     rooms: Sequence[float], own: float, travel: float, horizon: float
 ) -> tuple[float, ...]:
     """Sort values, larger is better, compared by ``_compare``: the look-ahead rooms smallest
-    first (max-min), then the released finger's own room on its patches (which the look-ahead
-    may not reach: it ends when velocity control cannot go on), then short travel."""
+    first (max-min), then the released finger's own room to its first limit (which the
+    look-ahead's rooms may cut short at a coupled limit, form closure or solidity), then
+    short travel."""
     return (*sorted(rooms), own, -travel)
 
 
@@ -858,7 +859,11 @@ class _Reengagement:
                 )
                 return None
         x = q_new[self.slice]
-        key = _rank_key(rooms, self.own_room(x), self.travel(x), self.horizon)
+        # the released finger's own room: where its run found it (exact, and not cut short by
+        # the coupled limits), or, when velocity control could not follow it that far, the
+        # estimate from its present rates
+        own_room = self.own_room(x) if own.singular else own.rooms[0]
+        key = _rank_key(rooms, own_room, self.travel(x), self.horizon)
         return _Candidate(q_new, key, rooms, refined)
 
     def unbeatable(self, candidate: _Candidate) -> bool:
