@@ -35,7 +35,6 @@ from hyperjump.models.motion import (
     pose_error,
     straight_length,
 )
-from hyperjump.models.tolerances import CLEARANCE
 from hyperjump.problems import Problem
 
 log = logging.getLogger(__name__)
@@ -71,7 +70,7 @@ class _Carried:
                 self.scene.add_body(body.name, body.shapes)
                 self.offsets[body.name] = T_OP0 @ poses[body.name]
         self.scene.set_poses({name: np.eye(4) for name in self.obstacles})
-        self.margin = CLEARANCE + MARGIN_FRACTION * problem.length_scale
+        self.margin = problem.clearance + MARGIN_FRACTION * problem.length_scale
 
     def clearance(self, T_PO: np.ndarray) -> float:
         """The smallest distance (m) of a carried body to an obstacle, the object at T_PO."""

@@ -89,4 +89,9 @@ goal:
 
 joint_velocity_limits: 1.0   # m/s, every joint (our choice)
 
+# Bodies that do not touch by intent keep this apart (m): 0.1 mm for the paper's fingertips,
+# in proportion for others, since at (a) the tips of fingers 2 and 3 are only
+# (2 pi/3 - 2) r_f = 0.094 r_f apart.
+clearance: r_f/80
+
 planner: {seed: 0, time_limit: 60 * half_turns}   # a safety net (s): budgets are counts

@@ -1080,6 +1080,7 @@ class _Builder:
             bodies=bodies,
             excluded_pairs=excluded,
             input_files=tuple(dict.fromkeys(self.inputs)),
+            clearance=spec.clearance,
         )
         self.check_goal(problem)
         return problem

@@ -174,6 +174,9 @@ class Problem:
     input_files
         Every file the task was built from: the task file first, then the meshes (and any
         other file it names). No output of a run may be one of them.
+    clearance
+        How far apart (m) every pair of bodies that is not an intended contact must stay
+        (``solidity``); default ``models.tolerances.CLEARANCE``.
     """
 
     name: str
@@ -195,6 +198,7 @@ class Problem:
     bodies: tuple[CollisionBody, ...]
     excluded_pairs: tuple[tuple[str, str], ...] = ()
     input_files: tuple[Path, ...] = ()
+    clearance: float = CLEARANCE
 
     @property
     def seed(self) -> int:
@@ -305,7 +309,7 @@ class Problem:
     ) -> Margin:
         """The solidity margin (m) at configuration q: the smallest, over pairs of bodies, of
         d + ``PENETRATION_TOL`` for an intended contact (a fingertip on the object) and
-        d - ``CLEARANCE`` for any other pair (d their signed distance); its ``LimitId`` names
+        d - ``clearance`` for any other pair (d their signed distance); its ``LimitId`` names
         the pair and the fingers its bodies belong to.
 
         Parameters
@@ -330,7 +334,7 @@ class Problem:
             allowed = contact >= 0
             if transit is not None:
                 allowed = allowed & (contact != transit)
-            margins = np.where(allowed, d + PENETRATION_TOL, d - CLEARANCE)
+            margins = np.where(allowed, d + PENETRATION_TOL, d - self.clearance)
             if bodies is not None:
                 keep = np.zeros(len(kernel), bool)
                 for name in bodies:
@@ -350,7 +354,7 @@ class Problem:
                     continue
                 d = scene.distance(a, b).distance
                 intended = OBJECT_BODY in (a, b) and ({a, b} - {OBJECT_BODY}) <= tips
-                margin = d + PENETRATION_TOL if intended else d - CLEARANCE
+                margin = d + PENETRATION_TOL if intended else d - self.clearance
                 if margin < best:
                     best, pair = margin, (a, b)
         if not math.isfinite(best):
@@ -388,7 +392,7 @@ class Problem:
         return self.collision_scene()
 
     def collision_scene(
-        self, penetration_tol: float = PENETRATION_TOL, clearance: float = CLEARANCE
+        self, penetration_tol: float = PENETRATION_TOL, clearance: float | None = None
     ) -> CollisionScene:
         """A new collision scene with every body of the task, at the identity pose.
 
@@ -397,6 +401,7 @@ class Problem:
         fingertip's contact with the object is allowed (an intended contact); the
         ``excluded_pairs`` are left out. Place the bodies with ``pose_scene``.
         """
+        clearance = self.clearance if clearance is None else clearance
         scene = CollisionScene(penetration_tol=penetration_tol, clearance=clearance)
         for body in self.bodies:
             scene.add_body(body.name, body.shapes)

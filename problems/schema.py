@@ -52,7 +52,7 @@ from hyperjump.models.expression import (
     evaluate,
 )
 from hyperjump.models.surface_mesh import DEFAULT_RESOLUTION, MIN_RESOLUTION
-from hyperjump.models.tolerances import ROTATION_TOL
+from hyperjump.models.tolerances import CLEARANCE, ROTATION_TOL
 
 #: Names a parameter may not take: the expression constants and functions, and the surface
 #: coordinates of a ``parametric`` surface.
@@ -837,6 +837,11 @@ class TaskFile(_Strict):
         None,
         description="one number (rad/s² or m/s²) or a mapping joint name -> number; default: "
         "each joint reaches its velocity limit in 0.1 s",
+    )
+    clearance: Annotated[NonNegative, Field(le=MAX_LENGTH)] = Field(
+        CLEARANCE,
+        description="how far apart (m) every pair of bodies that is not an intended contact "
+        "(a fingertip on the object) must stay: the solidity limit",
     )
     planner: PlannerSpec = Field(default_factory=PlannerSpec)
     obstacles: list[Shape] = Field(

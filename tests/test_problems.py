@@ -23,7 +23,7 @@ from hyperjump.models.examples import (
     baton_system,
     example3_system,
 )
-from hyperjump.models.tolerances import CLOSURE_TOL
+from hyperjump.models.tolerances import CLEARANCE, CLOSURE_TOL
 from hyperjump.problems import InfeasibleTaskError, PoseGoal, RotateGoal, TaskFileError, load
 from hyperjump.problems.problem import OBJECT_BODY
 
@@ -115,6 +115,36 @@ def test_baton_overrides_reach_derived_values():
     np.testing.assert_allclose(problem.goal.angular_velocity, [0, -2 * PI, 0])
     R = problem.goal.target_pose(problem.T_PO0)[:3, :3]
     np.testing.assert_allclose(R, problem.T_PO0[:3, :3], atol=1e-14)  # a full turn
+
+
+def test_the_clearance_is_the_tasks(tmp_path):
+    """baton.yaml keeps r_f/80 (0.1 mm for the paper's fingertip); a task that gives none keeps
+    models.tolerances.CLEARANCE, which a 1 mm fingertip's start crosses: at (a) the tips of
+    fingers 2 and 3 are (2π/3 - 2) r_f = 0.094 mm apart."""
+    paper = load(BATON)
+    assert paper.clearance == pytest.approx(paper.parameters["r_f"] / 80, rel=1e-15)
+    small = {"r_o": "0.005", "r_f": "0.001", "h": "0.05"}
+    given = load(BATON, small)
+    assert given.clearance == pytest.approx(0.001 / 80, rel=1e-15)
+    assert given.solidity(given.q0).value >= 0
+
+    def unset(d):
+        del d["clearance"]
+
+    default = load(_variant(tmp_path, BATON, unset), small)
+    assert default.clearance == CLEARANCE
+    margin = default.solidity(default.q0)
+    assert str(margin.limit) == "solidity:f2-f3"
+    assert margin.value == pytest.approx((2 * PI / 3 - 2) * 0.001 - CLEARANCE, rel=1e-6)
+
+
+def test_a_negative_clearance_is_refused_with_its_key(tmp_path):
+    def change(d):
+        d["clearance"] = -1e-4
+
+    message = _failure(_variant(tmp_path, BATON, change))
+    assert "clearance = -0.0001" in message
+    assert "expected a value >= 0" in message
 
 
 def test_problem_is_frozen():
