@@ -21,6 +21,11 @@ contact type (the baton's soft fingers, §3.5), then re-engages it elsewhere:
    * *refine*: locally, so that the answer does not depend on sampling luck: the coordinate
      that limits the released finger is moved to the far edge of its patch and the travel is
      minimised on the manifold (IPOPT).
+
+   A candidate is *unbeatable* when each holding finger keeps the room of its run to its own
+   first limit and the released finger's rooms reach the horizon: only a shorter travel could
+   beat it, so it is not refined, and a seed that is unbeatable ends the search before any
+   sampling (the baton's jumps take no random draw).
 3. **Transit** (``transit``): the free finger leaves along the contact normal, travels in
    joint space with OMPL (RRTConnect) kept clear of the object and the other fingers by FCL,
    and approaches along the new contact normal.
@@ -969,13 +974,16 @@ def reengage(
         """Validate, verify and refine one sample; True when it or its refinement was
         verified. A sample that fails verification is refined too (its refinement may pass:
         the optimum is often where no sample lands), unless the released finger has no room
-        to gain there."""
+        to gain there; one that is unbeatable (``unbeatable``) is not: a refinement could
+        only shorten its travel."""
         if not search.valid(x):
             return False
         with measure("lookahead"):
             candidate = search.verify(search.full(x), refined=False)
         if candidate is not None:
             chosen.append(candidate)
+            if search.unbeatable(candidate):
+                return True
         elif search.own_room(x) < MIN_ROOM * horizon:
             return False
         refinements[0] += 1
@@ -987,7 +995,7 @@ def reengage(
             chosen.append(better)
         return candidate is not None or better is not None
 
-    # the deterministic candidates are always refined: the answer must not hang on sampling
+    # the deterministic candidates are always considered: the answer must not hang on sampling
     with measure("seeds"):
         seeds = _opposite_seeds(problem, q, release, search.T_PO)
     for x in seeds:
