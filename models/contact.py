@@ -231,15 +231,14 @@ def contact_guess(
     p_o, n_o = in_tip[:, :3, 3], in_tip[:, :3, 2]
     p_f, n_f = frames_f[:, :3, 3], frames_f[:, :3, 2]
     size = max(np.ptp(np.vstack([p_o, p_f]), axis=0).max(), np.finfo(float).tiny)
-    weight = (GUESS_NORMAL_WEIGHT * size) ** 2
-    # |p_o - p_f|² + weight |n_o + n_f|², expanded into products (the normals are unit)
-    cost = (
-        (p_o**2).sum(1)[:, None]
-        + (p_f**2).sum(1)[None]
-        - 2 * p_o @ p_f.T
-        + weight * (2 + 2 * n_o @ n_f.T)
-    )
-    a, b = np.unravel_index(np.argmin(cost), cost.shape)
+    w = GUESS_NORMAL_WEIGHT * size
+    # the pair with the least |p_o - p_f|² + w² |n_o + n_f|²: the nearest neighbours of the
+    # points [p_o, w n_o] among [p_f, -w n_f] (6-D)
+    from scipy.spatial import cKDTree
+
+    cost, nearest = cKDTree(np.hstack([p_f, -w * n_f])).query(np.hstack([p_o, w * n_o]))
+    a = int(np.argmin(cost))
+    b = int(nearest[a])
     R = (se3.inverse(frames_f[b]) @ in_tip[a])[:3, :3]  # [[c, -s, 0], [-s, -c, 0], [0, 0, -1]]
     psi = float(np.arctan2(-(R[0, 1] + R[1, 0]), R[0, 0] - R[1, 1]))
     return np.r_[uo[a], uf[b], psi]
