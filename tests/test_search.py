@@ -256,8 +256,9 @@ def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypa
 
 
 def test_the_time_limit_is_honoured():
-    """A plan that cannot finish in time stops within a small overshoot, and says why."""
-    result = plan(problems.load(BATON), time_limit=0.5)
+    """A plan that cannot finish in time stops within a small overshoot, and says why (five
+    half turns take about 3 s here: far more than the 0.5 s limit)."""
+    result = plan(problems.load(BATON, overrides={"half_turns": 5}), time_limit=0.5)
     assert result.status is PlanStatus.INFEASIBLE
     assert "time limit" in result.reason
     assert result.planning_time_s < 0.5 + 0.5  # at most one OMPL call's slack
