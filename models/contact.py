@@ -194,19 +194,6 @@ def solve_contact_coordinates(
     return phi
 
 
-def _grid(surface: ParametricSurface, patch: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Interior grid coordinates (N, 2) of a patch clipped to the surface's box, and their
-    Gauss frames (N, 4, 4), evaluated in one vectorised call."""
-    (u0, u1), (v0, v1) = patch
-    (su0, su1), (sv0, sv1) = surface.u_range, surface.v_range
-    u0, u1 = (max(u0, su0), min(u1, su1)) if max(u0, su0) < min(u1, su1) else (su0, su1)
-    v0, v1 = (max(v0, sv0), min(v1, sv1)) if max(v0, sv0) < min(v1, sv1) else (sv0, sv1)
-    us, vs = np.linspace(u0, u1, n + 2)[1:-1], np.linspace(v0, v1, n + 2)[1:-1]
-    coords = np.array([(u, v) for u in us for v in vs])
-    frames = np.asarray(surface._geometry.map(len(coords))(coords.T)[1].full())
-    return coords, frames.reshape(4, len(coords), 4).transpose(1, 0, 2)
-
-
 #: Points per coordinate of the grid that ``contact_guess`` searches (count), and the weight
 #: of the normal mismatch against the point distance, as a fraction of the surfaces' size.
 GUESS_GRID = 24
@@ -225,8 +212,8 @@ def contact_guess(
     and the ψ that best aligns their frames (eq. 17). Patches are ((u0, u1), (v0, v1)),
     clipped to the surfaces' boxes. Returns shape (5,)."""
     T_FO = np.asarray(T_FO, dtype=float)
-    uo, frames_o = _grid(object_surface, object_patch, GUESS_GRID)
-    uf, frames_f = _grid(finger_surface, finger_patch, GUESS_GRID)
+    uo, frames_o = object_surface.patch_grid(object_patch, GUESS_GRID)
+    uf, frames_f = finger_surface.patch_grid(finger_patch, GUESS_GRID)
     in_tip = T_FO[None] @ frames_o
     p_o, n_o = in_tip[:, :3, 3], in_tip[:, :3, 2]
     p_f, n_f = frames_f[:, :3, 3], frames_f[:, :3, 2]

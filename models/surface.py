@@ -96,6 +96,7 @@ class ParametricSurface:
         components = self._components(f, uv[0], uv[1], parameters or {})
         self._build(uv, ca.vertcat(*components))
         self._check_coordinates()
+        self._grids: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
     def _components(self, f: Any, u: Any, v: Any, parameters: dict[str, float]) -> list[Any]:
         if isinstance(f, str):
@@ -206,6 +207,27 @@ class ParametricSurface:
     def geometry(self, u: Any) -> tuple[Any, Any, Any, Any, Any]:
         """(f, T, K, Q, M) at u in one evaluation of the surface, shapes as the methods above."""
         return tuple(self._geometry(self._u(u)))
+
+    def patch_grid(self, patch: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Interior grid coordinates (N, 2), N = n², of a patch ((u0, u1), (v0, v1)) clipped to
+        the surface's box (the whole box where they do not overlap), and their Gauss frames
+        (N, 4, 4), in one vectorised evaluation; computed once per patch and n (read-only)."""
+        (u0, u1), (v0, v1) = patch
+        key = (float(u0), float(u1), float(v0), float(v1), int(n))
+        found = self._grids.get(key)
+        if found is not None:
+            return found
+        (su0, su1), (sv0, sv1) = self.u_range, self.v_range
+        u0, u1 = (max(u0, su0), min(u1, su1)) if max(u0, su0) < min(u1, su1) else (su0, su1)
+        v0, v1 = (max(v0, sv0), min(v1, sv1)) if max(v0, sv0) < min(v1, sv1) else (sv0, sv1)
+        us, vs = np.linspace(u0, u1, n + 2)[1:-1], np.linspace(v0, v1, n + 2)[1:-1]
+        coords = np.array([(u, v) for u in us for v in vs])
+        frames = np.asarray(self._geometry.map(len(coords))(coords.T)[1].full())
+        frames = frames.reshape(4, len(coords), 4).transpose(1, 0, 2).copy()
+        coords.setflags(write=False)
+        frames.setflags(write=False)
+        self._grids[key] = (coords, frames)
+        return coords, frames
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r}, U={self.u_range} x {self.v_range})"
