@@ -41,7 +41,7 @@ import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import cache, cmp_to_key
+from functools import cache, cached_property, cmp_to_key
 
 import casadi as ca
 import numpy as np
@@ -728,7 +728,6 @@ class _Reengagement:
         self.lower, self.upper = _sampling_box(problem, q, release, self.limits)
         self.chain = system.fingers[release].chain
         self.p_before = self.chain.forward(q[system.theta_slice(release)])[:3, 3]
-        self.rates = _rates(system, release)[1]
         self.twist = motion.twist
         keep = tuple(i for i in range(system.m) if i != release)
         self.own_limits = _finger_limits(problem, release)
@@ -778,6 +777,12 @@ class _Reengagement:
         the smaller, exact where it is at most ``above``, else a bound above it."""
         solidity = self.problem.solidity(q_full).value
         return min(self.evaluator.closure(q_full, min(above, solidity)).value, solidity)
+
+    @cached_property
+    def rates(self) -> ca.Function:
+        """The released finger's compiled coordinate rates (``_rates``), built when first
+        needed: an unbeatable seed needs none."""
+        return _rates(self.problem.system, self.release)[1]
 
     def own_room(self, x: np.ndarray) -> float:
         """The released finger's room to its limits along the motion at its present rates."""
@@ -915,10 +920,6 @@ class _Reengagement:
         x_new = _polish(single, q_new[self.slice], self.T_PO)
         x_new[-1] = (x_new[-1] + math.pi) % (2 * math.pi) - math.pi  # ψ in [-π, π)
         return self.full(x_new) if self.valid(x_new) else q_new
-
-    def whole_horizon(self, q_new: np.ndarray) -> bool:
-        """True when the released finger's own room covers the whole horizon."""
-        return self.own_room(q_new[self.slice]) >= self.horizon * (1 - ROOM_TIE_RTOL)
 
 
 def _polish(
