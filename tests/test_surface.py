@@ -170,3 +170,24 @@ def test_bad_construction_input():
         ParametricSurface(["u", "v", "w"], (0, 1), (0, 1))
     with pytest.raises(ValueError, match=r"u: expected shape \(2,\)"):
         Sphere(1.0).gauss_frame([0.0, 1.0, 2.0])
+
+
+def test_patch_grid_is_the_gauss_frames_clipped_to_the_box_and_computed_once():
+    """Two routes to one result: the batched grid's frames are gauss_frame at each point; the
+    patch is clipped to the surface's box; a second call returns the same read-only arrays."""
+    cyl = Cylinder(0.01, 0.1)
+    coords, frames = cyl.patch_grid(((-0.02, 0.02), (-math.inf, math.inf)), 5)
+    assert coords.shape == (25, 2)
+    assert frames.shape == (25, 4, 4)
+    for (u, v), frame in zip(coords, frames, strict=True):
+        np.testing.assert_allclose(frame, cyl.gauss_frame([u, v]), rtol=0, atol=1e-15)
+    v0, v1 = cyl.v_range
+    assert coords[:, 0].min() > -0.02
+    assert coords[:, 0].max() < 0.02
+    assert v0 < coords[:, 1].min()
+    assert coords[:, 1].max() < v1
+    again = cyl.patch_grid(((-0.02, 0.02), (-math.inf, math.inf)), 5)
+    assert again[0] is coords
+    assert again[1] is frames
+    with pytest.raises(ValueError, match="read-only"):
+        frames[0, 0, 0] = 1.0
