@@ -55,10 +55,19 @@ def main() -> None:
         scene.set_poses(poses)
         return evaluator(q, scene)
 
+    def tightest_cold():
+        """The tightest limit only, exactly (what validity and the diagnostics ask): form
+        closure computed only as far as it takes to show that another limit is tighter."""
+        evaluator._support = None
+        scene.set_poses(poses)
+        return evaluator.tightest(q, (evaluator.solidity(scene),))
+
     report = cold()
+    assert tightest_cold() == report.tightest
     print(f"tightest at configuration (a): {report.tightest}")
     calls = args.calls
     t_cold, t_warm = median_us(cold, calls), median_us(warm, calls)
+    t_tightest = median_us(tightest_cold, calls)
     t_frames = median_us(lambda: evaluator.contact_frames(q), calls * 10)
     t_scene = median_us(lambda: (scene.set_poses(poses), scene.solidity()), calls)
     t_joint_patch = median_us(
@@ -69,6 +78,7 @@ def main() -> None:
     print("baton, all generalized joint limits at one configuration, median µs per call:")
     print(f"  whole evaluation, cold       {t_cold:8.1f}")
     print(f"  whole evaluation, warm       {t_warm:8.1f}")
+    print(f"  tightest limit only, cold    {t_tightest:8.1f}")
     print(f"  contact frames (compiled)    {t_frames:8.1f}")
     print(f"  joint + patch margins        {t_joint_patch:8.1f}")
     rows = [
@@ -78,6 +88,10 @@ def main() -> None:
     ]
     for label, value, whole, which in rows:
         print(f"  {label:28s} {value:8.1f}   ({value / whole:5.1%} of {which})")
+    print(
+        f"  ratios to the contact frames: whole cold {t_cold / t_frames:.0f}x, "
+        f"tightest cold {t_tightest / t_frames:.0f}x"
+    )
 
 
 if __name__ == "__main__":
