@@ -889,7 +889,7 @@ class _Reengagement:
             candidate.rooms[i] >= run.rooms[0] - tie
             for i, run in zip(keep, self.others, strict=True)
         )
-        own = candidate.key[-2]
+        own = candidate.key[-2]  # the released finger's own room (``_rank_key``)
         return held and min(candidate.rooms[self.release], own) >= self.horizon - tie
 
     def refine(self, q_candidate: np.ndarray) -> np.ndarray | None:
