@@ -109,7 +109,7 @@ EXTENT_FLOOR = 1e-12
 #: An opposite re-engagement seed (``planner.jumps``) is used when the fingertip pose it asks
 #: for is reached by inverse kinematics within this, and is left out when its joints are within
 #: this of an earlier seed's (m, rad).
-MIRROR_IK_TOL = 1e-6
+OPPOSITE_SEED_TOL = 1e-6
 
 #: A lifted fingertip (a jump's lift-off and approach) is where it should be within this
 #: (m, rad).

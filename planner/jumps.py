@@ -66,7 +66,7 @@ from hyperjump.models.tolerances import (
     LOOKAHEAD_ATOL,
     LOOKAHEAD_RTOL,
     LSQ_TOL,
-    MIRROR_IK_TOL,
+    OPPOSITE_SEED_TOL,
     POSE_SOLVE_ITERATIONS,
     POSE_SOLVE_TOL,
     RANK_RTOL,
@@ -466,7 +466,7 @@ def _opposite_seeds(
             theta_seed, error = chain.inverse_kinematics(T_PF, theta)
         else:  # the orientation cannot be kept: the position alone
             theta_seed, error = chain.inverse_position(T_PF[:3, 3], theta)
-        if error > MIRROR_IK_TOL:
+        if error > OPPOSITE_SEED_TOL:
             continue
         T_PF = chain.forward_compiled(theta_seed)[0]
         T_FO = se3.inverse(T_PF) @ T_PO
@@ -481,7 +481,7 @@ def _opposite_seeds(
         if error >= CLOSURE_TOL:
             continue
         if any(
-            np.allclose(x[: chain.n_joints], y[: chain.n_joints], rtol=0, atol=MIRROR_IK_TOL)
+            np.allclose(x[: chain.n_joints], y[: chain.n_joints], rtol=0, atol=OPPOSITE_SEED_TOL)
             for y in seeds
         ):
             continue
@@ -997,11 +997,11 @@ def reengage(
         return candidate is not None or better is not None
 
     # the deterministic candidates are always considered: the answer must not hang on sampling
+    # (each is closed onto the object already; consider validates it)
     with measure("seeds"):
         seeds = _opposite_seeds(problem, q, release, search.T_PO)
     for x in seeds:
-        if search.closed(x):
-            consider(x)
+        consider(x)
     drawn, attempts = len(chosen), 0
     for _ in range(0 if any(search.unbeatable(c) for c in chosen) else settings.rounds):
         if search_clock() > deadline:
