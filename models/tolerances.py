@@ -67,6 +67,12 @@ CONTACT_RESIDUAL_RTOL = 1e-9
 #: Absolute floor of the two residual tests above, for zero wanted velocities (m/s or rad/s).
 VELOCITY_ATOL = 1e-15
 
+#: Object-velocity control takes its one-call route (``planner.velocity``: QR of J~_eri^T in
+#: compiled code) where ||R||_F ||R^{-1}||_F, an upper bound of J~_eri's condition number, is at
+#: most this for every finger; elsewhere the SVD route decides the rank and solves by least
+#: squares. Below it the two routes agree to ~1e-14 relative (dimensionless).
+RATES_CONDITION_MAX = 1e3
+
 #: Relative tolerance of the ODE solver (``solve_ivp`` rtol), dimensionless.
 INTEGRATION_RTOL = 1e-12
 

@@ -2,7 +2,9 @@
 
 Two paradigms, both written on the kinematics of ``models`` (every formula is a CasADi
 expression there; here it is compiled to C with ``models.compiled.compile_function`` and the
-linear algebra is done in numpy on its outputs):
+linear algebra is done in numpy on its outputs, except in the integrator's right-hand side:
+there eq. 50 is solved inside one compiled call, ``_eq50_rates``, wherever every J~_eri is
+well conditioned, and by numpy's SVD elsewhere):
 
 * **object-velocity control** (eqs. 49-50): for a wanted object body velocity ``v`` solve
   ``v = J~_eri [θ̇_i; ṽ_cri]`` finger by finger (``GraspedSystem.reduced_extended_jacobian``),
@@ -54,6 +56,7 @@ from hyperjump.models.tolerances import (
     INTEGRATION_RTOL,
     PROJECTION_TOL,
     RANK_RTOL,
+    RATES_CONDITION_MAX,
     START_DESCENT_RTOL,
     START_MARGIN_TOL,
     TWIST_RESIDUAL_RTOL,
@@ -307,7 +310,92 @@ class Trajectory:
         return self.q[-1]
 
 
+@dataclass(frozen=True)
+class CertifiedRates:
+    """Object-velocity control (eqs. 49-50) where every J~_eri is well conditioned, from the
+    one-call kernel ``VelocityKinematics.rates``: what the integrator needs of an
+    ``ObjectVelocityResult`` (same attributes, same meaning), without the per-finger parts.
+
+    Attributes
+    ----------
+    v_object : (6,)
+        The wanted object body velocity [v; ω] (m/s, rad/s), object frame.
+    q_dot : (n_q,)
+        [θ̇_1; φ̇_1; …] in the layout of q.
+    theta_dot : (Σ n_i,)
+        Joint rates θ̇ = [θ̇_1; …; θ̇_m] (m/s or rad/s).
+    residual : float
+        Largest entry of any finger's eq. 50 residual (m/s or rad/s): rounding.
+    tolerance : float
+        The residual bound of the achievability test (m/s or rad/s).
+    """
+
+    v_object: np.ndarray
+    q_dot: np.ndarray
+    theta_dot: np.ndarray
+    residual: float
+    tolerance: float
+
+    @property
+    def full_rank(self) -> bool:
+        """Always True: a condition bound of at most ``RATES_CONDITION_MAX`` means rank 6."""
+        return True
+
+    @property
+    def achievable(self) -> bool:
+        """Always True (full rank)."""
+        return True
+
+
 # ---------------------------------------------------------------- the compiled kinematics
+
+
+def _eq50_rates(system: GraspedSystem, q: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Object-velocity control (eqs. 49-50) as one expression, for the integrator.
+
+    Per finger, the minimum-norm solution of v = J~_eri x_i through the QR factorisation
+    J~_eri^T = Q R (``casadi.qr``, modified Gram-Schmidt): x_i = Q R^{-T} v; then
+    ṽ_ci = B_i ṽ_cri and φ̇_i from the contact equations.
+
+    Parameters
+    ----------
+    q : SX (n_q,)
+        The configuration.
+    v : SX (6,)
+        The object body velocity [v; ω] (m/s, rad/s).
+
+    Returns
+    -------
+    q_dot : SX (n_q,)
+        [θ̇_1; φ̇_1; …].
+    residuals : SX (6m,)
+        J~_eri x_i - v per finger (m/s, rad/s).
+    bounds : SX (m,)
+        ||R||_F ||R^{-1}||_F per finger, an upper bound of the 2-norm condition number of
+        J~_eri (dimensionless): where it is small, J~_eri has rank 6 and x_i is the
+        minimum-norm solution to rounding (the SVD route's, ``_object_velocity``). +inf for
+        a finger with fewer than 6 columns (never rank 6).
+    """
+    q_dot = ca.SX.zeros(system.n_q)
+    residuals, bounds = [], []
+    for i, finger in enumerate(system.fingers):
+        J = system.reduced_extended_jacobian(q, i)
+        if J.shape[1] < 6:
+            x, bound = ca.SX.zeros(J.shape[1]), ca.SX(math.inf)
+        else:
+            Q, R = ca.qr(J.T)
+            R_inv = ca.solve(R, ca.SX.eye(6))  # R is upper triangular: back substitution
+            x = ca.mtimes(Q, ca.mtimes(R_inv.T, v))
+            bound = ca.norm_fro(R) * ca.norm_fro(R_inv)
+        n = finger.n_joints
+        v_c = ca.mtimes(ca.DM(virtual_joint_basis(system.contact_types[i])), x[n:])
+        q_dot[system.theta_slice(i)] = x[:n]
+        q_dot[system.phi_slice(i)] = contact_equations(
+            system.object_surface, finger.tip, q[system.phi_slice(i)], v_c
+        )
+        residuals.append(ca.mtimes(J, x) - v)
+        bounds.append(bound)
+    return q_dot, ca.vertcat(*residuals), ca.vertcat(*bounds)
 
 
 class VelocityKinematics:
@@ -316,7 +404,10 @@ class VelocityKinematics:
     * ``reduced_extended``: q -> (J~_er_1, …, J~_er_m) (eq. 50);
     * ``phi_dot``: (q, ṽ_c (6m,)) -> φ̇ (5m,) (the contact equations, per finger);
     * ``closure_matrices``: q -> (J~_c, J_f, J~_e1) (eqs. 38-39 and eq. 34 for finger 1);
-    * ``object_pose``: q -> T_PO.
+    * ``object_pose``: q -> T_PO;
+    * ``rates``: (q, v (6,)) -> (q̇ (n_q,), eq. 50 residuals (6m,), condition bounds (m,)):
+      object-velocity control in one call (``_eq50_rates``), exact where every bound is at most
+      ``RATES_CONDITION_MAX``; the integrator's right-hand side.
     """
 
     def __init__(self, system: GraspedSystem) -> None:
@@ -354,6 +445,11 @@ class VelocityKinematics:
             q, _ = symbols()
             return ca.Function("velocity_object_pose", [q], [system.object_pose(q)])
 
+        def rates() -> ca.Function:
+            q, v = symbols()[0], ca.SX.sym("v", 6)
+            q_dot, residuals, bounds = _eq50_rates(system, q, v)
+            return ca.Function("velocity_rates", [q, v], [q_dot, residuals, bounds])
+
         self.reduced_extended: CompiledFunction = system.compile(
             "velocity_reduced_extended", reduced_extended
         )
@@ -362,6 +458,7 @@ class VelocityKinematics:
             "velocity_closure_matrices", closure_matrices
         )
         self.object_pose: CompiledFunction = system.compile("velocity_object_pose", object_pose)
+        self.rates: CompiledFunction = system.compile("velocity_rates", rates)
         self.bases = [virtual_joint_basis(c) for c in system.contact_types]
         self.n_joints = [f.n_joints for f in system.fingers]
         self.theta_index = system.theta_index
@@ -432,6 +529,24 @@ def _min_norm_solutions(
     return out
 
 
+def _twist_tolerance(v: np.ndarray) -> float:
+    """The eq. 50 residual bound of the achievability test for the twist v (m/s or rad/s)."""
+    return TWIST_RESIDUAL_RTOL * float(np.abs(v).max()) + VELOCITY_ATOL
+
+
+def _control(
+    kin: VelocityKinematics, q: np.ndarray, v: np.ndarray
+) -> CertifiedRates | ObjectVelocityResult:
+    """Object-velocity control at q: the one-call kernel where every finger's condition bound
+    is at most ``RATES_CONDITION_MAX`` (a NaN bound is not), else the SVD route (exact rank
+    test and minimum-norm least squares near a singularity)."""
+    q_dot, residuals, bounds = kin.rates(q, v)
+    if np.all(bounds <= RATES_CONDITION_MAX):
+        residual = float(np.abs(residuals).max())
+        return CertifiedRates(v, q_dot, q_dot[kin.theta_index], residual, _twist_tolerance(v))
+    return _object_velocity(kin, q, v)
+
+
 def _object_velocity(kin: VelocityKinematics, q: np.ndarray, v: np.ndarray) -> ObjectVelocityResult:
     system = kin.system
     J_er = kin.reduced_extended(q)
@@ -460,7 +575,7 @@ def _object_velocity(kin: VelocityKinematics, q: np.ndarray, v: np.ndarray) -> O
         ranks=tuple(ranks),
         columns=tuple(cols),
         residuals=np.array(residuals),
-        tolerance=TWIST_RESIDUAL_RTOL * float(np.abs(v).max()) + VELOCITY_ATOL,
+        tolerance=_twist_tolerance(v),
     )
 
 
@@ -767,17 +882,17 @@ class _ControlField:
         self.bounds = bounds
         self.n_q = kin.system.n_q
         self._key: tuple[float, bytes] | None = None
-        self._result: ObjectVelocityResult | None = None
+        self._result: CertifiedRates | ObjectVelocityResult | None = None
 
-    def control(self, s: float, q: np.ndarray) -> ObjectVelocityResult:
-        """Object-velocity control of the twist at (s, q) (n_q,)."""
+    def control(self, s: float, q: np.ndarray) -> CertifiedRates | ObjectVelocityResult:
+        """Object-velocity control of the twist at (s, q) (n_q,) (``_control``)."""
         key = (s, q.tobytes())
         if self._key != key:
             v = _vector(self.twist_fn(s, q), 6, "twist(s, q)")
-            self._key, self._result = key, _object_velocity(self.kin, q, v)
+            self._key, self._result = key, _control(self.kin, q, v)
         return self._result  # type: ignore[return-value]
 
-    def rate(self, result: ObjectVelocityResult) -> float:
+    def rate(self, result: CertifiedRates | ObjectVelocityResult) -> float:
         """ds/dt at a configuration: the nominal speed unless a joint holds it back, as a
         smooth minimum (``TIME_SCALING_POWER``)."""
         speed = self.speed
@@ -793,8 +908,11 @@ class _ControlField:
     def rhs(self, s: float, y: np.ndarray) -> np.ndarray:
         """y' = [dq/ds, |ω|, 1/(ds/dt) - 1/speed] at (s, y)."""
         result = self.control(s, y[: self.n_q])
-        delay = 1.0 / self.rate(result) - 1.0 / self.speed
-        return np.r_[result.q_dot, np.linalg.norm(result.v_object[3:]), delay]
+        out = np.empty(self.n_q + 2)
+        out[: self.n_q] = result.q_dot
+        out[self.n_q] = np.linalg.norm(result.v_object[3:])
+        out[self.n_q + 1] = 1.0 / self.rate(result) - 1.0 / self.speed
+        return out
 
     def achievable_margin(self, s: float, y: np.ndarray) -> float:
         """1 - (eq. 50 residual) / tolerance where the control is least squares, else 1."""

@@ -27,7 +27,14 @@ from hyperjump.models.examples import (
 from hyperjump.models.motion import rotation_twist
 from hyperjump.models.surface import Ellipsoid, Sphere, Torus
 from hyperjump.models.system import Finger, GraspedSystem
-from hyperjump.models.tolerances import DRIFT_TOL, INTEGRATION_ATOL, PROJECTION_TOL
+from hyperjump.models.tolerances import (
+    DRIFT_TOL,
+    EVENT_SLACK,
+    INTEGRATION_ATOL,
+    PROJECTION_TOL,
+    RATES_CONDITION_MAX,
+)
+from hyperjump.planner import velocity
 from hyperjump.planner.velocity import (
     Limit,
     Status,
@@ -428,6 +435,73 @@ def test_a_finger_without_its_y_joint_cannot_follow_a_translation_along_palm_y(b
     np.testing.assert_allclose(result.residuals[[0, 2]], 0, atol=1e-16)
 
 
+# ---------------------------------------------------------------- the integrator's two routes
+
+
+def _routes(system, q, v):
+    """Object-velocity control at q by the one-call kernel's route (``_control``) and by the
+    SVD route (``object_velocity_control``)."""
+    return velocity._control(velocity.velocity_kinematics(system), q, v), object_velocity_control(
+        system, q, v
+    )
+
+
+@pytest.mark.parametrize("phase", list(PHASES))
+def test_the_one_call_route_is_the_svd_route_on_the_baton(baton, phase):
+    """J~_eri square (6 x 6): the kernel's QR solution is the unique one, as gelsd's."""
+    angle, start, psis, _, _, _ = PHASES[phase]
+    q = baton.configuration(angle, start, psis)
+    certified, exact = _routes(baton.system, q, baton.twist)
+    assert isinstance(certified, velocity.CertifiedRates)
+    assert exact.ranks == (6, 6, 6)
+    assert exact.columns == (6, 6, 6)
+    scale = np.abs(exact.q_dot).max()
+    np.testing.assert_allclose(certified.q_dot, exact.q_dot, rtol=0, atol=1e-13 * scale)
+    np.testing.assert_array_equal(certified.theta_dot, certified.q_dot[baton.system.theta_index])
+    assert certified.residual <= 1e-14 * baton.omega < certified.tolerance
+    assert certified.full_rank
+    assert certified.achievable
+
+
+def test_the_one_call_route_is_the_minimum_norm_solution_for_wide_jacobians(random_system):
+    """6R fingers: J~_eri is 6 x 9; the kernel's Q R^-T v is the minimum-norm solution."""
+    system, q = random_system
+    rng = np.random.default_rng(8)
+    for _ in range(5):
+        v = rng.normal(size=6) * np.r_[0.05, 0.05, 0.05, 0.5, 0.5, 0.5]
+        certified, exact = _routes(system, q, v)
+        assert isinstance(certified, velocity.CertifiedRates)
+        scale = np.abs(exact.q_dot).max()
+        np.testing.assert_allclose(certified.q_dot, exact.q_dot, rtol=0, atol=1e-13 * scale)
+        assert certified.residual <= 1e-13 * np.abs(v).max()
+
+
+def test_the_svd_route_decides_where_a_jacobian_is_not_rank_6(baton):
+    """Soft contacts that only translate: rank(J~_eri) = 5, the condition bound is huge or NaN
+    and the SVD route answers (ranks, least squares), as object_velocity_control does. A finger
+    with 5 columns (no y joint) never takes the kernel's route."""
+    system = baton_system(baton.r_o, baton.r_f, baton.h, ContactType.SOFT_FINGER)
+    q = baton_configuration_a(system, baton.r_o, baton.r_f)
+    _, _, bounds = velocity.velocity_kinematics(system).rates(q, baton.twist)
+    assert not np.any(bounds <= RATES_CONDITION_MAX)
+    routed, exact = _routes(system, q, baton.twist)
+    assert isinstance(routed, velocity.ObjectVelocityResult)
+    assert routed.ranks == exact.ranks == (5, 5, 5)
+    np.testing.assert_array_equal(routed.q_dot, exact.q_dot)
+    full = baton_finger(1, baton.r_f)
+    joints = [j for j in full.chain.joints if not j.name.endswith("_y")]
+    planar = Finger("f2", Chain(joints, end=full.chain.end), full.tip)
+    narrow = GraspedSystem([baton_finger(0, baton.r_f), planar], baton.system.object_surface)
+    x = narrow.join(
+        [baton.q_a[baton.system.theta_slice(0)], baton.q_a[baton.system.theta_slice(1)][[0, 2]]],
+        [baton.q_a[baton.system.phi_slice(i)] for i in range(2)],
+    )
+    _, _, bounds = velocity.velocity_kinematics(narrow).rates(x, baton.twist)
+    assert bounds[0] <= RATES_CONDITION_MAX
+    assert bounds[1] == math.inf
+    assert isinstance(_routes(narrow, x, baton.twist)[0], velocity.ObjectVelocityResult)
+
+
 # ---------------------------------------------------------------- finite differences
 
 
@@ -583,14 +657,16 @@ def test_limit_crossed_at_the_start(baton):
 
 
 def test_a_custom_signed_limit_stops_the_motion(baton):
-    """A caller's limit: joint θ_1x may not go below its start value - 1 mm (θ̇_1x < 0)."""
+    """A caller's limit: joint θ_1x may not go below its start value - 1 mm (θ̇_1x < 0). The
+    event fires where the margin reaches -EVENT_SLACK."""
     k = baton.system.theta_slice(0).start
     x0 = baton.q_a[k]
     limit = Limit("theta_1x", lambda q: q[k] - (x0 - 1e-3))
     traj = integrate(baton.system, baton.q_a, baton.twist, 10.0, [limit, *baton.limits])
     assert traj.status is Status.LIMIT
     assert traj.event == "theta_1x"
-    assert traj.q_end[k] == pytest.approx(x0 - 1e-3, abs=10 * INTEGRATION_ATOL)
+    expected = x0 - 1e-3 - EVENT_SLACK
+    assert traj.q_end[k] == pytest.approx(expected, abs=10 * INTEGRATION_ATOL)
 
 
 def test_bad_input(baton):
