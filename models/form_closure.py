@@ -189,6 +189,99 @@ def _local_generators(
     return out
 
 
+@dataclass(frozen=True, eq=False)
+class WrenchModel:
+    """The friction model of a grasp's contacts, checked once: contact frames -> primitive
+    wrenches (``wrenches``), for callers that ask often (``models.limits.LimitEvaluator``).
+
+    Build it with :meth:`of` (the parameters of :func:`primitive_wrenches`).
+
+    Attributes
+    ----------
+    generators : tuple of (6, k_i) arrays
+        Per contact, its primitive [f; m] in contact axes for a unit normal force
+        (``_local_generators``); None for an ADHESIVE contact.
+    characteristic_length
+        L (m), or None: the largest distance of a contact point from the object origin.
+    """
+
+    generators: tuple[np.ndarray | None, ...]
+    characteristic_length: float | None
+
+    @classmethod
+    def of(
+        cls,
+        contact_types: Sequence[ContactType],
+        mu: ArrayLike,
+        torsional_mu: ArrayLike = 0.0,
+        n_edges: int = 8,
+        characteristic_length: float | None = None,
+        bending_length: ArrayLike | None = None,
+    ) -> WrenchModel:
+        """The model of m = len(contact_types) contacts (shapes and units as
+        :func:`primitive_wrenches`); raises ValueError on a bad value."""
+        types = list(contact_types)
+        if not types or not all(isinstance(t, ContactType) for t in types):
+            raise ValueError(f"expected ContactType values, got {types!r}")
+        m = len(types)
+        mus = _per_contact(mu, m, "mu")
+        gammas = _per_contact(torsional_mu, m, "torsional_mu")
+        bends = (
+            gammas if bending_length is None else _per_contact(bending_length, m, "bending_length")
+        )
+        if isinstance(n_edges, bool) or not isinstance(n_edges, int | np.integer) or n_edges < 3:
+            raise ValueError(f"expected an integer n_edges >= 3, got {n_edges!r}")
+        L = None
+        if characteristic_length is not None:
+            L = float(characteristic_length)
+            if not np.isfinite(L) or L <= 0.0:
+                raise ValueError(f"expected characteristic_length finite and > 0 (m), got {L}")
+        generators = tuple(
+            None
+            if ctype is ContactType.ADHESIVE
+            else _local_generators(
+                ctype, float(mus[i]), float(gammas[i]), float(bends[i]), int(n_edges)
+            )
+            for i, ctype in enumerate(types)
+        )
+        return cls(generators, L)
+
+    @property
+    def m(self) -> int:
+        """The number of contacts."""
+        return len(self.generators)
+
+    def wrenches(self, T: np.ndarray) -> np.ndarray:
+        """The primitive wrenches (6, k) of contact frames T (m, 4, 4) (``primitive_wrenches``;
+        T is trusted: checked by the caller or built by a kernel)."""
+        if T.shape != (self.m, 4, 4):
+            raise ValueError(f"expected T_contacts of shape ({self.m}, 4, 4), got {T.shape}")
+        L = self.characteristic_length
+        if L is None:
+            L = float(np.linalg.norm(T[:, :3, 3], axis=1).max())
+            if L <= 0.0:
+                raise ValueError(
+                    "expected characteristic_length: every contact point is at the object origin"
+                )
+        first = self.generators[0]
+        if first is not None and all(g is first for g in self.generators):
+            # one friction model for every contact (the usual case): all at once
+            R, p = T[:, :3, :3], T[:, :3, 3]
+            f = R @ first[:3]  # (m, 3, k)
+            tau = np.cross(p[:, :, None], f, axis=1) + R @ first[3:]
+            return np.concatenate([f, tau / L], axis=1).transpose(1, 0, 2).reshape(6, -1)
+        columns = []
+        for i, local in enumerate(self.generators):
+            if local is None:
+                columns.append(_DIRECTIONS.T.copy())
+                continue
+            R, p = T[i, :3, :3], T[i, :3, 3]
+            f = R @ local[:3]
+            tau = np.cross(p[:, None], f, axis=0) + R @ local[3:]
+            columns.append(np.vstack([f, tau / L]))
+        return np.hstack(columns)
+
+
 def primitive_wrenches(
     T_contacts: ArrayLike,
     contact_types: Sequence[ContactType],
@@ -246,40 +339,11 @@ def primitive_wrenches(
         On a bad shape, a non-finite or negative coefficient, n_edges < 3 or L ≤ 0.
     """
     T = check_contact_frames(T_contacts)
-    m = T.shape[0]
     types = list(contact_types)
-    if len(types) != m or not all(isinstance(t, ContactType) for t in types):
-        raise ValueError(f"expected {m} ContactType values, got {types!r}")
-    mus = _per_contact(mu, m, "mu")
-    gammas = _per_contact(torsional_mu, m, "torsional_mu")
-    bends = gammas if bending_length is None else _per_contact(bending_length, m, "bending_length")
-    if isinstance(n_edges, bool) or not isinstance(n_edges, int | np.integer) or n_edges < 3:
-        raise ValueError(f"expected an integer n_edges >= 3, got {n_edges!r}")
-    if characteristic_length is None:
-        L = float(np.linalg.norm(T[:, :3, 3], axis=1).max())
-        if L <= 0.0:
-            raise ValueError(
-                "expected characteristic_length: every contact point is at the object origin"
-            )
-    else:
-        L = float(characteristic_length)
-        if not np.isfinite(L) or L <= 0.0:
-            raise ValueError(f"expected characteristic_length finite and > 0 (m), got {L}")
-
-    columns = []
-    for i, ctype in enumerate(types):
-        if ctype is ContactType.ADHESIVE:
-            columns.append(_DIRECTIONS.T.copy())
-            continue
-        local = _local_generators(
-            ctype, float(mus[i]), float(gammas[i]), float(bends[i]), int(n_edges)
-        )
-        R, (px, py, pz) = T[i, :3, :3], T[i, :3, 3]
-        p_hat = np.array([[0.0, -pz, py], [pz, 0.0, -px], [-py, px, 0.0]])
-        f = R @ local[:3]
-        tau = p_hat @ f + R @ local[3:]
-        columns.append(np.vstack([f, tau / L]))
-    return np.hstack(columns)
+    if len(types) != T.shape[0]:
+        raise ValueError(f"expected {T.shape[0]} ContactType values, got {types!r}")
+    model = WrenchModel.of(types, mu, torsional_mu, n_edges, characteristic_length, bending_length)
+    return model.wrenches(T)
 
 
 def _check_wrenches(W: ArrayLike) -> np.ndarray:
@@ -378,20 +442,33 @@ def lp_closure(W: ArrayLike) -> bool:
     return bool(res.status == 0)
 
 
+def _principal_supports(P: np.ndarray) -> list[int]:
+    """The rows of P (k, 6) farthest along ± each principal axis of the set (the right singular
+    vectors of the centred rows): at most 12 extreme points, affinely spanning every direction
+    in which the set is not flat (the supports along ±e_k can miss one: the baton's grasp)."""
+    axes = np.linalg.svd(P - P.mean(axis=0), full_matrices=False)[2]
+    along = P @ axes.T
+    return list(
+        dict.fromkeys([*np.argmax(along, axis=0).tolist(), *np.argmin(along, axis=0).tolist()])
+    )
+
+
 def _initial_subset(P: np.ndarray, hint: Sequence[int] | None) -> list[int] | None:
     """Indices of an affinely full-rank subset of the rows of P, or None if P is flat.
 
-    Starts from ``hint`` (valid indices only) or else the supports along ±e_k.
+    Starts from ``hint`` (valid indices only) or else the supports along ± the principal axes
+    of the set (``_principal_supports``).
     """
     idx = [] if hint is None else [int(j) for j in dict.fromkeys(hint) if 0 <= int(j) < len(P)]
     if len(idx) < 7:
-        idx = list(dict.fromkeys(idx + np.argmax(P @ _DIRECTIONS.T, axis=0).tolist()))
+        idx = list(dict.fromkeys(idx + _principal_supports(P)))
     for _ in range(7):
         Q = P[idx] - P[idx].mean(axis=0)
-        _, s, vt = np.linalg.svd(Q)
+        s = np.linalg.svd(Q, compute_uv=False)  # the rank first: it is usually 6 at once
         r = int(np.sum(s > RANK_RTOL * max(float(s[0]), np.finfo(float).tiny)))
         if r == 6:
             return idx
+        vt = np.linalg.svd(Q)[2]
         grew = False
         for v in vt[r:]:
             proj = P @ v
@@ -442,7 +519,7 @@ def _support_search(
 
 
 def _bound_from_directions(P: np.ndarray, above: float) -> float | None:
-    """ε of the hull of the supports along ±e_k alone (at most 12 points: cheap) when it
+    """ε of the hull of the principal supports alone (at most 12 points: cheap) when it
     exceeds ``above`` (and ``MARGIN_TOL``): a lower bound of the whole hull's; else None."""
     idx = _initial_subset(P, None)
     if idx is None:
@@ -501,7 +578,7 @@ def wrench_closure(
     attempts += [("hull", None), ("hull", "QJ")]
     eps, how, support = None, "qhull-error", ()
     if math.isfinite(above) and method == "support":
-        # a decision: the few supports along the axes often show it before a warm start's
+        # a decision: the few principal supports often show it before a warm start's
         # larger subset (often every wrench) is hulled
         try:
             bound = _bound_from_directions(P, above)

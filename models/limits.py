@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from hyperjump.models.form_closure import MARGIN_UNIT, force_closure
+from hyperjump.models.form_closure import MARGIN_UNIT, WrenchModel, wrench_closure
 from hyperjump.models.geometry import CollisionScene
 from hyperjump.models.system import GraspedSystem
 
@@ -226,30 +226,21 @@ def form_closure_margin(
     characteristic_length: float | None = None,
 ) -> Margin:
     """Frictional form closure of the system's contact set with its contact types (§3.2 (iii))."""
-    return _closure_margin(
-        system, object_contact_frames(system, q), mu, torsional_mu, characteristic_length
-    )[0]
+    model = WrenchModel.of(
+        system.contact_types, mu, torsional_mu, characteristic_length=characteristic_length
+    )
+    return _closure_margin(system, model, object_contact_frames(system, q))[0]
 
 
 def _closure_margin(
     system: GraspedSystem,
+    model: WrenchModel,
     frames: np.ndarray,
-    mu: float,
-    torsional_mu: float,
-    characteristic_length: float | None,
     hint: Sequence[int] | None = None,
     fingers: Sequence[int] | None = None,
     above: float = math.inf,
 ) -> tuple[Margin, tuple[int, ...]]:
-    result = force_closure(
-        frames,
-        system.contact_types,
-        mu,
-        torsional_mu,
-        characteristic_length=characteristic_length,
-        hint=hint,
-        above=above,
-    )
+    result = wrench_closure(model.wrenches(frames), hint=hint, above=above)
     names = "+".join(f.name for f in system.fingers)
     limit = LimitId(LimitKind.FORM_CLOSURE, names, _indices(system, fingers))
     return Margin(limit, float(result.margin), MARGIN_UNIT), result.support
@@ -295,6 +286,9 @@ class LimitEvaluator:
         self.body_fingers = dict(body_fingers or {})
         self.mu, self.torsional_mu = mu, torsional_mu
         self.characteristic_length = characteristic_length
+        self._wrench_model = WrenchModel.of(
+            system.contact_types, mu, torsional_mu, characteristic_length=characteristic_length
+        )
         self.fingertip_patches = fingertip_patches
         self.object_patch = object_patch
 
@@ -320,15 +314,13 @@ class LimitEvaluator:
         q = np.asarray(q, dtype=float)
         closure, support = _closure_margin(
             self.system,
+            self._wrench_model,
             self.contact_frames(q),
-            self.mu,
-            self.torsional_mu,
-            self.characteristic_length,
             self._support,
             self.fingers,
             above,
         )
-        if support or math.isinf(above):  # a bound from the axes' supports keeps the warm start
+        if support or math.isinf(above):  # a bound from the principal supports keeps the warm start
             self._support = support
         return closure
 

@@ -10,6 +10,7 @@ import pytest
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.form_closure import (
     MARGIN_TOL,
+    WrenchModel,
     force_closure,
     lp_closure,
     min_norm_point,
@@ -127,6 +128,31 @@ def test_primitive_counts_and_unit_normal_force():
     normals = np.repeat(T[:3, :3, 2], counts, axis=0)  # outward normals, one row per column
     f_n = -np.einsum("ij,ji->i", normals, W[:3, : sum(counts)])
     np.testing.assert_allclose(f_n, 1.0, atol=1e-14)
+
+
+def test_one_friction_model_for_all_contacts_gives_each_contact_s_own_wrenches():
+    """Two routes: every contact at once (one friction model for all) and one contact at a
+    time, stacked; and a mixed grasp's columns are its contacts' own, in contact order."""
+    rng = np.random.default_rng(21)
+    T = random_grasp(rng, 4)
+    for ctype in (PWF, SOFT, ContactType.RIGID_CONFORMING):
+        model = WrenchModel.of([ctype] * 4, 0.6, 0.002, n_edges=5, characteristic_length=RADIUS)
+        single = WrenchModel.of([ctype], 0.6, 0.002, n_edges=5, characteristic_length=RADIUS)
+        each = np.hstack([single.wrenches(T[i : i + 1]) for i in range(4)])
+        np.testing.assert_allclose(model.wrenches(T), each, rtol=0, atol=1e-15)
+    types = [PWF, ContactType.ADHESIVE, SOFT, PWF]
+    mixed = WrenchModel.of(types, 0.6, 0.002, n_edges=5, characteristic_length=RADIUS)
+    parts = [
+        WrenchModel.of([t], 0.6, 0.002, n_edges=5, characteristic_length=RADIUS).wrenches(
+            T[i : i + 1]
+        )
+        for i, t in enumerate(types)
+    ]
+    np.testing.assert_allclose(mixed.wrenches(T), np.hstack(parts), rtol=0, atol=1e-15)
+    W = primitive_wrenches(T, types, 0.6, 0.002, n_edges=5, characteristic_length=RADIUS)
+    np.testing.assert_array_equal(W, mixed.wrenches(T))
+    with pytest.raises(ValueError, match=r"T_contacts of shape \(4, 4, 4\)"):
+        mixed.wrenches(T[:3])
 
 
 # --- properties ---------------------------------------------------------------------------
