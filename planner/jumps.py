@@ -746,6 +746,14 @@ class _Reengagement:
                 for i in keep
             ]
 
+    @property
+    def hopeless(self) -> bool:
+        """True when a holding finger cannot follow the motion or reaches one of its own limits
+        within ``MIN_ROOM`` of the horizon: every candidate's next segment would then end there
+        (a look-ahead room is at most the holding fingers' own, ``lookahead``), so ``verify``
+        rejects every candidate, refined or not."""
+        return any(run is None or run.rooms[0] < MIN_ROOM * self.horizon for run in self.others)
+
     def full(self, x: np.ndarray) -> np.ndarray:
         """The whole configuration with the released finger's [θ; φ] = x."""
         out = self.q.copy()
@@ -966,6 +974,9 @@ def reengage(
     (``planner.stopwatch.search_clock``). Returns None when no valid re-engagement was found.
     """
     search = _Reengagement(problem, q, release, motion, horizon, evaluator)
+    if search.hopeless:
+        log.debug("no re-engagement of finger %d: a holding finger has no room", release)
+        return None
     settings = problem.settings
     chosen: list[_Candidate] = []
 

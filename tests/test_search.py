@@ -262,3 +262,51 @@ def test_the_time_limit_is_honoured():
     assert result.status is PlanStatus.INFEASIBLE
     assert "time limit" in result.reason
     assert result.planning_time_s < 0.5 + 0.5  # at most one OMPL call's slack
+
+
+def test_a_jump_whose_holding_finger_has_no_room_is_given_up_at_once(baton_problem, baton_plan):
+    """At b, f3's patch ends the first segment. Releasing f1 there leaves f3 holding at its
+    limit: every candidate's next segment would end at once, so the search gives up before
+    any seed or sample (``hopeless``); the full search, run anyway, finds nothing either.
+    Releasing f3 itself finds the paper's re-engagement."""
+    from hyperjump.planner import jumps
+
+    first = baton_plan.segments[0]
+    q_b, s_b = first.q[-1], float(first.progress[-1])
+    path = baton_problem.goal.path(baton_problem.T_PO0, baton_problem.length_scale)
+    motion = jumps.Motion(path, s_b)
+    evaluator = baton_problem.limit_evaluator()
+    search = jumps._Reengagement(baton_problem, q_b, 0, motion, PI, evaluator)
+    assert search.hopeless
+    assert jumps.reengage(baton_problem, q_b, 0, motion, PI, evaluator) is None
+    assert not jumps._Reengagement(baton_problem, q_b, 2, motion, PI, evaluator).hopeless
+    found = jumps.reengage(baton_problem, q_b, 2, motion, PI, evaluator)
+    assert found is not None
+    np.testing.assert_allclose(found.q, baton_plan.segments[1].q[-1], atol=1e-12)
+
+
+def test_a_hopeless_jump_s_full_search_finds_nothing(baton_problem, baton_plan, monkeypatch):
+    """The shortcut's claim, checked the long way: with ``hopeless`` ignored, every seed and
+    every sample of f1's re-engagement at b is verified, refined and rejected."""
+    from hyperjump.planner import jumps
+    from hyperjump.planner.manifold import seed_ompl
+
+    first = baton_plan.segments[0]
+    q_b, s_b = first.q[-1], float(first.progress[-1])
+    path = baton_problem.goal.path(baton_problem.T_PO0, baton_problem.length_scale)
+    motion = jumps.Motion(path, s_b)
+    verified = []
+    original = jumps._Reengagement.verify
+
+    def verify(self, q_new, refined):
+        result = original(self, q_new, refined)
+        verified.append(result)
+        return result
+
+    monkeypatch.setattr(jumps._Reengagement, "hopeless", property(lambda self: False))
+    monkeypatch.setattr(jumps._Reengagement, "verify", verify)
+    seed_ompl(0)
+    evaluator = baton_problem.limit_evaluator()
+    assert jumps.reengage(baton_problem, q_b, 0, motion, PI, evaluator) is None
+    assert len(verified) > 10
+    assert not any(verified)
