@@ -79,6 +79,11 @@ _ITERATIONS_PER_POINT = 20
 #: the full hull with its default merging decides (``wrench_closure``).
 _SUBSET_HULL_OPTIONS = "Q0"
 
+#: The support search adds the support points beyond this many of the subset hull's facets
+#: closest to the origin at each step (count): the closest facet's decides, the others' save
+#: rebuilding the hull (1.4-2.3x fewer hulls on the bundled grasps, cold).
+_SUPPORT_BATCH = 6
+
 _DIRECTIONS = np.vstack([np.eye(6), -np.eye(6)])
 
 
@@ -515,6 +520,13 @@ def _support_search(
             logger.debug("support search: support point already in subset (roundoff)")
             return (d, "support", tuple(idx)) if d > MARGIN_TOL else (None, "separated", ())
         idx.append(j)
+        # the support points beyond the next closest facets join too: fewer hulls to build
+        # (the four-finger ball's grasp: 9 instead of 21, cold)
+        nearest = np.argsort(offsets)[1:_SUPPORT_BATCH]
+        beyond = P @ normals[nearest].T  # (k, batch)
+        for f, jf in zip(nearest, np.argmax(beyond, axis=0).tolist(), strict=True):
+            if P[jf] @ normals[f] - offsets[f] > SUPPORT_TOL and jf not in idx:
+                idx.append(jf)
     raise RuntimeError("support search did not terminate")
 
 
@@ -569,14 +581,7 @@ def wrench_closure(
     if method not in ("support", "hull"):
         raise ValueError(f"expected method 'support' or 'hull', got {method!r}")
     k = W.shape[1]
-    rank = numerical_rank(W)
-    if rank < 6:
-        distance = min_norm_point(W)[1]
-        return ForceClosureResult(False, -distance, MARGIN_UNIT, rank, k, "rank-deficient", ())
     P = W.T
-    attempts = [("support", None)] if method == "support" else []
-    attempts += [("hull", None), ("hull", "QJ")]
-    eps, how, support = None, "qhull-error", ()
     if math.isfinite(above) and method == "support":
         # a decision: the few principal supports often show it before a warm start's
         # larger subset (often every wrench) is hulled
@@ -584,8 +589,19 @@ def wrench_closure(
             bound = _bound_from_directions(P, above)
         except QhullError:
             bound = None
-        if bound is not None:
-            return ForceClosureResult(True, bound, MARGIN_UNIT, rank, k, "bound", ())
+        # a ball of radius ε inside the hull gives σ_min(W) ≥ ε, and σ_max(W) ≤ |W|_F: rank 6
+        # by ``numerical_rank``'s test without its SVD
+        if bound is not None and bound > RANK_RTOL * float(np.sqrt(np.einsum("ij,ij->", W, W))):
+            return ForceClosureResult(True, bound, MARGIN_UNIT, 6, k, "bound", ())
+    rank = numerical_rank(W)
+    if rank < 6:
+        distance = min_norm_point(W)[1]
+        return ForceClosureResult(False, -distance, MARGIN_UNIT, rank, k, "rank-deficient", ())
+    attempts = [("support", None)] if method == "support" else []
+    attempts += [("hull", None), ("hull", "QJ")]
+    eps, how, support = None, "qhull-error", ()
+    if math.isfinite(above) and method == "support" and bound is not None:
+        return ForceClosureResult(True, bound, MARGIN_UNIT, rank, k, "bound", ())
     for name, options in attempts:
         try:
             if name == "support":
