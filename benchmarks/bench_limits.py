@@ -3,7 +3,9 @@
 Medians over many calls, in one run: the whole ``LimitEvaluator`` call (joint, patch,
 form-closure and solidity margins), cold (no warm start: what a random OMPL sample costs)
 and warm (the previous call's support set: what an integrator step costs), with the share of
-its parts: the compiled contact frames, the form-closure test and the FCL scene.
+its parts: the compiled contact frames, the form-closure test and the FCL scene; then the
+same for ``problems/baton.yaml`` as the planner evaluates it (``Problem.limit_report``, solidity
+from compiled distances), against the compiled closure kernel.
 
 Run: ``python benchmarks/bench_limits.py [--calls N]``.
 """
@@ -91,6 +93,41 @@ def main() -> None:
     print(
         f"  ratios to the contact frames: whole cold {t_cold / t_frames:.0f}x, "
         f"tightest cold {t_tightest / t_frames:.0f}x"
+    )
+    task_limits(calls)
+
+
+def task_limits(calls: int) -> None:
+    """What the planner evaluates: ``Problem.limit_report`` and ``Problem.tightest_limit`` of
+    ``problems/baton.yaml`` at its start (solidity from the compiled round-shape distances),
+    cold, against the compiled closure kernel (eq. 35's residual and Jacobian)."""
+    from hyperjump import problems
+
+    problem = problems.load(Path(__file__).parents[1] / "problems" / "baton.yaml")
+    evaluator = problem.limit_evaluator()
+    q = problem.q0
+    T_PO = problem.system.extended_compiled(q)[0][:, :4]
+
+    def report():
+        evaluator._support = None
+        return problem.limit_report(evaluator, q, T_PO)
+
+    def tightest():
+        evaluator._support = None
+        return problem.tightest_limit(evaluator, q, T_PO)
+
+    assert tightest() == report().tightest
+    t_report, t_tightest = median_us(report, calls), median_us(tightest, calls)
+    t_kernel = median_us(lambda: problem.system.closure_compiled(q), calls * 10)
+    t_solidity = median_us(lambda: problem.solidity(q, T_PO), calls)
+    print("problems/baton.yaml at its start, as the planner evaluates it, median µs per call:")
+    print(f"  every limit, cold            {t_report:8.1f}")
+    print(f"  tightest limit only, cold    {t_tightest:8.1f}")
+    print(f"  solidity (compiled)          {t_solidity:8.1f}")
+    print(f"  closure kernel (compiled)    {t_kernel:8.1f}")
+    print(
+        f"  ratios to the closure kernel: every limit cold {t_report / t_kernel:.0f}x, "
+        f"tightest cold {t_tightest / t_kernel:.0f}x"
     )
 
 
