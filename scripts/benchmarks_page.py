@@ -44,6 +44,7 @@ def render(report: dict) -> str:
         f"Measured {report['date']} on {machine['platform']}, Python {machine['python']},",
         f"{machine['cpus']} CPUs, load average {load} at the end;",
         f"baseline: `{report.get('baseline') or 'none'}`.",
+        *([f"Note: {report['note']}."] if report.get("note") else []),
         "",
         "| case | seeds | planning time (s), median | baseline (s) | speed-up |"
         " whole process (s) | segments | jumps |",
