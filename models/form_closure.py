@@ -194,6 +194,15 @@ def _local_generators(
     return out
 
 
+def _hat(p: np.ndarray) -> np.ndarray:
+    """The cross-product matrices of points p (..., 3): (..., 3, 3), p̂ x = p × x."""
+    out = np.zeros((*p.shape[:-1], 3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -p[..., 2], p[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = p[..., 2], -p[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -p[..., 1], p[..., 0]
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class WrenchModel:
     """The friction model of a grasp's contacts, checked once: contact frames -> primitive
@@ -273,7 +282,7 @@ class WrenchModel:
             # one friction model for every contact (the usual case): all at once
             R, p = T[:, :3, :3], T[:, :3, 3]
             f = R @ first[:3]  # (m, 3, k)
-            tau = np.cross(p[:, :, None], f, axis=1) + R @ first[3:]
+            tau = _hat(p) @ f + R @ first[3:]
             return np.concatenate([f, tau / L], axis=1).transpose(1, 0, 2).reshape(6, -1)
         columns = []
         for i, local in enumerate(self.generators):
@@ -282,7 +291,7 @@ class WrenchModel:
                 continue
             R, p = T[i, :3, :3], T[i, :3, 3]
             f = R @ local[:3]
-            tau = np.cross(p[:, None], f, axis=0) + R @ local[3:]
+            tau = _hat(p) @ f + R @ local[3:]
             columns.append(np.vstack([f, tau / L]))
         return np.hstack(columns)
 
@@ -530,13 +539,18 @@ def _support_search(
     raise RuntimeError("support search did not terminate")
 
 
-def _bound_from_directions(P: np.ndarray, above: float) -> float | None:
+def _principal_bound(P: np.ndarray, above: float) -> float | None:
     """ε of the hull of the principal supports alone (at most 12 points: cheap) when it
-    exceeds ``above`` (and ``MARGIN_TOL``): a lower bound of the whole hull's; else None."""
-    idx = _initial_subset(P, None)
-    if idx is None:
+    exceeds ``above`` (and ``MARGIN_TOL``): a lower bound of the whole hull's; else None (also
+    when those points are affinely flat: qhull says so, and the exact search decides)."""
+    idx = _principal_supports(P)
+    if len(idx) < 7:
         return None
-    d = float(np.min(-ConvexHull(P[idx], qhull_options=_SUBSET_HULL_OPTIONS).equations[:, 6]))
+    try:
+        hull = ConvexHull(P[idx], qhull_options=_SUBSET_HULL_OPTIONS)
+    except QhullError:
+        return None
+    d = float(np.min(-hull.equations[:, 6]))
     return d if d > max(above, MARGIN_TOL) else None
 
 
@@ -585,10 +599,7 @@ def wrench_closure(
     if math.isfinite(above) and method == "support":
         # a decision: the few principal supports often show it before a warm start's
         # larger subset (often every wrench) is hulled
-        try:
-            bound = _bound_from_directions(P, above)
-        except QhullError:
-            bound = None
+        bound = _principal_bound(P, above)
         # a ball of radius ε inside the hull gives σ_min(W) ≥ ε, and σ_max(W) ≤ |W|_F: rank 6
         # by ``numerical_rank``'s test without its SVD
         if bound is not None and bound > RANK_RTOL * float(np.sqrt(np.einsum("ij,ij->", W, W))):

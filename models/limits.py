@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import enum
 import math
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -164,18 +165,41 @@ def joint_margins(
     ``fingers`` gives the index each of the system's fingers has in the limits' ``LimitId``
     (a subsystem's fingers in the whole system's order); default 0, 1, …
     """
-    index = _indices(system, fingers)
-    margins = []
-    for i, finger in enumerate(system.fingers):
-        theta = q[system.theta_slice(i)]
-        for joint, value in zip(finger.chain.joints, theta, strict=True):
-            if math.isinf(joint.lower) and math.isinf(joint.upper):
-                continue
-            margin = min(value - joint.lower, joint.upper - value)
-            unit = "rad" if joint.kind.value == "revolute" else "m"
-            limit = LimitId(LimitKind.JOINT, joint.name, (index[i],))
-            margins.append(Margin(limit, float(margin), unit))
-    return margins
+    where, lower, upper, labels = _joint_table(system, _indices(system, fingers))
+    theta = np.asarray(q, dtype=float)[where]
+    values = np.minimum(theta - lower, upper - theta).tolist()
+    return [Margin(limit, value, unit) for (limit, unit), value in zip(labels, values, strict=True)]
+
+
+_joint_tables: weakref.WeakKeyDictionary[GraspedSystem, dict] = weakref.WeakKeyDictionary()
+
+
+def _joint_table(
+    system: GraspedSystem, index: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[LimitId, str]]]:
+    """The joints with a finite limit (``joint_margins``): their entries of q, lower and upper
+    limits (rad or m) and (``LimitId``, unit) each; built once per system and finger indices."""
+    tables = _joint_tables.setdefault(system, {})
+    table = tables.get(index)
+    if table is None:
+        where, lower, upper, labels = [], [], [], []
+        for i, finger in enumerate(system.fingers):
+            start = system.theta_slice(i).start
+            for j, joint in enumerate(finger.chain.joints):
+                if math.isinf(joint.lower) and math.isinf(joint.upper):
+                    continue
+                where.append(start + j)
+                lower.append(joint.lower)
+                upper.append(joint.upper)
+                unit = "rad" if joint.kind.value == "revolute" else "m"
+                labels.append((LimitId(LimitKind.JOINT, joint.name, (index[i],)), unit))
+        table = tables[index] = (
+            np.array(where, dtype=int),
+            np.array(lower, dtype=float),
+            np.array(upper, dtype=float),
+            labels,
+        )
+    return table
 
 
 def patch_margins(
