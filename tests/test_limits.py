@@ -107,6 +107,11 @@ def test_joint_margins_inside_on_and_outside():
         assert [m.where for m in margins] == ["j0", "j1"]  # no limit on "free"
         np.testing.assert_allclose([m.value for m in margins], expected, atol=1e-15)
         assert [m.unit for m in margins] == ["rad", "m"]
+        assert [m.limit.fingers for m in margins] == [(0,), (0,)]
+    # the same system reported as finger 3 of a larger hand: its own table, same values
+    renamed = joint_margins(system, q, fingers=[3])
+    assert [m.limit.fingers for m in renamed] == [(3,), (3,)]
+    assert [m.value for m in renamed] == [m.value for m in joint_margins(system, q)]
 
 
 def test_bad_q_shape():
