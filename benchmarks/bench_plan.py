@@ -46,8 +46,9 @@ CASES: dict[str, tuple[str, dict[str, str], bool]] = {
     "ball full turn": ("problems/three_finger_ball.yaml", {"turns": "1"}, True),
     "four-finger ball full turn": ("tests/tasks/four_finger_ball.yaml", {"turns": "1"}, False),
 }
-#: Cases that take long: one seed only.
-LONG = {"ball full turn", "four-finger ball full turn", "baton N=10"}
+#: Cases that take long: one seed only (ten baton half turns take 4 s now: three seeds, as
+#: the others).
+LONG = {"ball full turn", "four-finger ball full turn"}
 
 
 def command(checkout: Path, task: str, overrides: dict[str, str], seed: int, out: Path):
