@@ -26,10 +26,10 @@ the event. Its unit is N of wrench per N of summed normal force (dimensionless).
 Algorithms (chosen by measurement, see ``benchmarks/bench_limits_parts.py``)
 -------------------------------------------------------------------------------
 * ``method="support"`` (default): an exact expanding-polytope search. A subset of the
-  primitives whose hull contains the origin is grown one support point at a time (the
-  subset's qhull hull rebuilt each step) until the closest facet of the subset hull
-  (distance d, unit normal u) is also a supporting hyperplane of the whole set,
-  max_j u·w_j ≤ d + ``SUPPORT_TOL``. Then ε(subset) ≤ ε ≤ max_j u·w_j gives ε = d.
+  primitives whose hull contains the origin is grown by the support points beyond its facets
+  closest to the origin (the subset's qhull hull rebuilt each step) until the closest facet of
+  the subset hull (distance d, unit normal u) is also a supporting hyperplane of the whole
+  set, max_j u·w_j ≤ d + ``SUPPORT_TOL``. Then ε(subset) ≤ ε ≤ max_j u·w_j gives ε = d.
   For the 3-contact baton grasp (24 primitives) it is faster than the full 6-D hull
   (434 facets, ~2 ms), and faster still warm-started with ``hint`` = the previous
   result's ``support``.

@@ -130,7 +130,7 @@ def test_primitive_counts_and_unit_normal_force():
     np.testing.assert_allclose(f_n, 1.0, atol=1e-14)
 
 
-def test_one_friction_model_for_all_contacts_gives_each_contact_s_own_wrenches():
+def test_one_friction_model_for_all_contacts_gives_each_contacts_own_wrenches():
     """Two routes: every contact at once (one friction model for all) and one contact at a
     time, stacked; and a mixed grasp's columns are its contacts' own, in contact order."""
     rng = np.random.default_rng(21)

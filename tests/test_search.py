@@ -285,9 +285,9 @@ def test_a_jump_whose_holding_finger_has_no_room_is_given_up_at_once(baton_probl
     np.testing.assert_allclose(found.q, baton_plan.segments[1].q[-1], atol=1e-12)
 
 
-def test_a_hopeless_jump_s_full_search_finds_nothing(baton_problem, baton_plan, monkeypatch):
-    """The shortcut's claim, checked the long way: with ``hopeless`` ignored, every seed and
-    every sample of f1's re-engagement at b is verified, refined and rejected."""
+def test_the_full_search_of_a_hopeless_jump_finds_nothing(baton_problem, baton_plan, monkeypatch):
+    """The shortcut's claim, checked the long way: with ``hopeless`` ignored, every valid seed
+    and sample of f1's re-engagement at b is verified (and refined) and rejected."""
     from hyperjump.planner import jumps
     from hyperjump.planner.manifold import seed_ompl
 
