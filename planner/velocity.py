@@ -37,6 +37,7 @@ import math
 import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -399,7 +400,10 @@ def _eq50_rates(system: GraspedSystem, q: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX
 
 
 class VelocityKinematics:
-    """The compiled functions of one system that velocity control needs (built once).
+    """The compiled functions of one system that velocity control needs, each compiled (or
+    taken from the cache) when first asked for: a look-ahead run of one finger needs only
+    ``rates`` and ``object_pose``; the SVD route adds ``reduced_extended`` and ``phi_dot``,
+    contact-velocity control ``closure_matrices``.
 
     * ``reduced_extended``: q -> (J~_er_1, …, J~_er_m) (eq. 50);
     * ``phi_dot``: (q, ṽ_c (6m,)) -> φ̇ (5m,) (the contact equations, per finger);
@@ -412,18 +416,32 @@ class VelocityKinematics:
 
     def __init__(self, system: GraspedSystem) -> None:
         self.system = system
-        m = system.m
+        self.bases = [virtual_joint_basis(c) for c in system.contact_types]
+        self.n_joints = [f.n_joints for f in system.fingers]
+        self.theta_index = system.theta_index
+        self.phi_index = system.phi_index
+        self.physical = system.physical_constraints(maintain_contact=True)
 
-        def symbols() -> tuple[ca.SX, ca.SX]:
-            return ca.SX.sym("q", system.n_q), ca.SX.sym("v_c", 6 * m)
+    def _symbols(self) -> tuple[ca.SX, ca.SX]:
+        return ca.SX.sym("q", self.system.n_q), ca.SX.sym("v_c", 6 * self.system.m)
 
-        def reduced_extended() -> ca.Function:
-            q, _ = symbols()
-            jacobians = [system.reduced_extended_jacobian(q, i) for i in range(m)]
+    @cached_property
+    def reduced_extended(self) -> CompiledFunction:
+        system = self.system
+
+        def build() -> ca.Function:
+            q, _ = self._symbols()
+            jacobians = [system.reduced_extended_jacobian(q, i) for i in range(system.m)]
             return ca.Function("velocity_reduced_extended", [q], jacobians)
 
-        def phi_dot() -> ca.Function:
-            q, v_c = symbols()
+        return system.compile("velocity_reduced_extended", build)
+
+    @cached_property
+    def phi_dot(self) -> CompiledFunction:
+        system = self.system
+
+        def build() -> ca.Function:
+            q, v_c = self._symbols()
             rates = [
                 contact_equations(
                     system.object_surface,
@@ -431,39 +449,44 @@ class VelocityKinematics:
                     q[system.phi_slice(i)],
                     v_c[6 * i : 6 * i + 6],
                 )
-                for i in range(m)
+                for i in range(system.m)
             ]
             return ca.Function("velocity_phi_dot", [q, v_c], [ca.vertcat(*rates)])
 
-        def closure_matrices() -> ca.Function:
-            q, _ = symbols()
+        return system.compile("velocity_phi_dot", build)
+
+    @cached_property
+    def closure_matrices(self) -> CompiledFunction:
+        system = self.system
+
+        def build() -> ca.Function:
+            q, _ = self._symbols()
             J_c, J_f = system.contact_closure_matrices(q)
             J_e1 = system.extended_jacobian_tilde(q, 0)
             return ca.Function("velocity_closure_matrices", [q], [J_c, J_f, J_e1])
 
-        def object_pose() -> ca.Function:
-            q, _ = symbols()
+        return system.compile("velocity_closure_matrices", build)
+
+    @cached_property
+    def object_pose(self) -> CompiledFunction:
+        system = self.system
+
+        def build() -> ca.Function:
+            q, _ = self._symbols()
             return ca.Function("velocity_object_pose", [q], [system.object_pose(q)])
 
-        def rates() -> ca.Function:
-            q, v = symbols()[0], ca.SX.sym("v", 6)
+        return system.compile("velocity_object_pose", build)
+
+    @cached_property
+    def rates(self) -> CompiledFunction:
+        system = self.system
+
+        def build() -> ca.Function:
+            q, v = self._symbols()[0], ca.SX.sym("v", 6)
             q_dot, residuals, bounds = _eq50_rates(system, q, v)
             return ca.Function("velocity_rates", [q, v], [q_dot, residuals, bounds])
 
-        self.reduced_extended: CompiledFunction = system.compile(
-            "velocity_reduced_extended", reduced_extended
-        )
-        self.phi_dot: CompiledFunction = system.compile("velocity_phi_dot", phi_dot)
-        self.closure_matrices: CompiledFunction = system.compile(
-            "velocity_closure_matrices", closure_matrices
-        )
-        self.object_pose: CompiledFunction = system.compile("velocity_object_pose", object_pose)
-        self.rates: CompiledFunction = system.compile("velocity_rates", rates)
-        self.bases = [virtual_joint_basis(c) for c in system.contact_types]
-        self.n_joints = [f.n_joints for f in system.fingers]
-        self.theta_index = system.theta_index
-        self.phi_index = system.phi_index
-        self.physical = system.physical_constraints(maintain_contact=True)
+        return system.compile("velocity_rates", build)
 
 
 _cache: weakref.WeakKeyDictionary[GraspedSystem, VelocityKinematics] = weakref.WeakKeyDictionary()
