@@ -532,9 +532,9 @@ def _support_search(
         # the support points beyond the next closest facets join too: fewer hulls to build
         # (the four-finger ball's grasp: 9 instead of 21, cold)
         nearest = np.argsort(offsets)[1:_SUPPORT_BATCH]
-        beyond = P @ normals[nearest].T  # (k, batch)
-        for f, jf in zip(nearest, np.argmax(beyond, axis=0).tolist(), strict=True):
-            if P[jf] @ normals[f] - offsets[f] > SUPPORT_TOL and jf not in idx:
+        beyond = P @ normals[nearest].T  # (k, batch): every point's value along each normal
+        for col, jf in enumerate(np.argmax(beyond, axis=0).tolist()):
+            if beyond[jf, col] - offsets[nearest[col]] > SUPPORT_TOL and jf not in idx:
                 idx.append(jf)
     raise RuntimeError("support search did not terminate")
 
@@ -596,23 +596,22 @@ def wrench_closure(
         raise ValueError(f"expected method 'support' or 'hull', got {method!r}")
     k = W.shape[1]
     P = W.T
-    if math.isfinite(above) and method == "support":
-        # a decision: the few principal supports often show it before a warm start's
-        # larger subset (often every wrench) is hulled
-        bound = _principal_bound(P, above)
-        # a ball of radius ε inside the hull gives σ_min(W) ≥ ε, and σ_max(W) ≤ |W|_F: rank 6
-        # by ``numerical_rank``'s test without its SVD
-        if bound is not None and bound > RANK_RTOL * float(np.sqrt(np.einsum("ij,ij->", W, W))):
-            return ForceClosureResult(True, bound, MARGIN_UNIT, 6, k, "bound", ())
+    # a decision: the few principal supports often show it before a warm start's larger
+    # subset (often every wrench) is hulled
+    bound = _principal_bound(P, above) if math.isfinite(above) and method == "support" else None
+    # a ball of radius ε inside the hull gives σ_min(W) ≥ ε, and σ_max(W) ≤ |W|_F: rank 6 by
+    # ``numerical_rank``'s test without its SVD
+    if bound is not None and bound > RANK_RTOL * float(np.sqrt(np.einsum("ij,ij->", W, W))):
+        return ForceClosureResult(True, bound, MARGIN_UNIT, 6, k, "bound", ())
     rank = numerical_rank(W)
     if rank < 6:
         distance = min_norm_point(W)[1]
         return ForceClosureResult(False, -distance, MARGIN_UNIT, rank, k, "rank-deficient", ())
+    if bound is not None:
+        return ForceClosureResult(True, bound, MARGIN_UNIT, rank, k, "bound", ())
     attempts = [("support", None)] if method == "support" else []
     attempts += [("hull", None), ("hull", "QJ")]
     eps, how, support = None, "qhull-error", ()
-    if math.isfinite(above) and method == "support" and bound is not None:
-        return ForceClosureResult(True, bound, MARGIN_UNIT, rank, k, "bound", ())
     for name, options in attempts:
         try:
             if name == "support":
