@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from hyperjump.models import form_closure
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.form_closure import force_closure, lp_closure, primitive_wrenches
 from hyperjump.models.geometry import Capsule, CollisionScene
@@ -74,6 +75,10 @@ def main() -> None:
                 median_us(
                     lambda kw=kw, h=first.support: force_closure(T, types, 0.5, hint=h, **kw)
                 ),
+            ),
+            (
+                f"support search over qhull subset hulls (no compiler), n_edges={n_edges}",
+                median_us(lambda W=W: form_closure._support_search(W.T, None)),
             ),
             (
                 f"force_closure full hull, n_edges={n_edges}",

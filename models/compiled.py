@@ -226,24 +226,51 @@ def _load(function: ca.Function, library: Path | None = None) -> ctypes.CDLL | N
         return None
     cg = ca.CodeGenerator(function.name() + ".c", {"with_header": False})
     cg.add(function)
-    source = cg.dump()
+    return _library(compiler, function.name(), cg.dump(), library, "using CasADi")
+
+
+def _library(
+    compiler: str, name: str, source: str, library: Path | None, instead: str
+) -> ctypes.CDLL | None:
+    """Compile C ``source`` into ``library`` (default: a name from the hash of the source and
+    the flags) unless it is there, and load it; None (with a warning saying what happens
+    ``instead``) when the compiler fails."""
     if library is None:
         digest = hashlib.sha256((source + " ".join(_CFLAGS)).encode()).hexdigest()[:20]
-        library = cache_dir() / f"{function.name()}_{digest}.so"
+        library = cache_dir() / f"{name}_{digest}.so"
     if not library.exists():
         with tempfile.TemporaryDirectory() as tmp:
-            source_path = Path(tmp, function.name() + ".c")
+            source_path = Path(tmp, name + ".c")
             source_path.write_text(source)
             partial = library.with_suffix(f".{os.getpid()}.tmp")
             command = [compiler, *_CFLAGS, "-o", str(partial), str(source_path), "-lm"]
-            log.info("compiling %s", function.name())
-            result = subprocess.run(command, capture_output=True, text=True, check=False)
-            if result.returncode != 0:
-                log.warning("compiling %s failed, using CasADi: %s", function.name(), result.stderr)
+            log.info("compiling %s", name)
+            try:
+                result = subprocess.run(command, capture_output=True, text=True, check=False)
+                failure = result.stderr if result.returncode != 0 else None
+            except OSError as error:  # $CC names no program
+                failure = str(error)
+            if failure is not None:
+                log.warning("compiling %s failed, %s: %s", name, instead, failure)
                 partial.unlink(missing_ok=True)
                 return None
             os.replace(partial, library)  # atomic: concurrent builds never see a partial file
     return ctypes.CDLL(str(library))
+
+
+def compile_source(name: str, source: str, instead: str) -> ctypes.CDLL | None:
+    """A hand-written C ``source`` compiled (or taken from the cache, by the hash of the
+    source) and loaded; None without a working compiler, with one warning saying what the
+    caller does ``instead``."""
+    compiler = _compiler()
+    if compiler is None:
+        log.warning("no C compiler found for %s: %s", name, instead)
+        return None
+    started = time.perf_counter()
+    try:
+        return _library(compiler, name, source, None, instead)
+    finally:
+        _BUILD_SECONDS[0] += time.perf_counter() - started
 
 
 def compile_function(function: ca.Function) -> CompiledFunction:

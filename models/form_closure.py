@@ -26,13 +26,18 @@ the event. Its unit is N of wrench per N of summed normal force (dimensionless).
 Algorithms (chosen by measurement, see ``benchmarks/bench_limits_parts.py``)
 -------------------------------------------------------------------------------
 * ``method="support"`` (default): an exact expanding-polytope search. A subset of the
-  primitives whose hull contains the origin is grown by the support points beyond its facets
-  closest to the origin (the subset's qhull hull rebuilt each step) until the closest facet of
-  the subset hull (distance d, unit normal u) is also a supporting hyperplane of the whole
+  primitives is grown by the support point beyond the facet of its hull closest to the origin
+  until that facet (distance d, unit normal u) is also a supporting hyperplane of the whole
   set, max_j u·w_j ≤ d + ``SUPPORT_TOL``. Then ε(subset) ≤ ε ≤ max_j u·w_j gives ε = d.
-  For the 3-contact baton grasp (24 primitives) it is faster than the full 6-D hull
-  (434 facets, ~2 ms), and faster still warm-started with ``hint`` = the previous
-  result's ``support``.
+  It runs compiled (``support_search.c``, built once like the kernels): the subset hull is
+  its own incremental (beneath-beyond) hull of simplicial facets, which it checks (closed,
+  every point beneath every facet) before it returns a margin; about 25 µs for the baton's
+  grasp (24 primitives), against ~450 µs for the same search over qhull hulls and ~2 ms for
+  the full 6-D hull (434 facets). Where it has a numerical doubt (a nearly degenerate facet,
+  a check that fails), where the set is affinely flat, or without a C compiler, the same
+  search over qhull hulls of the subset (rebuilt each step, several support points at a time)
+  decides, and the full hull after a qhull error. ``hint`` (the previous result's
+  ``support``) warm-starts either.
 * ``method="hull"``: the full scipy.spatial.ConvexHull (qhull) of all primitives.
 * ``lp_closure``: the decision alone as a linear program (scipy.optimize.linprog, HiGHS):
   rank 6 and W λ = 0 with every λ_j ≥ 1. Slower (~1.5 ms) and gives no ε; kept as a second
@@ -42,11 +47,13 @@ Algorithms (chosen by measurement, see ``benchmarks/bench_limits_parts.py``)
 
 from __future__ import annotations
 
+import ctypes
 import functools
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -55,9 +62,14 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
 from hyperjump.models.checks import numerical_rank
+from hyperjump.models.compiled import compile_source
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.tolerances import (
     FLAT_TOL,
+    HULL_DEGENERATE_RTOL,
+    HULL_PLANE_TOL,
+    HULL_VERIFY_TOL,
+    HULL_VISIBLE_TOL,
     RANK_RTOL,
     ROTATION_TOL,
     SUPPORT_TOL,
@@ -564,6 +576,75 @@ def _full_hull(P: np.ndarray, options: str | None) -> tuple[float | None, str, t
     return (eps, how, vertices) if eps > MARGIN_TOL else (None, "separated", vertices)
 
 
+#: The compiled search's answers (``models/support_search.c``, its ``HJ_`` codes).
+_SUPPORT, _BOUND, _SEPARATED = 0, 1, 2
+#: Its tolerances, in the order of ``hj_support_search``'s ``tols`` (packed doubles).
+_COMPILED_TOLS = np.array(
+    [
+        HULL_DEGENERATE_RTOL,
+        HULL_DEGENERATE_RTOL,
+        HULL_VISIBLE_TOL,
+        SUPPORT_TOL,
+        MARGIN_TOL,
+        HULL_VERIFY_TOL,
+        HULL_PLANE_TOL,
+    ]
+).tobytes()
+
+
+@functools.cache
+def _compiled_search() -> Callable[..., int] | None:
+    """``hj_support_search`` of ``support_search.c``, compiled once (cached like the
+    kernels); None without a C compiler (the qhull search decides then)."""
+    instead = "form closure uses qhull's hulls"
+    try:
+        source = Path(__file__).with_name("support_search.c").read_text()
+    except OSError as error:  # an installation without the package's data
+        logger.warning("the support search's C source is missing (%s): %s", error, instead)
+        return None
+    library = compile_source("support_search", source, instead)
+    if library is None:
+        return None
+    function = library.hj_support_search
+    function.restype = ctypes.c_int
+    pointer, integer = ctypes.c_void_p, ctypes.c_int
+    function.argtypes = [pointer, integer, pointer, integer, ctypes.c_double, pointer]
+    function.argtypes += [integer, pointer, pointer, pointer]
+    return function
+
+
+def _compiled_support_search(
+    P: np.ndarray, hint: Sequence[int] | None, above: float
+) -> tuple[int, float, tuple[int, ...]] | None:
+    """The support search of ``_support_search`` with the compiled search's own incremental
+    hull: (code, ε or its bound, the subset hull's points), or None where it has a numerical
+    doubt, the set is flat, or there is no compiler (then the qhull search decides)."""
+    search = _compiled_search()
+    if search is None:
+        return None
+    k = len(P)
+    # bytes and ctypes buffers: numpy's .ctypes.data costs ~5 µs a call, the search ~25 µs
+    start = b"" if hint is None else np.asarray(hint, dtype=np.intc).tobytes()
+    subset = (ctypes.c_int * k)()
+    eps, n_subset = ctypes.c_double(), ctypes.c_int()
+    code = search(
+        np.asarray(P, dtype=float).tobytes(),  # row-major, whatever P's layout
+        k,
+        start,
+        len(start) // ctypes.sizeof(ctypes.c_int),
+        above,
+        _COMPILED_TOLS,
+        _ITERATIONS_PER_POINT * k,
+        ctypes.byref(eps),
+        subset,
+        ctypes.byref(n_subset),
+    )
+    if code not in (_SUPPORT, _BOUND, _SEPARATED):
+        logger.debug("compiled support search: code %d, qhull decides", code)
+        return None
+    return code, eps.value, tuple(subset[: n_subset.value])
+
+
 def wrench_closure(
     W: ArrayLike,
     method: Literal["support", "hull"] = "support",
@@ -596,6 +677,18 @@ def wrench_closure(
         raise ValueError(f"expected method 'support' or 'hull', got {method!r}")
     k = W.shape[1]
     P = W.T
+    compiled = _compiled_support_search(P, hint, above) if method == "support" else None
+    if compiled is not None:
+        code, eps, support = compiled
+        how = "support" if code == _SUPPORT else "bound"
+        # ε > 0 is a ball inside the hull: rank 6 (see below) when it is not tiny
+        if code != _SEPARATED and eps > RANK_RTOL * float(np.sqrt(np.einsum("ij,ij->", W, W))):
+            return ForceClosureResult(True, eps, MARGIN_UNIT, 6, k, how, support)
+        if code == _SEPARATED:
+            rank = numerical_rank(W)
+            distance = min_norm_point(W)[1]
+            how, support = ("separated", support) if rank == 6 else ("rank-deficient", ())
+            return ForceClosureResult(False, -distance, MARGIN_UNIT, rank, k, how, support)
     # a decision: the few principal supports often show it before a warm start's larger
     # subset (often every wrench) is hulled
     bound = _principal_bound(P, above) if math.isfinite(above) and method == "support" else None

@@ -40,6 +40,25 @@ SUPPORT_TOL = 1e-12
 #: A primitive-wrench set whose spread along a direction is below this is flat there (N/N).
 FLAT_TOL = 1e-12
 
+#: The compiled support search's own hull (``models/support_search.c``). A point sees a facet
+#: when it lies beyond the facet's plane by more than this (N/N).
+HULL_VISIBLE_TOL = 1e-13
+
+#: ... and before it gives a margin, every point of its hull lies beneath every facet's plane
+#: within this (N/N); otherwise qhull decides.
+HULL_VERIFY_TOL = 1e-11
+
+#: ... a new facet's plane, rotated about its ridge to pass through the new point, is kept
+#: when it holds each of the facet's vertices within this; else it is computed afresh from
+#: them (N/N).
+HULL_PLANE_TOL = 1e-14
+
+#: ... a facet is degenerate, and qhull decides, where one of its vertices (or the hull's
+#: interior point) lies within this times its distance from the first vertex of the affine
+#: hull of the others; the set is flat where the farthest point from the affine hull of the
+#: initial simplex's points so far is within this times the set's extent (dimensionless).
+HULL_DEGENERATE_RTOL = 1e-9
+
 #: Wolfe's minimum-norm-point test: x·x - min_j x·w_j at most this times max_j |w_j|²
 #: (dimensionless).
 WOLFE_RTOL = 1e-13

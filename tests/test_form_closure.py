@@ -7,6 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
+from hyperjump.models import form_closure as fc
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.form_closure import (
     MARGIN_TOL,
@@ -373,3 +374,102 @@ def test_baton_loses_closure_when_contact_1_leaves_the_span_of_2_and_3():
         for x in np.linspace(np.pi / 3, 2 * np.pi / 3, 31)
     ]
     assert margins[0] > 0.0 > margins[-1]
+
+
+# --- the compiled support search (models/support_search.c) ---------------------------------
+
+
+def _needs_compiled_search():
+    if fc._compiled_search() is None:
+        pytest.skip("no C compiler: the compiled support search is not built")
+
+
+def random_wrench_sets(seed: int, count: int):
+    """Primitive wrenches of random grasps: 2-4 point or soft contacts, 4-8 edges (16 for
+    up to 3 contacts: the full hulls to compare with stay small)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        m = int(rng.integers(2, 5))
+        types = list(rng.choice([PWF, SOFT], size=m))
+        yield primitive_wrenches(
+            random_grasp(rng, m),
+            types,
+            float(rng.uniform(0.05, 1.0)),
+            0.002,
+            n_edges=int(rng.choice([4, 8, 16] if m <= 3 else [4, 8])),
+            characteristic_length=RADIUS,
+        )
+
+
+def test_compiled_search_gives_the_full_hulls_margin_on_random_grasps():
+    """Where it answers, the compiled search's ε is the full qhull hull's to 1e-12 and its
+    "separated" is the hull's; it leaves only affinely flat sets to the Python search."""
+    _needs_compiled_search()
+    answered = {fc._SUPPORT: 0, fc._SEPARATED: 0}
+    for W in random_wrench_sets(31, 200):
+        hull = wrench_closure(W, method="hull")
+        compiled = fc._compiled_support_search(W.T, None, np.inf)
+        if compiled is None:
+            s = np.linalg.svd(W.T - W.T.mean(axis=0), compute_uv=False)
+            assert s[5] <= 1e-9 * s[0]
+            continue
+        code, eps, support = compiled
+        answered[code] += 1
+        if code == fc._SUPPORT:
+            assert hull.is_closure
+            assert eps == pytest.approx(hull.margin, abs=1e-12)
+            assert len(support) >= 7
+            assert len(set(support)) == len(support)
+        else:
+            assert not hull.is_closure
+    assert answered[fc._SUPPORT] > 50
+    assert answered[fc._SEPARATED] > 50
+
+
+def test_compiled_margin_does_not_depend_on_the_start_or_the_order():
+    _needs_compiled_search()
+    rng = np.random.default_rng(8)
+    for W in random_wrench_sets(9, 40):
+        first = fc._compiled_support_search(W.T, None, np.inf)
+        if first is None or first[0] != fc._SUPPORT:
+            continue
+        k = W.shape[1]
+        perm = rng.permutation(k)
+        shuffled = fc._compiled_support_search(W.T[perm], None, np.inf)
+        hinted = fc._compiled_support_search(W.T, rng.permutation(k)[: k // 2].tolist(), np.inf)
+        warm = fc._compiled_support_search(W.T, first[2], np.inf)
+        for again in (shuffled, hinted, warm):
+            assert again[0] == fc._SUPPORT
+            assert again[1] == pytest.approx(first[1], abs=1e-13)
+
+
+def test_qhull_decides_where_the_compiled_search_has_a_doubt(monkeypatch):
+    """A facet the search finds degenerate (here: every facet, by a tolerance of 1) hands the
+    decision to the qhull search, which gives the same margin."""
+    _needs_compiled_search()
+    sets = list(random_wrench_sets(5, 30))
+    before = [wrench_closure(W) for W in sets]
+    tols = np.frombuffer(fc._COMPILED_TOLS).copy()
+    tols[1] = 1.0  # HULL_DEGENERATE_RTOL's place for facets
+    monkeypatch.setattr(fc, "_COMPILED_TOLS", tols.tobytes())
+    for W, exact in zip(sets, before, strict=True):
+        assert fc._compiled_support_search(W.T, None, np.inf) is None
+        again = wrench_closure(W)
+        assert again.is_closure == exact.is_closure
+        assert again.margin == pytest.approx(exact.margin, abs=1e-12)
+
+
+def test_without_a_compiler_the_qhull_search_decides(monkeypatch, tmp_path, caplog):
+    W = primitive_wrenches(great_circle(3), [PWF] * 3, 0.5, characteristic_length=RADIUS)
+    exact = wrench_closure(W, method="hull")
+    monkeypatch.setenv("HYPERJUMP_CACHE", str(tmp_path))
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
+    fc._compiled_search.cache_clear()
+    try:
+        with caplog.at_level("WARNING"):
+            assert fc._compiled_search() is None
+        assert "form closure uses qhull" in caplog.text
+        result = wrench_closure(W)
+        assert result.margin == pytest.approx(exact.margin, abs=1e-12)
+    finally:
+        fc._compiled_search.cache_clear()

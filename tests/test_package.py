@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from hyperjump.models import form_closure
 from tests.paths import BATON
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -54,6 +55,7 @@ def test_the_wheel_installs_hyperjump_and_nothing_else(wheel):
         "hyperjump/__main__.py",
         "hyperjump/cli.py",
         "hyperjump/models/system.py",
+        "hyperjump/models/support_search.c",
         "hyperjump/planner/gaiting.py",
         "hyperjump/problems/baton.yaml",
         "hyperjump/problems/sweeps/baton_radii.yaml",
@@ -81,14 +83,18 @@ def test_the_installed_wheel_imports_and_plans_from_its_own_files(wheel, tmp_pat
         "print(load(pathlib.Path(hyperjump.__file__).parent / 'problems' / 'urdf_hand_ball.yaml')"
         ".system.m); "
         "print(hyperjump.plan(hyperjump.load(pathlib.Path(hyperjump.__file__).parent / "
-        "'problems' / 'baton.yaml')).status.value)"
+        "'problems' / 'baton.yaml')).status.value); "
+        "from hyperjump.models import form_closure; "
+        "print(form_closure._compiled_search() is not None)"
     )
     done = _run([sys.executable, "-c", probe], cwd=tmp_path, env=env)
     assert done.returncode == 0, done.stderr
-    where, fingers, status = done.stdout.split()
+    where, fingers, status, compiled = done.stdout.split()
     assert Path(where) == (site / "hyperjump").resolve()
     assert fingers == "4"
     assert status == "planned"
+    # the form-closure search's C source comes with the wheel and compiles from there
+    assert compiled == str(form_closure._compiled_search() is not None)
     baton = site / "hyperjump" / "problems" / "baton.yaml"
     done = _run([sys.executable, "-m", "hyperjump", "check", str(baton)], cwd=tmp_path, env=env)
     assert done.returncode == 0, done.stderr
