@@ -40,8 +40,11 @@ from hyperjump.models.display import printable
 log = logging.getLogger(__name__)
 
 #: Compiler flags for the generated code: optimised, position independent, no fast-math
-#: (results must equal the CasADi virtual machine's to rounding).
-_CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99"]
+#: (results must equal the CasADi virtual machine's to rounding). -O1, not -O2: a cold plan of
+#: ``problems/urdf_hand_ball.yaml``'s quarter turn spends 33 s in the compiler instead of 44 s
+#: (54 libraries), its kernels run as fast (the closure kernel 12.7 µs against 12.5 µs a call)
+#: and the plans are byte-identical (IEEE arithmetic in the same order at either level).
+_CFLAGS = ["-O1", "-fPIC", "-shared", "-std=c99"]
 
 #: Wall time spent building kernels in this process (s; ``build_seconds``).
 _BUILD_SECONDS = [0.0]
