@@ -65,13 +65,13 @@ typedef struct {
     double plane_tol;
 } Hull;
 
-static double dot(const double *a, const double *b) {
+static inline double dot(const double *a, const double *b) {
     double s = 0.0;
     for (int i = 0; i < DIM; i++) s += a[i] * b[i];
     return s;
 }
 
-static const double *row(const Hull *h, int j) { return h->P + (size_t)j * DIM; }
+static inline const double *row(const Hull *h, int j) { return h->P + (size_t)j * DIM; }
 
 /* The plane of facet F's vertices, its normal pointing away from the interior point: the
  * null vector of the 5 x 6 matrix of edge vectors x_m - x_0 by Gaussian elimination with
