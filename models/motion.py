@@ -37,6 +37,7 @@ import numpy as np
 
 from hyperjump.models import se3
 from hyperjump.models.checks import check_transform, check_unit_vector
+from hyperjump.models.tolerances import PATH_JOIN_TOL
 
 
 def rotation_twist(
@@ -257,7 +258,7 @@ class ObjectPath:
     Parameters
     ----------
     pieces
-        At least one; each starts where the previous one ends (within 1e-9 m and rad).
+        At least one; each starts where the previous one ends (within ``PATH_JOIN_TOL``).
     """
 
     def __init__(self, pieces: Sequence[PathPiece]) -> None:
@@ -266,7 +267,7 @@ class ObjectPath:
             raise ValueError("pieces: expected at least one piece")
         for k in range(1, len(self.pieces)):
             gap = np.abs(self.pieces[k - 1].T_end - self.pieces[k].T_start).max()
-            if gap > 1e-9:
+            if gap > PATH_JOIN_TOL:
                 raise ValueError(
                     f"pieces[{k}]: starts {gap:.3g} away from where piece {k - 1} ends"
                 )

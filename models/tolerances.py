@@ -66,6 +66,11 @@ WOLFE_RTOL = 1e-13
 #: Barycentric weights at or below this are dropped in Wolfe's minor cycle (dimensionless).
 WOLFE_WEIGHT_TOL = 1e-12
 
+#: Consecutive pieces of an object path (``models.motion.ObjectPath``) must meet: the largest
+#: entry of the difference of one's end pose and the next one's start pose is at most this (m
+#: for the translation, dimensionless for the rotation matrix).
+PATH_JOIN_TOL = 1e-9
+
 #: An intended contact (a fingertip on the object at its contact point) may penetrate by at
 #: most this (m).
 PENETRATION_TOL = 1e-6
