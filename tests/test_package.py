@@ -31,11 +31,20 @@ def _run(argv: list[str], cwd: Path, env: dict[str, str] | None = None):
     )
 
 
+#: What a build from the checkout must not see: environments, caches, earlier builds (a stale
+#: ``build/lib`` would put files into the wheel that the checkout no longer has).
+_NOT_SOURCE = shutil.ignore_patterns(
+    ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".*cache", ".hypothesis"
+)
+
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("wheel")
+    source = tmp_path_factory.mktemp("source") / "hyperjump"
+    shutil.copytree(ROOT, source, ignore=_NOT_SOURCE)  # the checkout stays as it was
     done = _run(
-        [sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(out), str(ROOT)],
+        [sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(out), str(source)],
         cwd=out,
     )
     if done.returncode != 0 and "No matching distribution" in done.stderr:
