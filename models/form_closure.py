@@ -31,13 +31,14 @@ Algorithms (chosen by measurement, see ``benchmarks/bench_limits_parts.py``)
   set, max_j u·w_j ≤ d + ``SUPPORT_TOL``. Then ε(subset) ≤ ε ≤ max_j u·w_j gives ε = d.
   It runs compiled (``support_search.c``, built once like the kernels): the subset hull is
   its own incremental (beneath-beyond) hull of simplicial facets, which it checks (closed,
-  every point beneath every facet) before it returns a margin; about 25 µs for the baton's
-  grasp (24 primitives), against ~450 µs for the same search over qhull hulls and ~2 ms for
-  the full 6-D hull (434 facets). Where it has a numerical doubt (a nearly degenerate facet,
-  a check that fails), where the set is affinely flat, or without a C compiler, the same
-  search over qhull hulls of the subset (rebuilt each step, several support points at a time)
-  decides, and the full hull after a qhull error. ``hint`` (the previous result's
-  ``support``) warm-starts either.
+  every point beneath every facet) before it returns a margin. Measured side by side, a cold
+  call for the baton's grasp (24 primitives) takes 1/9 of the time of the same search over
+  qhull hulls and 1/33 of the full 6-D hull's (434 facets); for the four-finger ball's grasp
+  (32 primitives, 31 in the final subset) 1/8 and 1/6. Where it has a numerical doubt (a
+  nearly degenerate facet, a check that fails), where the set is affinely flat, or without a
+  C compiler, the same search over qhull hulls of the subset (rebuilt each step, several
+  support points at a time) decides, and the full hull after a qhull error. ``hint`` (the
+  previous result's ``support``) warm-starts either.
 * ``method="hull"``: the full scipy.spatial.ConvexHull (qhull) of all primitives.
 * ``lp_closure``: the decision alone as a linear program (scipy.optimize.linprog, HiGHS):
   rank 6 and W λ = 0 with every λ_j ≥ 1. Slower (~1.5 ms) and gives no ε; kept as a second
