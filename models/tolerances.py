@@ -53,10 +53,11 @@ HULL_VERIFY_TOL = 1e-11
 #: them (N/N).
 HULL_PLANE_TOL = 1e-14
 
-#: ... a facet is degenerate, and qhull decides, where one of its vertices (or the hull's
-#: interior point) lies within this times its distance from the first vertex of the affine
-#: hull of the others; the set is flat where the farthest point from the affine hull of the
-#: initial simplex's points so far is within this times the set's extent (dimensionless).
+#: ... a facet is degenerate, and qhull decides, where the elimination on its edge vectors
+#: (x_m - x_0) meets a pivot below this times their largest entry, or where the hull's interior
+#: point lies closer to the facet's plane than this times its distance from x_0; the set is
+#: flat where the farthest point from the affine hull of the initial simplex's points so far
+#: is within this times the set's extent (dimensionless).
 HULL_DEGENERATE_RTOL = 1e-9
 
 #: Wolfe's minimum-norm-point test: x·x - min_j x·w_j at most this times max_j |w_j|²
