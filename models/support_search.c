@@ -138,7 +138,8 @@ static int plane(Hull *h, Facet *F) {
 
 /* The plane of a new facet N through the ridge that visible facet F shares with G, both at
  * their heights above the new point: the hyperplanes through a ridge form a pencil, and the
- * one through the point is -b n_F + a n_G (a > 0 >= b: a positive combination, outward).
+ * one through the point is -b n_F + a n_G (a > vis_tol >= b: a positive combination but
+ * for b's rounding, outward).
  * Where that plane misses one of N's vertices by more than plane_tol (rounding carried over
  * from earlier facets), it is computed afresh from the vertices. */
 static int pencil(Hull *h, Facet *N, const Facet *F, const Facet *G) {
