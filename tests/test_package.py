@@ -34,7 +34,15 @@ def _run(argv: list[str], cwd: Path, env: dict[str, str] | None = None):
 #: What a build from the checkout must not see: environments, caches, earlier builds (a stale
 #: ``build/lib`` would put files into the wheel that the checkout no longer has).
 _NOT_SOURCE = shutil.ignore_patterns(
-    ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".*cache", ".hypothesis"
+    ".git",
+    ".venv",
+    "build",
+    "dist",
+    "*.egg-info",
+    "__pycache__",
+    ".*cache",
+    ".hypothesis",
+    "node_modules",
 )
 
 
