@@ -27,18 +27,28 @@ def test_the_reference_names_every_goal_and_every_planner_setting():
 
 def test_every_link_and_path_of_the_readme_and_docs_is_in_the_repository():
     """Relative links ([text](path)) and the repository paths in backticks that the README
-    and docs/ name exist; nothing points outside the repository."""
+    and docs/ name exist; no link or path in their prose leads outside the repository."""
     import re
 
     pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-    missing = []
+    missing, outside = [], []
     for page in pages:
         text = page.read_text()
-        assert "../shared" not in text, page.name
+        # a clone has nothing beyond its root: no link or path in the prose may lead there,
+        # even where this machine has it (code blocks hold examples relative to other files)
+        prose = re.sub(r"^```.*?^```$", "", text, flags=re.MULTILINE | re.DOTALL)
+        for target in re.findall(r"(?<![\w.])\.\./[\w./-]+", prose):
+            target = target.rstrip(".")  # a sentence's full stop
+            if not (page.parent / target).resolve().is_relative_to(ROOT):
+                outside.append(f"{page.name}: {target}")
+            elif not (page.parent / target).exists():
+                missing.append(f"{page.name}: {target}")
         for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text):
             if re.match(r"[a-z]+://", target):
                 continue
-            if not (page.parent / target).exists():
+            if not (page.parent / target).resolve().is_relative_to(ROOT):
+                outside.append(f"{page.name}: {target}")
+            elif not (page.parent / target).exists():
                 missing.append(f"{page.name}: {target}")
         for path in re.findall(
             r"`((?:models|planner|problems|tests|benchmarks|scripts|examples|docs)/[\w./-]+)`",
@@ -46,6 +56,7 @@ def test_every_link_and_path_of_the_readme_and_docs_is_in_the_repository():
         ):
             if not (ROOT / path).exists() and not any(ch in path for ch in "*<>"):
                 missing.append(f"{page.name}: {path}")
+    assert outside == []
     assert missing == []
 
 
