@@ -646,6 +646,21 @@ def _compiled_support_search(
     return code, eps.value, tuple(subset[: n_subset.value])
 
 
+def _proves_rank_6(W: np.ndarray, eps: float) -> bool:
+    """Whether a ball of radius ε inside the hull of W's columns proves rank 6 by
+    ``numerical_rank``'s test without its SVD: it gives σ_min(W) ≥ ε, and σ_max(W) ≤ |W|_F."""
+    return eps > RANK_RTOL * float(np.sqrt(np.einsum("ij,ij->", W, W)))
+
+
+def _not_closure(
+    W: np.ndarray, rank: int, how: str, support: tuple[int, ...]
+) -> ForceClosureResult:
+    """The result for an origin outside the hull (or on it): minus its distance from the hull
+    (Wolfe's minimum-norm point)."""
+    distance = min_norm_point(W)[1]
+    return ForceClosureResult(False, -distance, MARGIN_UNIT, rank, W.shape[1], how, support)
+
+
 def wrench_closure(
     W: ArrayLike,
     method: Literal["support", "hull"] = "support",
@@ -681,26 +696,22 @@ def wrench_closure(
     compiled = _compiled_support_search(P, hint, above) if method == "support" else None
     if compiled is not None:
         code, eps, support = compiled
-        how = "support" if code == _SUPPORT else "bound"
-        # ε > 0 is a ball inside the hull: rank 6 (see below) when it is not tiny
-        if code != _SEPARATED and eps > RANK_RTOL * float(np.sqrt(np.einsum("ij,ij->", W, W))):
-            return ForceClosureResult(True, eps, MARGIN_UNIT, 6, k, how, support)
         if code == _SEPARATED:
             rank = numerical_rank(W)
-            distance = min_norm_point(W)[1]
-            how, support = ("separated", support) if rank == 6 else ("rank-deficient", ())
-            return ForceClosureResult(False, -distance, MARGIN_UNIT, rank, k, how, support)
+            if rank < 6:
+                return _not_closure(W, rank, "rank-deficient", ())
+            return _not_closure(W, rank, "separated", support)
+        if _proves_rank_6(W, eps):
+            how = "support" if code == _SUPPORT else "bound"
+            return ForceClosureResult(True, eps, MARGIN_UNIT, 6, k, how, support)
     # a decision: the few principal supports often show it before a warm start's larger
     # subset (often every wrench) is hulled
     bound = _principal_bound(P, above) if math.isfinite(above) and method == "support" else None
-    # a ball of radius ε inside the hull gives σ_min(W) ≥ ε, and σ_max(W) ≤ |W|_F: rank 6 by
-    # ``numerical_rank``'s test without its SVD
-    if bound is not None and bound > RANK_RTOL * float(np.sqrt(np.einsum("ij,ij->", W, W))):
+    if bound is not None and _proves_rank_6(W, bound):
         return ForceClosureResult(True, bound, MARGIN_UNIT, 6, k, "bound", ())
     rank = numerical_rank(W)
     if rank < 6:
-        distance = min_norm_point(W)[1]
-        return ForceClosureResult(False, -distance, MARGIN_UNIT, rank, k, "rank-deficient", ())
+        return _not_closure(W, rank, "rank-deficient", ())
     if bound is not None:
         return ForceClosureResult(True, bound, MARGIN_UNIT, rank, k, "bound", ())
     attempts = [("support", None)] if method == "support" else []
@@ -720,8 +731,7 @@ def wrench_closure(
             log("qhull (%s, %s) failed on a rank-%d set: %s", name, options, rank, first_line)
             eps, how, support = None, "qhull-error", ()
     if eps is None:
-        distance = min_norm_point(W)[1]
-        return ForceClosureResult(False, -distance, MARGIN_UNIT, rank, k, how, support)
+        return _not_closure(W, rank, how, support)
     return ForceClosureResult(True, eps, MARGIN_UNIT, rank, k, how, support)
 
 
