@@ -2,7 +2,7 @@
 
 Nothing heavy is imported at module level: ``main`` imports the command line's logic inside
 its own handler, so that Ctrl-C during start-up ends the run with exit 130 and one line, not
-a traceback (and the libraries are imported with Ctrl-C held: ``planner.cli_app.run``).
+a traceback (and the libraries are imported with Ctrl-C held: ``planner.app.commands.run``).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ def main(argv: list[str] | None = None) -> int:
     exit included, ends it with 128 + the signal and no traceback.
     """
     if argv is not None:
-        from hyperjump.planner.cli_app import run
+        from hyperjump.planner.app.commands import run
 
         return run(list(argv))
     code = _INTERRUPTED
@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
         from hyperjump.models.signals import install_handlers
 
         install_handlers()  # SIGTERM and SIGHUP raise too, until the process ends
-        from hyperjump.planner.cli_app import run
+        from hyperjump.planner.app.commands import run
 
         code = run(sys.argv[1:])
     except KeyboardInterrupt as stop:  # before run's own handlers were in place

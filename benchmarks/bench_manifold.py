@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hyperjump.planner.manifold import (
+from hyperjump.planner.search.manifold import (
     SPACES,
     ManifoldSamples,
     sample_manifold,

@@ -1,4 +1,4 @@
-"""Benchmark: smoothing one baton segment (phase a→b of §3.5) with ``planner.smooth``.
+"""Benchmark: smoothing one baton segment (phase a→b of §3.5) with ``planner.timing.smooth``.
 
 In one run:
 
@@ -26,7 +26,7 @@ import numpy as np
 import scipy.optimize
 
 from hyperjump.models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
-from hyperjump.planner.smooth import SegmentLimits, SegmentSmoother
+from hyperjump.planner.timing.smooth import SegmentLimits, SegmentSmoother
 from tests.test_baton_grasp import configuration_from_paper
 
 

@@ -4,13 +4,13 @@ For each case (the baton's half turn, §3.5; the ball's 1/6 turn), in one proces
 warm-up plan (compiled kernels, the time-law NLPs built):
 
 * planning: ``planner.registry.plan(..., smooth=False)``'s ``planning_time_s`` (the search);
-* smoothing: ``planner.smooth.smooth_plan`` on that plan (wall time: the paths' derivatives,
+* smoothing: ``planner.timing.smooth.smooth_plan`` on that plan (wall time: the paths' derivatives,
   the IPOPT solves, the new segments' diagnostics), per segment its IPOPT iterations and solve
   time, and the segment's duration before and after;
 * the final check: ``planner.verify.verify`` of the smoothed plan (its fine-grid check of the
   trajectory is new with smoothing; of the raw plan, for comparison);
 * the alternative that was not taken: the Hermite-Simpson collocation of
-  ``planner.smooth.SegmentSmoother`` with both ends at rest and a free duration, on the first
+  ``planner.timing.smooth.SegmentSmoother`` with both ends at rest and a free duration, on the first
   velocity segment: NLP construction, solve, and the closure residual of its interpolant
   between nodes (the chain must close within 1e-9).
 
@@ -30,10 +30,10 @@ import time
 import numpy as np
 
 from hyperjump import problems
-from hyperjump.planner.interpolant import segment_states
 from hyperjump.planner.plan import SegmentKind
 from hyperjump.planner.registry import plan
-from hyperjump.planner.smooth import SegmentLimits, SegmentSmoother, smooth_plan
+from hyperjump.planner.timing.interpolant import segment_states
+from hyperjump.planner.timing.smooth import SegmentLimits, SegmentSmoother, smooth_plan
 from hyperjump.planner.verify import verify
 from tests.paths import BALL, BATON
 

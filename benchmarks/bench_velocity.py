@@ -25,7 +25,7 @@ from hyperjump.models.examples import (
 )
 from hyperjump.models.motion import rotation_twist
 from hyperjump.models.tolerances import INTEGRATION_ATOL, INTEGRATION_RTOL
-from hyperjump.planner.velocity import (
+from hyperjump.planner.control.velocity import (
     INTEGRATION_METHOD,
     integrate,
     object_velocity_control,

@@ -281,19 +281,84 @@ def compile_function(function: ca.Function) -> CompiledFunction:
     return CompiledFunction(function)
 
 
-def _code_version() -> str:
-    """A hash of the source of every module that builds kernels (``models``, ``planner``): a
-    change there gives every structural key a new library."""
+#: The package whose modules the code version follows (``_code_version``).
+_PACKAGE = __name__.split(".")[0]
+
+
+def _module_path(module: str) -> Path | None:
+    """The source file of ``module`` (a dotted name inside ``_PACKAGE``), without importing it:
+    ``<folder>.py`` or ``<folder>/__init__.py`` under the package root; None when neither exists."""
     root = Path(__file__).resolve().parent.parent
-    digest = hashlib.sha256(ca.__version__.encode())
-    for folder in ("models", "planner"):
-        for path in sorted((root / folder).glob("*.py")):
-            digest.update(path.name.encode())
+    parts = module.split(".")[1:]
+    if not parts:
+        return root / "__init__.py"
+    base = root.joinpath(*parts)
+    for path in (base.with_suffix(".py"), base / "__init__.py"):
+        if path.is_file():
+            return path
+    return None
+
+
+def _imported_modules(path: Path, module: str) -> set[str]:
+    """The modules of ``_PACKAGE`` that the source at ``path`` (module ``module``) imports,
+    anywhere in the file (inside functions too), absolute or relative."""
+    import ast
+
+    tree = ast.parse(path.read_bytes(), filename=str(path))
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")
+                anchor = anchor[: len(anchor) - node.level + 1]
+                base = ".".join([*anchor, base] if base else anchor)
+            # ``from a.b import c``: c is a module or a name in a.b; both files count if they exist
+            names = [base, *(f"{base}.{alias.name}" for alias in node.names)]
+        else:
+            continue
+        found.update(n for n in names if n == _PACKAGE or n.startswith(_PACKAGE + "."))
+    return found
+
+
+def _import_closure(module: str) -> list[tuple[str, Path]]:
+    """``module`` and every module of ``_PACKAGE`` it imports, recursively, with their files,
+    sorted by name (a package's ``__init__`` counts where a submodule of it is imported)."""
+    seen: dict[str, Path] = {}
+    todo = [module]
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        path = _module_path(name)
+        if path is None:  # a name imported from a module, not a module
+            continue
+        seen[name] = path
+        parents = [".".join(name.split(".")[:k]) for k in range(1, name.count(".") + 1)]
+        todo.extend(parents)
+        todo.extend(_imported_modules(path, name))
+    return sorted(seen.items())
+
+
+_code_versions: dict[str, str] = {}
+
+
+def _code_version(module: str) -> str:
+    """A hash of the source of ``module`` (the one that defines a kernel's ``build``) and of
+    every module of the package it imports, recursively (``_import_closure``), with CasADi's
+    version: exactly the code that builds the kernel. A change there gives the kernels built
+    in ``module`` new libraries; a change elsewhere (a help text of the command line) does not."""
+    version = _code_versions.get(module)
+    if version is None:
+        digest = hashlib.sha256(ca.__version__.encode())
+        for name, path in _import_closure(module):
+            digest.update(name.encode() + b"\0")
             digest.update(path.read_bytes())
-    return digest.hexdigest()
-
-
-_CODE_VERSION = _code_version()
+        version = _code_versions[module] = digest.hexdigest()
+    return version
 
 
 def structure_digest(*parts: object) -> str:
@@ -331,10 +396,11 @@ def compile_cached(name: str, key: str, build: Callable[[], ca.Function]) -> Com
     """The compiled function ``name`` whose expression is determined by ``key`` (a string of
     everything it is built from), loaded from the cache without building it when it is there;
     otherwise ``build()`` (a ``casadi.Function`` called ``name``) is generated, compiled and
-    cached under the key. Without a compiler, ``build()``'s CasADi function is used."""
+    cached under the key. The key is completed by the code version of the module that defines
+    ``build`` (``_code_version``). Without a compiler, ``build()``'s CasADi function is used."""
     if _compiler() is None:
         return CompiledFunction(build())
-    text = "\n".join((name, key, _CODE_VERSION, " ".join(_CFLAGS)))
+    text = "\n".join((name, key, _code_version(build.__module__), " ".join(_CFLAGS)))
     digest = hashlib.sha256(text.encode()).hexdigest()[:20]
     library = cache_dir() / f"hj_{name}_k{digest}.so"
     if library.exists():

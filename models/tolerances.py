@@ -92,7 +92,7 @@ CONTACT_RESIDUAL_RTOL = 1e-9
 #: Absolute floor of the two residual tests above, for zero wanted velocities (m/s or rad/s).
 VELOCITY_ATOL = 1e-15
 
-#: Object-velocity control takes its one-call route (``planner.velocity``: QR of J~_eri^T in
+#: Object-velocity control takes its one-call route (``planner.control.velocity``: QR of J~_eri^T in
 #: compiled code) where ||R||_F ||R^{-1}||_F, an upper bound of J~_eri's condition number, is at
 #: most this for every finger; elsewhere the SVD route decides the rank and solves by least
 #: squares. Below it the two routes agree to ~1e-14 relative (dimensionless).
@@ -127,7 +127,7 @@ POSE_SOLVE_MIN_STEP = 1e-4
 #: horizon counts as not moving in the refinement (dimensionless).
 RATE_FLOOR_RTOL = 1e-9
 
-#: IPOPT's tolerances in the re-engagement refinement (``planner.jumps``): the optimality
+#: IPOPT's tolerances in the re-engagement refinement (``planner.search.jumps``): the optimality
 #: tolerance (the objectives are scaled to order one, dimensionless) and the constraint
 #: violation (m and rad: the closure of the released finger onto the held object).
 REFINE_IPOPT_TOL = 1e-12
@@ -137,7 +137,7 @@ REFINE_CONSTR_VIOL_TOL = 1e-13
 #: rate relative to it stays finite.
 EXTENT_FLOOR = 1e-12
 
-#: An opposite re-engagement seed (``planner.jumps``) is used when the fingertip pose it asks
+#: An opposite re-engagement seed (``planner.search.jumps``) is used when the fingertip pose it asks
 #: for is reached by inverse kinematics within this, and is left out when its joints are within
 #: this of an earlier seed's (m, rad).
 OPPOSITE_SEED_TOL = 1e-6
@@ -194,19 +194,19 @@ SMOOTH_MARGIN_TOL = -1e-9
 #: plan: loose, yet a plan of another task misses by the size of a finger.
 VIEW_POSE_TOL = 1e-6
 
-#: The time law of a smoothed velocity segment (``planner.timelaw``) keeps the joint rates and
-#: accelerations this fraction below their limits where it imposes them (grid points and
+#: The time law of a smoothed velocity segment (``planner.timing.timelaw``) keeps the joint rates
+#: and accelerations this fraction below their limits where it imposes them (grid points and
 #: midpoints), so that between those points, where the path's derivatives vary, they stay
 #: within the limits themselves (dimensionless).
 TIME_LAW_LIMIT_MARGIN = 1e-3
 
 #: A sample respects a joint acceleration limit when |θ̈_j| is at most the limit times
 #: (1 + this) (dimensionless): a velocity segment's accelerations come from differences along
-#: its path (``planner.velocity.DensePath``), with a relative error far below this.
+#: its path (``planner.control.velocity.DensePath``), with a relative error far below this.
 ACCELERATION_LIMIT_RTOL = 1e-6
 
-#: Two sample instants of a timed piece (``planner.timing.rest_to_rest``) closer than this
-#: fraction of its duration are one sample: the sample times stay strictly increasing, also
+#: Two sample instants of a timed piece (``planner.timing.rest_to_rest.rest_to_rest``) closer than
+#: this fraction of its duration are one sample: the sample times stay strictly increasing, also
 #: after the plan's times are shifted (dimensionless).
 TIMING_SAMPLE_GAP_RTOL = 1e-9
 
@@ -237,22 +237,22 @@ BOUNDED_START_RTOL = 1e-9
 REACH_BOX_RTOL = 1e-12
 
 #: Gauss-Newton steps that project a drifted sample of velocity control back onto the
-#: closure manifold (``planner.velocity.project_to_closure``) at most (count); it stops
+#: closure manifold (``planner.control.velocity.project_to_closure``) at most (count); it stops
 #: earlier when the residual is below ``PROJECTION_TOL``.
 CLOSURE_PROJECTION_ITERATIONS = 20
 
 #: Newton iterations OMPL may use to project a state of a within-mode path onto the closure
-#: manifold (``planner.within_mode``), count.
+#: manifold (``planner.search.within_mode``), count.
 OMPL_STATE_PROJECTION_ITERATIONS = 50
 
 #: Newton iterations OMPL may use to project a random sample onto the closure manifold
-#: (``planner.manifold.sample_manifold``), and the batched sampler that draws as OMPL does
-#: (``planner.manifold.sample_projected``), count: from a random point Newton either
+#: (``planner.search.manifold.sample_manifold``), and the batched sampler that draws as OMPL does
+#: (``planner.search.manifold.sample_projected``), count: from a random point Newton either
 #: converges in a few steps or not at all.
 OMPL_SAMPLE_PROJECTION_ITERATIONS = 12
 
 #: Velocity control's samples whose closure residual (largest entry, m or rad) exceeds this
-#: are projected back onto the closure manifold (``planner.velocity``).
+#: are projected back onto the closure manifold (``planner.control.velocity``).
 DRIFT_TOL = CLOSURE_TOL
 
 #: A limit event of velocity control fires where the margin reaches minus this (its unit),
@@ -261,16 +261,16 @@ DRIFT_TOL = CLOSURE_TOL
 EVENT_SLACK = 1e-13
 
 #: A limit on its boundary at the start is crossed at once when its margin falls by more than
-#: this times the probe's length (``planner.velocity.START_PROBE``) over the probe: a rate of
-#: 1e-9 of the motion, far above rounding (its unit per m or rad).
+#: this times the probe's length (``planner.control.velocity.START_PROBE``) over the probe: a rate
+#: of 1e-9 of the motion, far above rounding (its unit per m or rad).
 START_DESCENT_RTOL = 1e-9
 
-#: ODE tolerances of the re-engagement look-ahead (``planner.jumps``; ``solve_ivp`` rtol,
+#: ODE tolerances of the re-engagement look-ahead (``planner.search.jumps``; ``solve_ivp`` rtol,
 #: dimensionless, and atol, m or rad): it ranks candidates, it is not a plan.
 LOOKAHEAD_RTOL = 1e-8
 LOOKAHEAD_ATOL = 1e-11
 
-#: IPOPT's convergence tolerance in the collocation smoother (``planner.smooth``): its scaled
+#: IPOPT's convergence tolerance in the collocation smoother (``planner.timing.smooth``): its scaled
 #: NLP error, in practice the dual infeasibility (the objective is normalised to 1 at the
 #: initial guess and the variables to order one). Dimensionless.
 SMOOTH_IPOPT_TOL = 1e-8
@@ -288,7 +288,7 @@ SMOOTH_WARM_START_PUSH = 1e-9
 #: its nodes and midpoints are at most this (m, rad, m/s, rad/s).
 SMOOTH_NODE_RESIDUAL_TOL = CLOSURE_TOL
 
-#: IPOPT's convergence tolerance on a time law (``planner.timelaw``): its scaled NLP error
+#: IPOPT's convergence tolerance on a time law (``planner.timing.timelaw``): its scaled NLP error
 #: (the objective is normalised by the guess's, the variables by the nominal speed).
 #: Dimensionless.
 TIME_LAW_IPOPT_TOL = 1e-9
@@ -296,10 +296,10 @@ TIME_LAW_IPOPT_TOL = 1e-9
 #: IPOPT's iteration limit for one time law (count).
 TIME_LAW_MAX_ITER = 500
 
-#: Two pieces of a rest-to-rest path (``planner.timing``) whose directions differ by less than
-#: this (1 - cosine, dimensionless) are merged.
+#: Two pieces of a rest-to-rest path (``planner.timing.rest_to_rest``) whose directions differ by
+#: less than this (1 - cosine, dimensionless) are merged.
 COLLINEAR_TOL = 1e-12
 
-#: Uniform resampling (``planner.resample.uniform_times``) counts a sample instant within this
-#: many sample periods of the end as on it (dimensionless).
+#: Uniform resampling (``planner.timing.resample.uniform_times``) counts a sample instant within
+#: this many sample periods of the end as on it (dimensionless).
 SAMPLE_COUNT_TOL = 1e-9

@@ -71,7 +71,8 @@ class StateLayout:
 
 class SegmentPath(Protocol):
     """The geometric path of a velocity segment between its samples (a velocity-control path:
-    ``planner.velocity.DensePath``; a sampled one: ``planner.interpolant.SplinePath``).
+    ``planner.control.velocity.DensePath``; a sampled one:
+    ``planner.timing.interpolant.SplinePath``).
 
     The path's parameter s runs from ``knots[0] = 0`` at the segment's first sample to
     ``knots[-1]`` at its last; calling the path gives q, dq/ds and d²q/ds² (each (m, n_q)) at
@@ -135,23 +136,23 @@ class Segment:
     q_dot : (k, n_q), optional
         The rates of every coordinate (θ̇ and φ̇; in a jump the released finger's φ̇ is 0):
         with ``t`` and ``q`` they define the trajectory between the samples
-        (``planner.interpolant``). None when unknown (a plan read from a CSV).
+        (``planner.timing.interpolant``). None when unknown (a plan read from a CSV).
     theta_ddot : (k, n_θ), optional
         Joint accelerations (m/s² or rad/s²) at the samples, the interpolant's left limits
-        (``planner.interpolant``); None: not given (the CSV then writes the interpolant's).
+        (``planner.timing.interpolant``); None: not given (the CSV then writes the interpolant's).
     rest_to_rest
         The segment starts and ends at rest and its interpolant keeps the joint velocity and
-        acceleration limits (a jump timed by ``planner.timing``, a smoothed velocity segment):
-        ``planner.verify`` checks that on a fine grid.
+        acceleration limits (a jump timed by ``planner.timing.rest_to_rest``, a smoothed velocity
+        segment): ``planner.verify`` checks that on a fine grid.
     transit : (2,), optional
         A jump's times (s) between which the free fingertip keeps its clearance from the
         object (the end of the lift-off, the start of the approach).
     path : SegmentPath, optional
         A velocity segment's geometric path between its samples (None when unknown: a plan
         read from a CSV).
-    time_law : planner.timelaw.TimeLaw, optional
+    time_law : planner.timing.timelaw.TimeLaw, optional
         How a smoothed velocity segment follows its path: s(t - t[0]); the segment's
-        trajectory is then path(s(t)) (``planner.interpolant``).
+        trajectory is then path(s(t)) (``planner.timing.interpolant``).
     """
 
     kind: SegmentKind
@@ -212,14 +213,14 @@ class Segment:
 
 @dataclass(frozen=True)
 class SmoothedSegment:
-    """What smoothing did to one velocity segment (``planner.smooth.smooth_plan``).
+    """What smoothing did to one velocity segment (``planner.timing.smooth.smooth_plan``).
 
     Attributes
     ----------
     segment
         The segment's index in the plan (0-based).
     status
-        ``solved``, ``infeasible`` or ``failed`` (``planner.smooth.SmoothStatus``).
+        ``solved``, ``infeasible`` or ``failed`` (``planner.timing.smooth.SmoothStatus``).
     ipopt_status
         IPOPT's ``return_status`` (None when IPOPT did not run).
     message

@@ -1,17 +1,12 @@
-"""A plan's progress as a person reads it: a bar on a terminal, lines elsewhere.
+"""A plan's progress as the planners report it.
 
 Planners report progress through a callback ``progress(message: str)``. A message may be a
 ``ProgressMessage``: a ``str`` (the line printed where there is no terminal) that also says
-how far the plan is (the fraction of the goal's path done, segments and jumps so far), which
-the bar shows. Callbacks that only print strings keep working.
+how far the plan is (the fraction of the goal's path done, segments and jumps so far).
+Callbacks that only print strings keep working; ``planner.app.progress_bar`` draws the bar.
 """
 
 from __future__ import annotations
-
-import contextlib
-import sys
-from collections.abc import Callable, Iterator
-from typing import Any
 
 
 class ProgressMessage(str):
@@ -34,49 +29,3 @@ class ProgressMessage(str):
         self.fraction = min(max(float(fraction), 0.0), 1.0)
         self.segments, self.jumps = int(segments), int(jumps)
         return self
-
-
-@contextlib.contextmanager
-def progress_reporter(label: str, quiet: bool = False) -> Iterator[Callable[[str], None]]:
-    """A progress callback for the command line.
-
-    On a terminal (stderr), a tqdm bar: the percentage of the goal's path done, segments,
-    jumps and the elapsed time; log records are printed above it (``logging_redirect_tqdm``).
-    Elsewhere one line per message, ``hyperjump: <message>``. Nothing with ``quiet``.
-    """
-    if quiet:
-        yield lambda message: None
-        return
-    if not sys.stderr.isatty():
-
-        def line(message: str) -> None:
-            print(f"hyperjump: {message}", file=sys.stderr, flush=True)
-
-        yield line
-        return
-    from tqdm import tqdm
-    from tqdm.contrib.logging import logging_redirect_tqdm
-
-    bar: Any = tqdm(
-        total=100,
-        desc=label,
-        unit="%",
-        file=sys.stderr,
-        dynamic_ncols=True,
-        bar_format="{desc}: {percentage:3.0f}%|{bar}| {postfix} [{elapsed}]",
-        postfix="segments 0, jumps 0",
-    )
-
-    def update(message: str) -> None:
-        if isinstance(message, ProgressMessage):
-            bar.n = round(100 * message.fraction, 1)
-            bar.set_postfix_str(f"segments {message.segments}, jumps {message.jumps}")
-        else:  # a stage without a position on the path (smoothing, a back-off): its line
-            bar.write(f"hyperjump: {message}", file=sys.stderr)
-        bar.refresh()
-
-    try:
-        with logging_redirect_tqdm():
-            yield update
-    finally:
-        bar.close()

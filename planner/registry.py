@@ -7,8 +7,8 @@ A planner is an object with a ``name``, a one-line ``description``, ``applies(pr
 order ``plan`` tries them when the task does not name one:
 
 * ``within_mode``: a parallel mechanism (every contact adhesive or rigid): OMPL on its closure
-  manifold (``planner.within_mode``);
-* ``gaiting``: rolling contacts and finger gaiting (``planner.gaiting``).
+  manifold (``planner.search.within_mode``);
+* ``gaiting``: rolling contacts and finger gaiting (``planner.search.gaiting``).
 
 A new planner goes in a module of its own and one line here.
 """
@@ -21,9 +21,9 @@ import time
 from collections.abc import Callable
 from typing import Protocol
 
-from hyperjump.planner.gaiting import GaitingPlanner
 from hyperjump.planner.plan import Plan, PlanStatus
-from hyperjump.planner.within_mode import WithinModePlanner
+from hyperjump.planner.search.gaiting import GaitingPlanner
+from hyperjump.planner.search.within_mode import WithinModePlanner
 from hyperjump.problems import Problem
 from hyperjump.problems.schema import MAX_TIME_LIMIT
 
@@ -93,9 +93,9 @@ def plan(
     or trajectory break a limit of the task or miss its goal is returned infeasible, with
     what it breaks.
 
-    A planned plan is smoothed (``planner.smooth.smooth_plan``: every velocity segment at
+    A planned plan is smoothed (``planner.timing.smooth.smooth_plan``: every velocity segment at
     rest at both ends, the joint velocity and acceleration limits on its whole trajectory)
-    unless ``smooth`` (default the task's ``planner.smooth``) is false; an infeasible one is
+    unless ``smooth`` (default the task's ``planner.timing.smooth``) is false; an infeasible one is
     returned as the planner left it. ``Plan.timings`` has the smoothing's wall time
     (``smoothing``) besides the planner's stages; ``Plan.planning_time_s`` is the planner's.
 
@@ -139,7 +139,7 @@ def plan(
     timings = dict(result.timings)
     smooth = problem.settings.smooth if smooth is None else bool(smooth)
     if smooth and result.status is PlanStatus.PLANNED and result.segments:
-        from hyperjump.planner.smooth import smooth_plan
+        from hyperjump.planner.timing.smooth import smooth_plan
 
         smoothing_from = time.perf_counter()
         result = smooth_plan(problem, result, progress, fallback=smooth_fallback)

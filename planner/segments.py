@@ -25,13 +25,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hyperjump.models.limits import LimitEvaluator, LimitId, Margin, joint_margins
-from hyperjump.planner.interpolant import knot_accelerations
 from hyperjump.planner.plan import Segment, SegmentKind, SegmentPath
 from hyperjump.planner.stopwatch import measured
+from hyperjump.planner.timing.interpolant import knot_accelerations
 from hyperjump.problems import Problem
 
 if TYPE_CHECKING:
-    from hyperjump.planner.timelaw import TimeLaw
+    from hyperjump.planner.timing.timelaw import TimeLaw
 
 
 class SegmentBuilder:
@@ -101,7 +101,7 @@ class SegmentBuilder:
             The object poses (default: through finger 1).
         theta_ddot : (k, Σ n_i), optional
             Joint accelerations at the samples (default: the interpolant's,
-            ``planner.interpolant.knot_accelerations``).
+            ``planner.timing.interpolant.knot_accelerations``).
         rest_to_rest
             At rest at both ends, within the acceleration limits (a smoothed segment).
         path, time_law
@@ -198,8 +198,8 @@ class SegmentBuilder:
         other coordinate stays. ``transit`` (i, j): from sample i to sample j the fingertip
         keeps the clearance from the object; before i it lifts off, after j it approaches
         (it may touch, not penetrate). ``theta_ddot`` (k, Σ n_i): the joint accelerations
-        (``planner.timing.TimedPath.theta_ddot``; default the interpolant's). A jump starts and
-        ends at rest (``rest_to_rest``). ``reengaged``: the last sample is the re-engaged
+        (``planner.timing.rest_to_rest.TimedPath.theta_ddot``; default the interpolant's). A jump
+        starts and ends at rest (``rest_to_rest``). ``reengaged``: the last sample is the re-engaged
         grasp (False for a jump resampled at instants that do not include its end).
         """
         problem, system = self.problem, self.problem.system

@@ -15,7 +15,7 @@ read back equal):
 * the goal: the object's last pose is the goal's within ``GOAL_POSE_TOL``;
 * every segment that claims to go from rest to rest (``Segment.rest_to_rest``: jumps,
   smoothed velocity segments) does so, and its trajectory between the samples
-  (``planner.interpolant``) keeps, on a fine grid (``FINE_SAMPLES`` instants per interval,
+  (``planner.timing.interpolant``) keeps, on a fine grid (``FINE_SAMPLES`` instants per interval,
   both one-sided ends of each, where the accelerations jump), the joint limits, the joint
   velocity and acceleration limits, the contact patches of the fingers in contact and, for
   a velocity segment, closure (``CLOSURE_TOL``) and eq. 45 (``ROLLING_TOL``). The other
@@ -38,8 +38,8 @@ from hyperjump.models.tolerances import (
     ROLLING_TOL,
     VELOCITY_LIMIT_RTOL,
 )
-from hyperjump.planner.interpolant import fine_states
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
+from hyperjump.planner.timing.interpolant import fine_states
 from hyperjump.problems import Problem
 
 #: At most this many violations are named in a reason (count).

@@ -59,14 +59,14 @@ class PlannerSettings:
     lookahead_samples
         Samples of the look-ahead integration that scores a candidate (count).
     space
-        OMPL's constrained state space for sampling re-engagements (``planner.manifold``).
+        OMPL's constrained state space for sampling re-engagements (``planner.search.manifold``).
     smooth
-        Smooth every velocity segment (``planner.smooth.smooth_plan``): at rest at both ends,
+        Smooth every velocity segment (``planner.timing.smooth.smooth_plan``): at rest at both ends,
         the joint velocity and acceleration limits on the whole trajectory, the duration
         free. False: the velocity-control plan as found (its joint rates jump at every mode
         switch).
     smooth_nodes
-        The fewest intervals of a smoothed velocity segment's time law (``planner.timelaw``;
+        The fewest intervals of a smoothed velocity segment's time law (``planner.timing.timelaw``;
         count): its grid is the segment's samples, their intervals cut in equal parts until
         there are at least this many.
     smooth_effort_weight

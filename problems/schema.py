@@ -63,7 +63,7 @@ NAME_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 NAME_RULE = "expected a name of letters, digits and underscores, not starting with a digit"
 
 #: Largest seed (an integer >= 0): a signed 64-bit integer, as the batch table stores it.
-#: OMPL's own range is smaller; ``planner.manifold.ompl_seed`` folds a seed into it.
+#: OMPL's own range is smaller; ``planner.search.manifold.ompl_seed`` folds a seed into it.
 MAX_SEED = 2**63 - 1
 
 #: Longest planning time limit (s): about 11.6 days.

@@ -3,7 +3,7 @@ docs/corrections.md) next to the values this code computes.
 
 The computed values come from a plan's CSV: by default the planner's own half turn
 (``planner.search.plan`` on ``problems/baton.yaml``), written with
-``planner.trajectory.write_csv`` and read back, so that the table tests the file users get.
+``planner.app.plan_files.write_csv`` and read back, so that the table tests the file users get.
 ``--csv PLAN.csv`` reads a plan written by ``hyperjump plan`` instead.
 
 Rows: the contacts at the end of each phase (eqs. 69-71, 76-78, 83-85) as (u_o, u_f) in units
@@ -27,9 +27,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 from hyperjump import problems  # noqa: E402
+from hyperjump.planner.app.plan_files import read_csv, write_csv  # noqa: E402
 from hyperjump.planner.plan import SegmentKind  # noqa: E402
 from hyperjump.planner.registry import plan as search_plan  # noqa: E402
-from hyperjump.planner.trajectory import read_csv, write_csv  # noqa: E402
 
 S3 = math.sqrt(3)
 #: End contacts per phase and finger, (a, b, c): u_o = (a π r_f, b π r_o), u_f = (0, c π r_f).

@@ -19,7 +19,7 @@ import pytest
 import yaml
 
 from hyperjump import cli
-from hyperjump.planner import batch
+from hyperjump.planner.app import batch
 from hyperjump.problems.sweep import load_sweep
 from tests.paths import BATON, TASKS
 

@@ -16,9 +16,9 @@ import pytest
 import yaml
 
 from hyperjump import cli
+from hyperjump.planner.app.plan_files import read_csv, write_csv
+from hyperjump.planner.app.view import read_page_data
 from hyperjump.planner.plan import PlanStatus
-from hyperjump.planner.trajectory import read_csv, write_csv
-from hyperjump.planner.view import read_page_data
 from tests.paths import BATON, PLANAR, TASKS
 
 
@@ -290,7 +290,7 @@ def test_a_plan_with_nan_is_an_internal_error_and_writes_nothing(
 
 def test_a_failing_write_leaves_the_output_untouched(fake_search, tmp_path, monkeypatch, capsys):
     """A write that fails (the disk, not the planner) is exit 1 with the reason."""
-    from hyperjump.planner import outputs
+    from hyperjump.planner.app import outputs
 
     def broken_replace(src, dst):
         raise OSError("disk full (simulated)")

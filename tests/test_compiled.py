@@ -112,3 +112,60 @@ def test_structure_digest_tells_arrays_apart_to_the_last_bit():
     assert compiled.structure_digest(a) == compiled.structure_digest(a.copy())
     assert compiled.structure_digest(a) != compiled.structure_digest(b)
     assert compiled.structure_digest(("x", a)) != compiled.structure_digest(("x",), a)
+
+
+def test_the_kernel_key_follows_the_code_that_builds_the_kernel_recursively():
+    # velocity control's kernels are built in planner.control.velocity: its key covers that
+    # module, what it imports (models.system) and what those import (models.chain, which
+    # velocity does not import itself), and none of the application (a help text of the
+    # command line recompiles nothing)
+    closure = dict(compiled._import_closure("hyperjump.planner.control.velocity"))
+    assert {
+        "hyperjump.planner.control.velocity",
+        "hyperjump.models.system",
+        "hyperjump.models.chain",
+        "hyperjump.models.se3",
+    } <= set(closure)
+    assert not [name for name in closure if name.startswith("hyperjump.planner.app")]
+    assert closure["hyperjump.models.chain"].name == "chain.py"
+    # a system's own kernels (built in models.system) depend on no planner module
+    assert not [
+        n for n in dict(compiled._import_closure("hyperjump.models.system")) if ".planner" in n
+    ]
+    # an import inside a function counts: problems.urdf imports trimesh only there, and
+    # models.geometry (read through ``from hyperjump.models import geometry``) is a module
+    assert "hyperjump.models.geometry" in dict(compiled._import_closure("hyperjump.problems.urdf"))
+    # two modules, two versions; the same module, one
+    velocity = compiled._code_version("hyperjump.planner.control.velocity")
+    assert velocity != compiled._code_version("hyperjump.models.system")
+    assert velocity == compiled._code_version("hyperjump.planner.control.velocity")
+
+
+def test_a_change_in_the_closure_changes_the_version(tmp_path, monkeypatch):
+    # a package of three modules, a -> b -> c (c imported inside a function): editing c
+    # changes a's version, editing d (imported by nobody) does not
+    package = tmp_path / "pkg"
+    (package / "sub").mkdir(parents=True)
+    (package / "__init__.py").write_text("")
+    (package / "sub" / "__init__.py").write_text("")
+    (package / "sub" / "a.py").write_text("from . import b\n")
+    (package / "sub" / "b.py").write_text("def f():\n    from pkg.sub.c import g\n")
+    (package / "sub" / "c.py").write_text("def g(): return 1\n")
+    (package / "sub" / "d.py").write_text("x = 1\n")
+    monkeypatch.setattr(compiled, "_PACKAGE", "pkg")
+    monkeypatch.setattr(compiled, "__file__", str(package / "sub" / "a.py"))
+    monkeypatch.setattr(compiled, "_code_versions", {})
+    assert [n for n, _ in compiled._import_closure("pkg.sub.a")] == [
+        "pkg",
+        "pkg.sub",
+        "pkg.sub.a",
+        "pkg.sub.b",
+        "pkg.sub.c",
+    ]
+    before = compiled._code_version("pkg.sub.a")
+    (package / "sub" / "d.py").write_text("x = 2\n")
+    monkeypatch.setattr(compiled, "_code_versions", {})
+    assert compiled._code_version("pkg.sub.a") == before
+    (package / "sub" / "c.py").write_text("def g(): return 2\n")
+    monkeypatch.setattr(compiled, "_code_versions", {})
+    assert compiled._code_version("pkg.sub.a") != before

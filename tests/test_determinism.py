@@ -2,7 +2,7 @@
 the time limit (while it is not reached), and the paper's gait for every seed.
 
 The search's budgets are counts (samples, candidates, checks), not seconds; OMPL's random
-numbers restart with the plan's seed at every plan (``planner.manifold.seed_ompl``).
+numbers restart with the plan's seed at every plan (``planner.search.manifold.seed_ompl``).
 """
 
 import json
@@ -12,8 +12,8 @@ import sys
 import pytest
 
 from hyperjump import problems
+from hyperjump.planner.app.plan_files import csv_text
 from hyperjump.planner.registry import plan
-from hyperjump.planner.trajectory import csv_text
 from tests.paths import BALL, BATON
 
 

@@ -16,9 +16,9 @@ import pytest
 from hyperjump import problems
 from hyperjump.models.limits import LimitId, LimitKind
 from hyperjump.models.motion import pose_error
-from hyperjump.planner import jumps
 from hyperjump.planner.plan import PlanStatus, SegmentKind
 from hyperjump.planner.registry import plan
+from hyperjump.planner.search import jumps
 from hyperjump.planner.verify import violations
 from tests.paths import BALL, BATON, TEST_TASKS, variant
 

@@ -35,8 +35,8 @@ from hyperjump.models import compiled, signals
 from hyperjump.models.expression import ExpressionError, evaluate
 from hyperjump.models.form_closure import min_norm_point
 from hyperjump.models.geometry import Box, Capsule, CollisionScene, Mesh, Sphere
+from hyperjump.planner.app.plan_files import read_csv, write_csv
 from hyperjump.planner.plan import PlanStatus
-from hyperjump.planner.trajectory import read_csv, write_csv
 from hyperjump.problems import TaskFileError, load
 from tests.paths import BALL, BATON, TASKS, variant
 
@@ -395,7 +395,7 @@ def test_check_returns_when_the_batons_capsule_swallows_the_fingertips(tmp_path,
 def test_form_closure_returns_for_a_huge_friction():
     """mu = 1e10 never returned (the minor cycle of Wolfe's algorithm looped on rounding);
     the task file bounds mu now, and the model ends anyway, with a finite margin."""
-    from hyperjump.planner.check import check
+    from hyperjump.planner.app.check import check
 
     baton = load(BATON)
     report = check(dataclasses.replace(baton, mu=1e10), None)
@@ -447,7 +447,7 @@ def test_a_huge_task_file_is_refused(tmp_path, capsys):
 def test_the_plot_plane_fit_does_not_grow_with_the_square_of_the_samples(baton_plan):
     """A full SVD of 10 000 rows built a 10 000 x 10 000 matrix (1.7 GB): the thin one does
     not."""
-    from hyperjump.planner.plot import _plane
+    from hyperjump.planner.app.plot import _plane
 
     seg = baton_plan.segments[0]
     k = 10_000
@@ -549,7 +549,7 @@ def test_plot_never_overwrites_its_plan(baton_plan, tmp_path, capsys):
 
 def test_outputs_are_written_together_or_not_at_all(fake_search, tmp_path, capsys, monkeypatch):
     """The JSON cannot be written after the CSV was: today neither is replaced."""
-    from hyperjump.planner import outputs
+    from hyperjump.planner.app import outputs
 
     out, summary = tmp_path / "plan.csv", tmp_path / "plan.json"
     out.write_text("an earlier plan\n")

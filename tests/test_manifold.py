@@ -14,7 +14,7 @@ import pytest
 
 from hyperjump.models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
 from hyperjump.models.limits import LimitEvaluator
-from hyperjump.planner.manifold import (
+from hyperjump.planner.search.manifold import (
     SPACES,
     BatchKernel,
     KernelConstraint,
@@ -163,7 +163,7 @@ _SCRIPT = textwrap.dedent(
     """
     import sys
     import numpy as np
-    from hyperjump.planner.manifold import sample_manifold, seed_ompl
+    from hyperjump.planner.search.manifold import sample_manifold, seed_ompl
     from tests.test_manifold import _constraint, reengagement_case
     seed_ompl(int(sys.argv[1]))
     case = reengagement_case()

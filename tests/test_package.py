@@ -78,7 +78,7 @@ def test_the_wheel_installs_hyperjump_and_nothing_else(wheel):
         "hyperjump/problems/sweeps/baton_radii.yaml",
         "hyperjump/problems/hands/allegro_like.urdf",
         "hyperjump/problems/hands/meshes/finger_distal.stl",
-        "hyperjump/planner/view_assets/three.min.js",
+        "hyperjump/planner/app/view_assets/three.min.js",
     ):
         assert needed in names, needed
     assert not [n for n in names if n.startswith("hyperjump/tests/") or "/.venv/" in n]

@@ -4,7 +4,7 @@ whole trajectory, smoothing by default, ``--sample-rate``.
 The baton's half turn (§3.5, the session's ``baton_plan``: the default plan, smoothed), the
 ball's 1/6 turn (``problems/three_finger_ball.yaml``, with jumps of f3 and f2) and a task of
 our own (the baton carried around a bar, ``tests/tasks/baton_bar.yaml``) are checked on a
-1 ms grid of their trajectories (``planner.interpolant.segment_states``, the values
+1 ms grid of their trajectories (``planner.timing.interpolant.segment_states``, the values
 ``--sample-rate`` writes) and on the CSV ``--sample-rate`` writes, read back: joint rates
 zero and continuous at every boundary, joint position, velocity and acceleration limits,
 closure within 1e-9 and eq. 45 within 1e-8.
@@ -19,13 +19,13 @@ import numpy as np
 import pytest
 
 from hyperjump import cli, problems
-from hyperjump.planner.interpolant import SplinePath, knot_accelerations, segment_states
+from hyperjump.planner.app.plan_files import read_csv, write_csv
 from hyperjump.planner.plan import PlanStatus, SegmentKind
 from hyperjump.planner.registry import plan
-from hyperjump.planner.resample import ResampleError, resample, uniform_times
-from hyperjump.planner.smooth import smooth_plan
-from hyperjump.planner.timelaw import law_from_rates, rest_guess, timing_nlp
-from hyperjump.planner.trajectory import read_csv, write_csv
+from hyperjump.planner.timing.interpolant import SplinePath, knot_accelerations, segment_states
+from hyperjump.planner.timing.resample import ResampleError, resample, uniform_times
+from hyperjump.planner.timing.smooth import smooth_plan
+from hyperjump.planner.timing.timelaw import law_from_rates, rest_guess, timing_nlp
 from hyperjump.planner.verify import trajectory_violations, violations
 from tests.paths import BALL, BATON, TEST_TASKS, variant
 

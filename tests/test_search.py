@@ -235,7 +235,7 @@ def test_a_goal_beyond_the_fingers_reach_is_infeasible_with_the_reason(tmp_path)
 def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypatch):
     """If the jump at the end of a segment fails, the planner ends the segment earlier and
     jumps there (the issue's back-off); the plan still turns the baton by exactly π."""
-    from hyperjump.planner import gaiting
+    from hyperjump.planner.search import gaiting
 
     original = gaiting._Search.jump
     first_end = PI / 3  # the first segment ends at t = π/(3 ω0), ω0 = 1
@@ -269,7 +269,7 @@ def test_a_jump_whose_holding_finger_has_no_room_is_given_up_at_once(baton_probl
     limit: every candidate's next segment would end at once, so the search gives up before
     any seed or sample (``hopeless``); the full search, run anyway, finds nothing either.
     Releasing f3 itself finds the paper's re-engagement."""
-    from hyperjump.planner import jumps
+    from hyperjump.planner.search import jumps
 
     first = baton_plan.segments[0]
     q_b, s_b = first.q[-1], float(first.progress[-1])
@@ -288,8 +288,8 @@ def test_a_jump_whose_holding_finger_has_no_room_is_given_up_at_once(baton_probl
 def test_the_full_search_of_a_hopeless_jump_finds_nothing(baton_problem, baton_plan, monkeypatch):
     """The shortcut's claim, checked the long way: with ``hopeless`` ignored, every valid seed
     and sample of f1's re-engagement at b is verified (and refined) and rejected."""
-    from hyperjump.planner import jumps
-    from hyperjump.planner.manifold import seed_ompl
+    from hyperjump.planner.search import jumps
+    from hyperjump.planner.search.manifold import seed_ompl
 
     first = baton_plan.segments[0]
     q_b, s_b = first.q[-1], float(first.progress[-1])

@@ -1,4 +1,4 @@
-"""CasADi smoothing of one velocity segment (``planner.smooth``) on the baton of §3.5.
+"""CasADi smoothing of one velocity segment (``planner.timing.smooth``) on the baton of §3.5.
 
 The exact phase a→b is built from the paper alone: at local time t the object has turned by
 -ω0 t about palm y, the contact coordinates are eqs. 60-62 with ψ constant (eq. 56), and θ
@@ -17,7 +17,7 @@ from hyperjump.models.examples import (
     baton_configuration_a,
     baton_system,
 )
-from hyperjump.planner.smooth import (
+from hyperjump.planner.timing.smooth import (
     EndMode,
     SegmentLimits,
     SmoothStatus,

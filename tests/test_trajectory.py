@@ -1,5 +1,5 @@
-"""planner/trajectory.py: the CSV and JSON of a Plan (round trip, atomic writes, no NaN), the
-quaternion of a rotation, segments built from the models; planner/plot.py renders it."""
+"""planner/app/plan_files.py: the CSV and JSON of a Plan (round trip, atomic writes, no NaN), the
+quaternion of a rotation, segments built from the models; planner/app/plot.py renders it."""
 
 import dataclasses
 import json
@@ -11,9 +11,8 @@ import pytest
 
 from hyperjump.models import se3
 from hyperjump.models.tolerances import QUATERNION_ROUND_TRIP_TOL
-from hyperjump.planner import trajectory
-from hyperjump.planner.plan import Plan, PlanStatus, SegmentKind
-from hyperjump.planner.trajectory import (
+from hyperjump.planner.app import plan_files as trajectory
+from hyperjump.planner.app.plan_files import (
     csv_header,
     read_csv,
     read_json,
@@ -21,6 +20,7 @@ from hyperjump.planner.trajectory import (
     write_csv,
     write_json,
 )
+from hyperjump.planner.plan import Plan, PlanStatus, SegmentKind
 
 #: The rotation block of T_PO passes through the quaternion (dimensionless).
 ROTATION_ROUND_TRIP_TOL = QUATERNION_ROUND_TRIP_TOL
@@ -247,7 +247,7 @@ def test_summary_of_an_empty_infeasible_plan_is_valid_json(tmp_path):
 
 
 def test_plot_writes_a_png_atomically(baton_plan, baton_problem, tmp_path, monkeypatch):
-    from hyperjump.planner import plot
+    from hyperjump.planner.app import plot
 
     path = tmp_path / "fig.png"
     plot.plot_plan(baton_plan, baton_problem, path)
@@ -279,7 +279,7 @@ def test_the_strip_of_a_long_plan_samples_its_segments_in_rows(baton_plan, baton
     nearly as large as in the baton's strip of 7 in one row, lettered as in Fig. 9."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    from hyperjump.planner import plot
+    from hyperjump.planner.app import plot
 
     long = _long_plan(baton_plan, 7)
     assert len(long.segments) == 42

@@ -20,9 +20,9 @@ import trimesh
 
 from hyperjump import cli, problems
 from hyperjump.models.geometry import Mesh
+from hyperjump.planner.app.plan_files import csv_text, json_text, summary
 from hyperjump.planner.plan import PlanStatus, SegmentKind
 from hyperjump.planner.registry import plan
-from hyperjump.planner.trajectory import csv_text, json_text, summary
 from hyperjump.planner.verify import violations
 from tests.paths import TASKS
 

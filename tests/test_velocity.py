@@ -34,8 +34,8 @@ from hyperjump.models.tolerances import (
     PROJECTION_TOL,
     RATES_CONDITION_MAX,
 )
-from hyperjump.planner import velocity
-from hyperjump.planner.velocity import (
+from hyperjump.planner.control import velocity
+from hyperjump.planner.control.velocity import (
     Limit,
     Status,
     contact_velocity_control,

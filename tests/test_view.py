@@ -1,4 +1,4 @@
-"""planner/view.py: the plan's 3-D page. Its data against the CSV and the task's kinematics
+"""planner/app/view.py: the plan's 3-D page. Its data against the CSV and the task's kinematics
 (here), and the page itself in headless Chromium (tests/test_view_browser.py)."""
 
 import base64
@@ -9,9 +9,9 @@ import pytest
 
 from hyperjump import problems
 from hyperjump.models.tolerances import QUATERNION_ROUND_TRIP_TOL
+from hyperjump.planner.app.plan_files import read_csv, write_csv
+from hyperjump.planner.app.view import read_page_data, render_html, view_data
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
-from hyperjump.planner.trajectory import read_csv, write_csv
-from hyperjump.planner.view import read_page_data, render_html, view_data
 from tests.paths import TASKS
 
 #: The drawn poses are written to 9 significant digits (view.POSE_DIGITS): m for positions

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hyperjump.planner.trajectory import read_csv, write_csv
-from hyperjump.planner.view import render_html
+from hyperjump.planner.app.plan_files import read_csv, write_csv
+from hyperjump.planner.app.view import render_html
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 #: Headless on a machine without a GPU or a network: no background connections (they stall

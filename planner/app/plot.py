@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from hyperjump.planner.app.plan_files import atomic_write
 from hyperjump.planner.plan import Plan, SegmentKind
-from hyperjump.planner.trajectory import atomic_write
 
 #: Colours of the fingers (cycled).
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")

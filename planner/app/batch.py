@@ -6,7 +6,7 @@ A run *is* ``hyperjump plan TASK --set NAME=VALUE ... [--seed N] [--planner NAME
 interpreter (``execute``): its outputs are those of the single-run command by construction,
 and a crash or a hang (killed at the run's timeout) stays inside its process and becomes a
 row. That process boundary is ``execute`` alone. It was needed when OMPL was seeded once per
-process; now that every plan reseeds it (``planner.manifold.seed_ompl``), ``execute`` could
+process; now that every plan reseeds it (``planner.search.manifold.seed_ompl``), ``execute`` could
 call ``cli_app.run(plan_arguments(...))`` in a long-lived worker instead (saving the
 interpreter's start-up and imports, about a second a run), giving up the isolation of crashes
 and hangs, and nothing else here would change.
@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hyperjump.planner.trajectory import atomic_write
+from hyperjump.planner.app.plan_files import atomic_write
 from hyperjump.problems.sweep import Run, Sweep
 
 log = logging.getLogger(__name__)

@@ -8,7 +8,7 @@ contact type (the baton's soft fingers, §3.5), then re-engages it elsewhere:
    of their holding contacts.
 2. **Re-engagement** (``reengage``): candidates are valid states of the released finger's
    closed chain onto the held object (``GraspedSystem.pose_residual``), sampled with OMPL
-   (``planner.manifold``) under every limit of the new grasp, in four stages:
+   (``planner.search.manifold``) under every limit of the new grasp, in four stages:
 
    * *draw*: OMPL samples of the manifold (and deterministic seeds: the fingertip opposite
      its present contact);
@@ -77,7 +77,8 @@ from hyperjump.models.tolerances import (
     ROOM_TIE_RTOL,
     START_MARGIN_TOL,
 )
-from hyperjump.planner.manifold import (
+from hyperjump.planner.control.velocity import Limit, Status, follow, patch_limits
+from hyperjump.planner.search.manifold import (
     BatchKernel,
     KernelConstraint,
     box_space,
@@ -86,7 +87,6 @@ from hyperjump.planner.manifold import (
     sample_projected,
 )
 from hyperjump.planner.stopwatch import measure, measured, search_clock
-from hyperjump.planner.velocity import Limit, Status, follow, patch_limits
 from hyperjump.problems import Problem
 
 log = logging.getLogger(__name__)

@@ -3,13 +3,13 @@ hyperspace jumps.
 
 ``GaitingPlanner.plan(problem)`` checks the start, takes the goal's path
 (``problems.goals``; around the task's obstacles when the straight motion collides,
-``planner.object_path``), then alternates:
+``planner.search.object_path``), then alternates:
 
-* a **velocity segment** (``planner.velocity.follow``): all fingers in contact, the object
+* a **velocity segment** (``planner.control.velocity.follow``): all fingers in contact, the object
   moved along the path, time-scaled so that no joint exceeds its velocity limit, until the end
   of the current piece of the path (a waypoint, the goal) or the first generalized-joint-limit
   event (contact patches, joint limits, form closure, solidity);
-* a **hyperspace jump** (``planner.jumps``): release a finger (the one whose limit ended the
+* a **hyperspace jump** (``planner.search.jumps``): release a finger (the one whose limit ended the
   segment first, when the others can hold the object), re-engage it where the next segments
   have the most room, and plan its transit.
 
@@ -44,14 +44,14 @@ from hyperjump.models.tolerances import (
     PROGRESS_TOL,
     START_MARGIN_TOL,
 )
-from hyperjump.planner import jumps
-from hyperjump.planner.manifold import seed_ompl
+from hyperjump.planner.control.velocity import Limit, SampleDensity, Status, follow, patch_limits
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
 from hyperjump.planner.progress import ProgressMessage
+from hyperjump.planner.search import jumps
+from hyperjump.planner.search.manifold import seed_ompl
 from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.stopwatch import Stopwatch, measure, search_clock
-from hyperjump.planner.timing import rest_to_rest
-from hyperjump.planner.velocity import Limit, SampleDensity, Status, follow, patch_limits
+from hyperjump.planner.timing.rest_to_rest import rest_to_rest
 from hyperjump.problems import Problem
 from hyperjump.problems.goals import RotateGoal
 
@@ -255,8 +255,8 @@ class _Search:
     # ---------------------------------------------------------------- the goal's path
     def _planned_path(self) -> ObjectPath:
         """The goal's path, or a path around the obstacles when it collides
-        (``planner.object_path``)."""
-        from hyperjump.planner import object_path
+        (``planner.search.object_path``)."""
+        from hyperjump.planner.search import object_path
 
         return object_path.around_obstacles(self.problem, self.path, self.report)
 
@@ -406,7 +406,7 @@ class _Search:
         remaining: float,
         s: float | None = None,
     ) -> Segment:
-        """Release a finger, re-engage it and plan its transit (``planner.jumps``)."""
+        """Release a finger, re-engage it and plan its transit (``planner.search.jumps``)."""
         problem, system = self.problem, self.problem.system
         s = self.s if s is None else s
         # a turn looks half a turn ahead even near its end, as if it went on: the hand stays

@@ -109,14 +109,6 @@ from hyperjump.models.tolerances import (
     SMOOTH_NODE_RESIDUAL_TOL,
     SMOOTH_WARM_START_PUSH,
 )
-from hyperjump.planner.interpolant import (
-    SplinePath,
-    cubic_hermite,
-    evaluate,
-    fine_times,
-    interval_accelerations,
-    knot_accelerations,
-)
 from hyperjump.planner.plan import (
     Plan,
     PlanStatus,
@@ -127,7 +119,15 @@ from hyperjump.planner.plan import (
     Smoothing,
 )
 from hyperjump.planner.segments import SegmentBuilder
-from hyperjump.planner.timelaw import TimeLaw, rest_guess, timing_nlp
+from hyperjump.planner.timing.interpolant import (
+    SplinePath,
+    cubic_hermite,
+    evaluate,
+    fine_times,
+    interval_accelerations,
+    knot_accelerations,
+)
+from hyperjump.planner.timing.timelaw import TimeLaw, rest_guess, timing_nlp
 from hyperjump.problems import Problem
 
 #: Sub-samples per interval for the fine-grid re-check of the interpolant.
@@ -212,7 +212,7 @@ class SmoothResult:
         The objective's effort term ∫ Σ_j w_j θ̈_j² dt (the ``acceleration_weights`` w_j).
     theta_ddot : shape (N, Σ n_i)
         The interpolant's joint accelerations at the nodes (left limits,
-        ``planner.interpolant``).
+        ``planner.timing.interpolant``).
     max_closure_residual, max_eq45_residual
         Largest entry of the closure residual (m or rad) and of Q~ J~ φ̇ (m/s or rad/s) on the
         fine grid (``CHECK_SAMPLES`` per interval of the Hermite interpolant).
@@ -413,7 +413,7 @@ def hermite(
     """The cubic Hermite interpolant and its derivative at local fractions s ∈ [0, 1].
 
     q0, d0, q1, d1 have shape (n,) (values and rates at both ends); returns (len(s), n) twice
-    (``planner.interpolant.cubic_hermite`` without the acceleration).
+    (``planner.timing.interpolant.cubic_hermite`` without the acceleration).
     """
     value, rate, _ = cubic_hermite(q0, d0, q1, d1, h, s)
     return value, rate
@@ -1223,7 +1223,7 @@ class SegmentSmoother:
     def check(self, Q: np.ndarray, D: np.ndarray, T: float, limits: SegmentLimits) -> SegmentCheck:
         """Residuals and margins of the nodes (Q, D (N, n_q), duration T) outside the optimiser.
 
-        The cubic Hermite interpolant (``planner.interpolant``) is sampled ``CHECK_SAMPLES``
+        The cubic Hermite interpolant (``planner.timing.interpolant``) is sampled ``CHECK_SAMPLES``
         times per interval; on each sample the closure residual (eq. 35), Q~ J~ φ̇ (eq. 45, φ̇
         of the interpolant) and the imposed limit margins (``models.limits.joint_margins``/
         ``patch_margins``, the joint velocity limits) are evaluated, and the joint
@@ -1403,7 +1403,7 @@ def smooth_plan(
     Each velocity segment keeps its path (``Segment.path``: velocity control's, so closure,
     eq. 45, the joint limits and the contact patches hold at every point of it, and its end
     configurations are exactly those velocity control found) and gets a time law from rest to
-    rest (``planner.timelaw``): the joint rates and accelerations within their limits
+    rest (``planner.timing.timelaw``): the joint rates and accelerations within their limits
     (``Problem.joint_velocity_limits``, ``Problem.joint_acceleration_limits``), never faster
     than the goal's nominal speed, the duration at most ``smooth_max_stretch`` (T_planned +
     t_r) (t_r: the time the joints need to reach their planned rates at their acceleration
@@ -1412,7 +1412,7 @@ def smooth_plan(
     there are at least ``smooth_nodes`` intervals: its grid points are the new samples (the
     old ones keep their diagnostics, being the same configurations). A segment
     without a path (read from a file) is timed along the cubic spline of its samples
-    (``planner.interpolant.SplinePath``).
+    (``planner.timing.interpolant.SplinePath``).
 
     Why not the collocation of ``SegmentSmoother``: its cubic interpolant between nodes
     closes the chain only to O(h⁴); with the ends at rest, 20 nodes left closure residuals
@@ -1420,8 +1420,8 @@ def smooth_plan(
     needed 77 nodes (44 s) for 1e-9. Velocity control's path closes everywhere, and its time
     law is an NLP of one variable per interior grid point.
 
-    Jumps are at rest at both ends already (``planner.timing``): they are kept, moved in time
-    as the segments before them change duration. ``planner.verify`` then checks the whole
+    Jumps are at rest at both ends already (``planner.timing.rest_to_rest``): they are kept, moved
+    in time as the segments before them change duration. ``planner.verify`` then checks the whole
     trajectory on a fine grid.
 
     A segment whose time law IPOPT does not find makes the plan infeasible, with IPOPT's

@@ -45,12 +45,12 @@ from typing import Any
 import numpy as np
 
 from hyperjump.models.se3 import quaternion_from_rotation
+from hyperjump.planner.app.plan_files import atomic_write
 from hyperjump.planner.plan import Plan
-from hyperjump.planner.trajectory import atomic_write
 
 #: Version of the page's data block (``view_data``); bump on an incompatible change.
 DATA_VERSION = 1
-#: Finger colours (matplotlib's tab10, as in ``planner.plot``), cycled.
+#: Finger colours (matplotlib's tab10, as in ``planner.app.plot``), cycled.
 FINGER_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
 OBJECT_COLOUR = "#a3adb8"
 OBSTACLE_COLOUR = "#7f7f7f"
@@ -249,7 +249,7 @@ def _json_for_script(data: dict[str, Any]) -> str:
 
 
 def _asset(name: str) -> str:
-    text = resources.files("hyperjump.planner").joinpath("view_assets", name).read_text("utf-8")
+    text = resources.files("hyperjump.planner.app").joinpath("view_assets", name).read_text("utf-8")
     if name != "view.html" and "</script" in text.lower():
         raise RuntimeError(f"view_assets/{name} contains </script and cannot be inlined")
     return text
@@ -500,14 +500,14 @@ def _camera(
     """Where the camera looks from, and what it must frame.
 
     The view direction is the normal of the plane of the motion (the goal's rotation axis
-    when there is one, as in ``planner.plot``'s strip: the baton seen as in Fig. 9), turned
+    when there is one, as in ``planner.app.plot``'s strip: the baton seen as in Fig. 9), turned
     by ``VIEW_AZIMUTH`` about the up direction and raised by ``VIEW_ELEVATION`` so that the
     shapes show their depth. ``half_extent`` (m) is the half size, along the camera's right,
     up and backward directions, of the box about ``target`` that holds every moving body
     (its meshes' bounding boxes) at every sample and every chain frame; the page chooses the
     distance from it and the window's aspect.
     """
-    from hyperjump.planner.plot import _plane
+    from hyperjump.planner.app.plot import _plane
 
     corners: dict[int, np.ndarray] = {}
     for mesh in meshes:

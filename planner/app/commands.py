@@ -11,7 +11,7 @@ test fails at the start, or no plan was found; the reason is printed), 3 interna
 bug), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM), 129 hung up (SIGHUP). Errors go to
 stderr as one clear line per problem, escaped (no control characters) and cut; ``--debug``
 shows tracebacks and the libraries' warnings, which are otherwise silenced. Output paths
-are checked before any work (``planner.outputs``); outputs are written only after success,
+are checked before any work (``planner.app.outputs``); outputs are written only after success,
 all together: a failed or interrupted run leaves existing files as they were. With
 ``--partial PATH`` an infeasible plan writes what it found to PATH (and its JSON summary).
 """
@@ -299,7 +299,7 @@ def _run(argv: list[str]) -> int:
                 warnings.simplefilter("ignore")
             with deferred_signals():  # trimesh, imported here, swallows Ctrl-C
                 preload()
-            from hyperjump.planner.outputs import OutputError
+            from hyperjump.planner.app.outputs import OutputError
             from hyperjump.problems import InfeasibleTaskError, TaskFileError
 
             try:
@@ -358,19 +358,19 @@ def _load(task: str, overrides: Sequence[str]):
 
 
 def _output(path: str | None, what: str, inputs: Sequence[str | Path] = ()) -> Path | None:
-    """An output path, checked before any work (``planner.outputs.check_output``): the file
+    """An output path, checked before any work (``planner.app.outputs.check_output``): the file
     that will be written."""
     if path is None:
         return None
-    from hyperjump.planner.outputs import check_output
+    from hyperjump.planner.app.outputs import check_output
 
     return check_output(what, path, inputs).path
 
 
 def _outputs(given: dict[str, str | None], inputs: Sequence[str | Path]) -> dict[str, Any]:
-    """The outputs asked for (flag -> ``planner.outputs.Output``), each checked against the
+    """The outputs asked for (flag -> ``planner.app.outputs.Output``), each checked against the
     inputs known so far, and no two on one file."""
-    from hyperjump.planner.outputs import check_distinct, check_output
+    from hyperjump.planner.app.outputs import check_distinct, check_output
 
     outputs = {
         flag: check_output(flag, path, inputs) for flag, path in given.items() if path is not None
@@ -381,7 +381,7 @@ def _outputs(given: dict[str, str | None], inputs: Sequence[str | Path]) -> dict
 
 def _check_inputs(outputs: dict[str, Any], inputs: Sequence[Path]) -> None:
     """No output may be one of the task's files (its meshes, once it is loaded)."""
-    from hyperjump.planner.outputs import check_not_input
+    from hyperjump.planner.app.outputs import check_not_input
 
     for output in outputs.values():
         for source in inputs:
@@ -389,9 +389,9 @@ def _check_inputs(outputs: dict[str, Any], inputs: Sequence[Path]) -> None:
 
 
 def _commit(files: list[tuple[Path, Any]]) -> None:
-    """Write a run's outputs together (``planner.outputs.commit``); an OS error (a full disk,
+    """Write a run's outputs together (``planner.app.outputs.commit``); an OS error (a full disk,
     a directory gone) is the user's to fix: BadInput."""
-    from hyperjump.planner.outputs import commit
+    from hyperjump.planner.app.outputs import commit
 
     raise_if_received()  # no output after a signal, even one native code swallowed
     try:
@@ -421,7 +421,7 @@ def _plan_source(path: str) -> Path:
 
 
 def _selfcheck(args: argparse.Namespace) -> int:
-    from hyperjump.planner.selfcheck import run_selfcheck
+    from hyperjump.planner.app.selfcheck import run_selfcheck
 
     result = run_selfcheck()
     print("baton (§3.5) at configuration (a), r_o = 0.01 m, r_f = 0.008 m, h = 0.1 m")
@@ -437,7 +437,7 @@ def _selfcheck(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from hyperjump.planner.check import check
+    from hyperjump.planner.app.check import check
 
     problem = _load(args.task, args.overrides)
     report = check(problem, _planner_name(args, problem))
@@ -480,7 +480,7 @@ def _planner_name(args: argparse.Namespace, problem: Any) -> str | None:
 
 
 def _plan(args: argparse.Namespace) -> int:
-    from hyperjump.planner import trajectory
+    from hyperjump.planner.app import plan_files as trajectory
 
     flags = {"--out": args.out, "--plot": args.plot, "--json": args.json, "--html": args.html}
     if args.sample_rate is not None and args.out is None:
@@ -495,7 +495,7 @@ def _plan(args: argparse.Namespace) -> int:
     problem = _load(args.task, args.overrides)
     _check_inputs(outputs, problem.input_files)
     planner = _planner_name(args, problem)
-    from hyperjump.planner.progress import progress_reporter
+    from hyperjump.planner.app.progress_bar import progress_reporter
     from hyperjump.planner.registry import plan as run_plan
 
     start = time.perf_counter()
@@ -531,7 +531,7 @@ def _plan(args: argparse.Namespace) -> int:
         raise Infeasible(f"{result.reason or 'no plan found'} ({note})")
     written = result
     if args.sample_rate is not None and out is not None:
-        from hyperjump.planner.resample import ResampleError, resample
+        from hyperjump.planner.timing.resample import ResampleError, resample
 
         try:
             written = resample(problem, result, args.sample_rate)
@@ -547,11 +547,11 @@ def _plan(args: argparse.Namespace) -> int:
     if summary_path is not None:
         texts.append((summary_path, trajectory.json_text(info)))
     if figure is not None:
-        from hyperjump.planner.plot import render_png
+        from hyperjump.planner.app.plot import render_png
 
         texts.append((figure, render_png(result, problem)))
     if page is not None:
-        from hyperjump.planner.view import render_html
+        from hyperjump.planner.app.view import render_html
 
         texts.append((page, render_html(result, problem)))
     _commit(texts)
@@ -629,7 +629,7 @@ def _print_summary(problem: Any, info: dict[str, Any], elapsed: float) -> None:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from hyperjump.planner.trajectory import read_csv
+    from hyperjump.planner.app.plan_files import read_csv
 
     given = args.out or str(Path(args.plan_csv).with_suffix(".png"))
     inputs = [args.plan_csv] + ([args.task] if args.task is not None else [])
@@ -656,7 +656,7 @@ def _plot(args: argparse.Namespace) -> int:
                 f"{args.task}: its fingers {', '.join(names)} do not match the plan's "
                 f"{', '.join(plan.finger_names)}"
             )
-    from hyperjump.planner.plot import render_png
+    from hyperjump.planner.app.plot import render_png
 
     _commit([(out["--out"].path, render_png(plan, problem))])
     print(f"hyperjump: wrote {out['--out'].path}")
@@ -669,7 +669,7 @@ def _plot(args: argparse.Namespace) -> int:
 def _read_plan(source: Path, problem: Any, task: str) -> Any:
     """The plan in ``source`` (a CSV) with the joint names of ``problem``; BadInput for a file
     that is not a plan or whose fingers are not the task's."""
-    from hyperjump.planner.trajectory import read_csv
+    from hyperjump.planner.app.plan_files import read_csv
 
     joint_names = [[j.name for j in f.chain.joints] for f in problem.system.fingers]
     try:
@@ -688,7 +688,7 @@ def _read_plan(source: Path, problem: Any, task: str) -> Any:
 
 
 def _view(args: argparse.Namespace) -> int:
-    from hyperjump.planner.view import render_html
+    from hyperjump.planner.app.view import render_html
 
     given = args.html or str(Path(args.plan_csv).with_suffix(".html"))
     outputs = _outputs({"--html": given}, [args.plan_csv, args.task])
@@ -761,8 +761,9 @@ def _count(text: str) -> int:
 
 
 def _batch(args: argparse.Namespace) -> int:
-    """``batch``: a sweep's runs (``planner.batch``) or a summary (``planner.batch_report``)."""
-    from hyperjump.planner import batch, batch_report
+    """``batch``: a sweep's runs (``planner.app.batch``) or a summary
+    (``planner.app.batch_report``)."""
+    from hyperjump.planner.app import batch, batch_report
 
     try:
         return _batch_command(args, batch, batch_report)

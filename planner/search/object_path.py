@@ -105,11 +105,11 @@ def around_obstacles(
 
     Raises
     ------
-    hyperjump.planner.gaiting.Infeasible
+    hyperjump.planner.search.gaiting.Infeasible
         When an end of a piece is itself too close to an obstacle, or OMPL finds no path
         within its budget.
     """
-    from hyperjump.planner.gaiting import Infeasible
+    from hyperjump.planner.search.gaiting import Infeasible
 
     if not any(b.static for b in problem.bodies):
         return path

@@ -2,12 +2,13 @@
 
 A plan's samples are what it writes; between them the trajectory is, by segment kind:
 
-* **A smoothed velocity segment** (``planner.smooth.smooth_plan``): its path q(s)
+* **A smoothed velocity segment** (``planner.timing.smooth.smooth_plan``): its path q(s)
   (``Segment.path``, velocity control's own, closed and rolling at every s) followed by its
-  time law s(t) (``Segment.time_law``, ``planner.timelaw``: piecewise quadratic, at rest at
+  time law s(t) (``Segment.time_law``, ``planner.timing.timelaw``: piecewise quadratic, at rest at
   both ends). So q(t) = path(s(t)), q̇ = q' ṡ, q̈ = q'' ṡ² + q' s̈ (primes d/ds). Its samples
   are the time law's grid points.
-* **A jump** (``planner.timing.rest_to_rest``) and **any segment without a time law** (a
+* **A jump** (``planner.timing.rest_to_rest.rest_to_rest``) and **any segment without a time law**
+(a
   velocity segment as velocity control sampled it, ``plan --no-smooth``; a plan read from a
   CSV, in the joints): on each interval [t_k, t_{k+1}] every coordinate is the cubic
   polynomial with the samples' values and rates at both ends (cubic Hermite). A jump is that
@@ -24,7 +25,7 @@ reached, and at a segment's first sample the right limit. ``rest_to_rest`` repor
 accelerations the same way, so for a jump both routes agree. Evaluated at a time t the
 trajectory uses the interval (t_k, t_{k+1}] that holds t (the first interval at t = t_0).
 
-``segment_states`` evaluates any segment; ``--sample-rate`` (``planner.resample``) and
+``segment_states`` evaluates any segment; ``--sample-rate`` (``planner.timing.resample``) and
 ``planner.verify``'s fine-grid check use it. Units: those of the coordinates (m or rad), per
 s and per s².
 """
@@ -240,7 +241,7 @@ class SplinePath:
     """A path known by its samples only: the C² cubic spline (not-a-knot) through them.
 
     For a velocity segment whose motion is a sequence of closed samples rather than an ODE
-    (``planner.within_mode``'s parallel mechanism along OMPL's densified path), parametrised
+    (``planner.search.within_mode``'s parallel mechanism along OMPL's densified path), parametrised
     by its planned time (``speed`` 1: never faster than planned). Between the samples the
     spline closes the chain only to O(h⁴) (exactly where closure is linear in q); the fine
     grid of ``planner.verify`` checks it.

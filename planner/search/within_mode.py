@@ -38,10 +38,10 @@ from hyperjump.models.tolerances import (
     PROJECTION_TOL,
     RANK_RTOL,
 )
-from hyperjump.planner.manifold import KernelConstraint, box_space, seed_ompl
 from hyperjump.planner.plan import Plan, PlanStatus, Segment
+from hyperjump.planner.search.manifold import KernelConstraint, box_space, seed_ompl
 from hyperjump.planner.segments import SegmentBuilder
-from hyperjump.planner.timing import at_velocity_limits
+from hyperjump.planner.timing.rest_to_rest import at_velocity_limits
 from hyperjump.problems import Problem
 
 log = logging.getLogger(__name__)

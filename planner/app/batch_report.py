@@ -1,4 +1,4 @@
-"""A results table (``planner.batch``) summarised: grouped by parameters, as text and figures.
+"""A results table (``planner.app.batch``) summarised: grouped by parameters, as text and figures.
 
 Rows are grouped by one or more keys: a parameter of the sweep (the ``params`` column's
 names), ``task``, ``seed`` or ``settings``. By default the keys are the *swept* parameters,
@@ -20,8 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from hyperjump.models.expression import ExpressionError, evaluate
-from hyperjump.planner.batch import BatchError
-from hyperjump.planner.trajectory import atomic_write
+from hyperjump.planner.app.batch import BatchError
+from hyperjump.planner.app.plan_files import atomic_write
 
 #: Keys that are columns rather than parameters.
 _COLUMN_KEYS = ("task", "seed", "settings")

@@ -7,7 +7,7 @@ CSV layout (one header row, comma-separated, SI units, every value finite, float
 * per finger F (system order), its joints j = 0, 1, … (task order): first every
   ``theta_F_j`` (m or rad), then every ``thetadot_F_j`` (m/s or rad/s), then every
   ``thetaddot_F_j`` (m/s² or rad/s²: the trajectory's acceleration at the sample, its left
-  limit where it jumps, ``planner.interpolant``);
+  limit where it jumps, ``planner.timing.interpolant``);
 * per finger F: ``contact_F`` (1 touching, 0 free), ``uo1_F``, ``uo2_F``, ``uf1_F``,
   ``uf2_F`` (the surfaces' coordinate units: m for cylinders and planes, rad for spheres),
   ``psi_F`` (rad): φ_F = [u_o; u_f; ψ], the last contact values held while the finger is free;
@@ -25,7 +25,7 @@ CSV does not hold (status, reason, seed, planning time, object angle, the goal's
 error, events, slowdowns, joint names) comes from the JSON summary (``summary``) when it is
 passed to ``read_csv``, else it is defaulted there. Neither holds a segment's ``event_limit``
 (the search's typed identity of the limit; its text is the event), its ``progress`` samples,
-nor what makes its trajectory between the samples (``planner.interpolant``): the contact
+nor what makes its trajectory between the samples (``planner.timing.interpolant``): the contact
 coordinates' rates (``q_dot``), the path and time law, the ``rest_to_rest`` claim and a
 jump's ``transit`` times. A plan read back is its samples (the joints' Hermite interpolant
 between them is known from θ and θ̇).
@@ -53,8 +53,8 @@ import numpy as np
 
 from hyperjump.models import se3
 from hyperjump.models.tolerances import ROTATION_TOL
-from hyperjump.planner.interpolant import knot_accelerations
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind, StateLayout
+from hyperjump.planner.timing.interpolant import knot_accelerations
 
 _PHI_NAMES = ("uo1", "uo2", "uf1", "uf2", "psi")
 _OBJECT_NAMES = ("obj_x", "obj_y", "obj_z", "obj_qw", "obj_qx", "obj_qy", "obj_qz")
@@ -192,7 +192,7 @@ def _rows(plan: Plan) -> Iterator[list[str]]:
 
 def _accelerations(segment: Segment, layout: StateLayout) -> np.ndarray:
     """The joint accelerations at the samples: the segment's, or its Hermite interpolant's
-    (``planner.interpolant.knot_accelerations``) when it has none; ``layout`` is the plan's
+    (``planner.timing.interpolant.knot_accelerations``) when it has none; ``layout`` is the plan's
     (``Plan.layout``)."""
     if segment.theta_ddot is not None:
         return np.asarray(segment.theta_ddot, dtype=float)

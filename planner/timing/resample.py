@@ -3,7 +3,7 @@
 The instants are t_k = t_0 + k / rate for k = 0, 1, …, up to the plan's end (and one more
 instant past it when the plan ends at rest, where the trajectory holds its last
 configuration); each instant belongs to the segment whose [start, end) holds it. The values
-are the trajectory's own (``planner.interpolant.segment_states``: a smoothed segment's path
+are the trajectory's own (``planner.timing.interpolant.segment_states``: a smoothed segment's path
 and time law, a jump's exact profile), never a linear interpolation of the samples; every
 row's diagnostics (closure and eq. 45 residuals, the tightest limit) are computed again by
 ``planner.segments.SegmentBuilder``.
@@ -22,8 +22,8 @@ import numpy as np
 
 from hyperjump.models.bounds import MAX_RESAMPLED_ROWS
 from hyperjump.models.tolerances import SAMPLE_COUNT_TOL
-from hyperjump.planner.interpolant import segment_states
 from hyperjump.planner.plan import Plan, Segment, SegmentKind
+from hyperjump.planner.timing.interpolant import segment_states
 from hyperjump.problems import Problem
 
 
