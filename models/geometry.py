@@ -26,12 +26,10 @@ Conventions: SI units, ``T_ab`` the pose of frame b in frame a (4x4 homogeneous)
 
 from __future__ import annotations
 
-import io
 import logging
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 import fcl
@@ -40,8 +38,6 @@ from numpy.typing import ArrayLike
 
 from hyperjump.models.bounds import MAX_LENGTH, MAX_POSE_DISTANCE, MIN_LENGTH
 from hyperjump.models.checks import check_transform
-from hyperjump.models.display import cut, printable
-from hyperjump.models.files import read_limited
 from hyperjump.models.signals import deferred_signals
 from hyperjump.models.tolerances import CLEARANCE as DEFAULT_CLEARANCE
 from hyperjump.models.tolerances import PENETRATION_TOL as DEFAULT_PENETRATION_TOL
@@ -53,12 +49,6 @@ logger = logging.getLogger(__name__)
 
 #: Contacts requested from FCL when measuring a penetrating mesh pair (count).
 MAX_MESH_CONTACTS = 64
-
-#: Largest mesh file read (bytes).
-MAX_MESH_BYTES = 64_000_000
-
-#: Mesh file types read (by the file's extension): single-file formats only.
-MESH_TYPES = ("stl", "obj", "off", "ply", "glb")
 
 
 def _positive(value: float, name: str) -> float:
@@ -198,12 +188,13 @@ class Cylinder(Shape):
 
 @dataclass(frozen=True, eq=False)
 class Mesh(Shape):
-    """Triangle mesh from a file path or a ``trimesh.Trimesh`` (vertices in m, shape frame).
+    """Triangle mesh from a ``trimesh.Trimesh`` (vertices in m, shape frame; a mesh file is
+    read by ``problems.meshes.load_mesh``).
 
     A convex mesh becomes ``fcl.Convex`` (exact signed distance); any other a ``fcl.BVHModel``.
     """
 
-    source: str | Path | trimesh.Trimesh
+    source: trimesh.Trimesh
 
     def __post_init__(self) -> None:
         import trimesh
@@ -211,9 +202,9 @@ class Mesh(Shape):
         super().__post_init__()
         mesh = self.source
         # trimesh catches BaseException in places: Ctrl-C waits until it is done
+        if not isinstance(mesh, trimesh.Trimesh):
+            raise ValueError(f"expected a trimesh.Trimesh, got {type(mesh).__name__}")
         with deferred_signals():
-            if not isinstance(mesh, trimesh.Trimesh):
-                mesh = _load_mesh(Path(mesh))
             _check_mesh(mesh)
             convex = bool(mesh.is_convex)
         object.__setattr__(self, "source", mesh)
@@ -236,35 +227,6 @@ class Mesh(Shape):
     def extent(self) -> float:
         vertices = np.asarray(self.source.vertices, dtype=float)  # type: ignore[union-attr]
         return float(np.linalg.norm(vertices, axis=1).max())
-
-
-def _load_mesh(path: Path) -> trimesh.Trimesh:
-    """A triangle mesh from a file of one of ``MESH_TYPES`` (at most ``MAX_MESH_BYTES``);
-    ValueError, one line, for anything else (the file is not a mesh, a face index is out of
-    range, trimesh lacks an optional module)."""
-    import trimesh
-
-    where = printable(str(path))
-    kind = path.suffix.lower().lstrip(".")
-    if kind not in MESH_TYPES:
-        raise ValueError(
-            f"{where}: expected a mesh file ({', '.join('.' + t for t in MESH_TYPES)}), "
-            f"got {cut(printable(path.suffix), 20) or 'no extension'}"
-        )
-    try:
-        data = read_limited(path, MAX_MESH_BYTES)
-    except OSError as error:
-        raise ValueError(f"{where}: cannot read the mesh: {error.strerror or error}") from None
-    except ValueError as error:
-        raise ValueError(f"{where}: cannot read the mesh: {error}") from None
-    try:
-        loaded = trimesh.load(io.BytesIO(data), file_type=kind, force="mesh")
-    except Exception as error:  # trimesh's loaders raise anything for a file that is not a mesh
-        reason = cut(printable(str(error).split("\n")[0]), 120) or type(error).__name__
-        raise ValueError(f"{where}: not a readable {kind} mesh: {reason}") from None
-    if not isinstance(loaded, trimesh.Trimesh):
-        raise ValueError(f"{where}: expected a triangle mesh, got {type(loaded).__name__}")
-    return loaded
 
 
 def _check_mesh(mesh: trimesh.Trimesh) -> None:

@@ -33,7 +33,6 @@ from hyperjump.models.chain import Chain, Joint, JointType
 from hyperjump.models.contact import contact_body_jacobian, contact_guess, contact_transform
 from hyperjump.models.display import cut, is_plain_key, printable, shown
 from hyperjump.models.expression import ExpressionError, evaluate
-from hyperjump.models.files import InputFileError, read_limited, same_file
 from hyperjump.models.limits import Patch
 from hyperjump.models.pose_solve import solve_pose
 from hyperjump.models.reach import Reach, nearest_point, reach
@@ -50,7 +49,9 @@ from hyperjump.models.system import Finger, GraspedSystem
 from hyperjump.models.tolerances import CLOSURE_TOL, GOAL_TOL
 from hyperjump.problems import schema, urdf
 from hyperjump.problems.errors import InfeasibleTaskError, TaskFileError
+from hyperjump.problems.files import InputFileError, read_limited, same_file
 from hyperjump.problems.goals import Goal, OrientGoal, PoseGoal, RotateGoal, WaypointsGoal
+from hyperjump.problems.meshes import load_mesh
 from hyperjump.problems.problem import OBJECT_BODY, CollisionBody, PlannerSettings, Problem
 
 #: Without ``joint_acceleration_limits`` a joint may reach its velocity limit in this time (s).
@@ -781,7 +782,7 @@ class _Builder:
                 self._fail(f"{key}.path = {_show(spec.path)}", "expected a mesh, not the task file")
                 return None
             self.inputs.append(mesh)
-            return geometry.Mesh(mesh, T_BS=T)
+            return geometry.Mesh(load_mesh(mesh), T_BS=T)
         except (ValueError, OSError) as error:
             self._fail(key, f"expected a valid {spec.type} shape: {error}")
             return None

@@ -50,9 +50,9 @@ import numpy as np
 
 from hyperjump.models import geometry, se3
 from hyperjump.models.chain import Chain, Joint, JointType
-from hyperjump.models.files import InputFileError, read_limited
 from hyperjump.problems import schema
 from hyperjump.problems.errors import TaskFileError
+from hyperjump.problems.files import InputFileError, read_limited
 from hyperjump.problems.problem import OBJECT_BODY, CollisionBody
 
 log = logging.getLogger(__name__)

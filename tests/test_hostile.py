@@ -38,6 +38,7 @@ from hyperjump.models.geometry import Box, Capsule, CollisionScene, Mesh, Sphere
 from hyperjump.planner.app.plan_files import read_csv, write_csv
 from hyperjump.planner.plan import PlanStatus
 from hyperjump.problems import TaskFileError, load
+from hyperjump.problems.meshes import load_mesh
 from tests.paths import BALL, BATON, TASKS, variant
 
 ADHESIVE = TASKS / "baton_adhesive.yaml"
@@ -272,14 +273,14 @@ def test_a_mesh_a_loader_cannot_read_is_one_line(tmp_path, monkeypatch):
 
     path = tmp_path / "part.stl"
     trimesh.creation.box(extents=(0.01, 0.01, 0.01)).export(path)
-    assert not Mesh(path).is_mesh  # a real binary STL loads
+    assert not Mesh(load_mesh(path)).is_mesh  # a real binary STL loads
 
     def missing(*args, **kwargs):
         raise ModuleNotFoundError("No module named 'an_optional_module'")
 
     monkeypatch.setattr(trimesh, "load", missing)
     with pytest.raises(ValueError, match=r"part\.stl: not a readable stl mesh: No module named"):
-        Mesh(path)
+        load_mesh(path)
 
 
 @pytest.mark.parametrize(

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hyperjump.models.display import printable
-from hyperjump.models.files import same_file
 from hyperjump.models.signals import deferred_signals
+from hyperjump.problems.files import same_file
 
 
 class OutputError(ValueError):
