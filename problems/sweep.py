@@ -53,7 +53,8 @@ from pydantic import (
 from hyperjump.models.expression import ExpressionError, evaluate
 from hyperjump.problems import schema
 from hyperjump.problems.errors import TaskFileError
-from hyperjump.problems.load import _format_errors, _read, _show
+from hyperjump.problems.messages import format_errors, show
+from hyperjump.problems.yaml_read import read_yaml
 
 #: Default wall-clock limit of one run (s): a run still going then is killed and is a row.
 DEFAULT_TIMEOUT_S = 600.0
@@ -251,13 +252,13 @@ def load_sweep(path: str | Path) -> Sweep:
     path = Path(path)
     file = str(path)
     try:
-        data = _read(path, "sweep file")
+        data = read_yaml(path, "sweep file")
     except TaskFileError as error:
         raise SweepFileError(path, error.lines) from None
     try:
         spec = SweepFile.model_validate(data)
     except ValidationError as error:
-        raise SweepFileError(path, _format_errors(error, data, file, {}, SweepFile)) from None
+        raise SweepFileError(path, format_errors(error, data, file, {}, SweepFile)) from None
     lines: list[str] = []
     tasks = _tasks(spec, path, lines)
     _check_parameters(spec, tasks, file, lines)
@@ -280,7 +281,7 @@ def _tasks(spec: SweepFile, path: Path, lines: list[str]) -> list[tuple[Path, st
     out = []
     seen: dict[Path, int] = {}
     for i, given in enumerate(spec.tasks):
-        key = f"{path}: tasks[{i}] = {_show(given)}"
+        key = f"{path}: tasks[{i}] = {show(given)}"
         task = Path(given)
         task = (task if task.is_absolute() else path.parent / task).resolve()
         if task in seen:
@@ -292,7 +293,7 @@ def _tasks(spec: SweepFile, path: Path, lines: list[str]) -> list[tuple[Path, st
             continue
         try:
             raw = task.read_bytes()
-            data = _read(task)
+            data = read_yaml(task)
         except (OSError, TaskFileError) as error:
             reason = "; ".join(error.lines) if isinstance(error, TaskFileError) else str(error)
             lines.append(f"{key}: expected a readable task file: {reason}")
