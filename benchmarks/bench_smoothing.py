@@ -8,17 +8,13 @@ warm-up plan (compiled kernels, the time-law NLPs built):
   the IPOPT solves, the new segments' diagnostics), per segment its IPOPT iterations and solve
   time, and the segment's duration before and after;
 * the final check: ``planner.verify.verify`` of the smoothed plan (its fine-grid check of the
-  trajectory is new with smoothing; of the raw plan, for comparison);
-* the alternative that was not taken: the Hermite-Simpson collocation of
-  ``planner.timing.smooth.SegmentSmoother`` with both ends at rest and a free duration, on the first
-  velocity segment: NLP construction, solve, and the closure residual of its interpolant
-  between nodes (the chain must close within 1e-9).
+  trajectory is new with smoothing; of the raw plan, for comparison).
 
 Medians over ``--repeats`` seeds; the figures to read are the ratios smoothing / planning and
 (smoothing + the fine-grid check's extra time) / planning (target: below 1). The warm-up
 plan's smoothing is reported too: it builds the time-law NLPs a process needs.
 
-Run: ``python benchmarks/bench_smoothing.py [--repeats 3] [--cases baton ball] [--nodes 20]``.
+Run: ``python benchmarks/bench_smoothing.py [--repeats 3] [--cases baton ball]``.
 """
 
 from __future__ import annotations
@@ -27,13 +23,9 @@ import argparse
 import statistics
 import time
 
-import numpy as np
-
 from hyperjump import problems
-from hyperjump.planner.plan import SegmentKind
 from hyperjump.planner.registry import plan
-from hyperjump.planner.timing.interpolant import segment_states
-from hyperjump.planner.timing.smooth import SegmentLimits, SegmentSmoother, smooth_plan
+from hyperjump.planner.timing.smooth import smooth_plan
 from hyperjump.planner.verify import verify
 from tests.paths import BALL, BATON
 
@@ -57,42 +49,10 @@ def one_run(problem, seed):
     return raw, checked, smoothing, verify_raw, verify_smoothed
 
 
-def collocation(problem, segment, nodes):
-    """The at-rest collocation of one segment: build, solve, closure between nodes."""
-    started = time.perf_counter()
-    smoother = SegmentSmoother(
-        problem.system,
-        nodes,
-        end="configuration",
-        free_duration=True,
-        start_at_rest=True,
-        end_at_rest=True,
-    )
-    build = time.perf_counter() - started
-    a_max = np.asarray(problem.joint_acceleration_limits)
-    limits = SegmentLimits(
-        joint_velocity=np.asarray(problem.joint_velocity_limits),
-        joint_acceleration=a_max,
-        fingertip_patches=dict(problem.fingertip_patches),
-        object_patch=problem.object_patch,
-    )
-    result = smoother.solve(
-        segment.t,
-        segment.q,
-        qdot=segment.q_dot,
-        duration_bounds=(segment.duration, 4 * segment.duration),
-        time_weight=1.0,
-        limits=limits,
-        acceleration_weights=1 / a_max**2,
-    )
-    return build, result
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=3, help="seeds per case")
     parser.add_argument("--cases", nargs="*", default=["baton", "ball"], help="baton, ball")
-    parser.add_argument("--nodes", type=int, default=20, help="collocation nodes (the alternative)")
     args = parser.parse_args()
     chosen = {k: v for k, v in CASES.items() if any(k.startswith(c) for c in args.cases)}
     for name, (task, overrides) in chosen.items():
@@ -132,17 +92,6 @@ def main() -> None:
                 f"{record.iterations:3d} IPOPT iterations ({record.ipopt_status}), "
                 f"{record.duration_before_s:.3f} s -> {record.duration_after_s:.3f} s"
             )
-        k = next(k for k, s in enumerate(raw.segments) if s.kind is SegmentKind.VELOCITY)
-        build, result = collocation(problem, raw.segments[k], args.nodes)
-        timed = smoothed.segments[k]
-        q, _, _ = segment_states(timed, np.linspace(timed.t[0], timed.t[-1], 1001))
-        closure = max(np.abs(problem.system.closure_compiled(x)[0]).max() for x in q)
-        print(
-            f"  collocation N={args.nodes:<3d}   build {build:.2f} s, solve "
-            f"{result.solve_time:.2f} s ({result.iterations} iterations, {result.ipopt_status}); "
-            f"closure between nodes {result.max_closure_residual:.2g} (the time law's: "
-            f"{closure:.2g})"
-        )
 
 
 if __name__ == "__main__":

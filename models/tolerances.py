@@ -165,8 +165,7 @@ GOAL_TOL = 1e-9
 GOAL_POSE_TOL = 1e-7
 
 #: A plan's sample respects a generalized joint limit when its margin is above minus this (in
-#: the limit's unit): limits are met exactly by events, and to within IPOPT's bound
-#: relaxation by the smoother (``SMOOTH_MARGIN_TOL``).
+#: the limit's unit): limits are met exactly by events.
 PLAN_MARGIN_TOL = 1e-9
 
 #: A plan's velocity samples respect the physical constraints of eq. 45 when the largest
@@ -183,10 +182,6 @@ VELOCITY_LIMIT_RTOL = 1e-9
 
 #: A contact whose patch margin is within this of zero at the goal is "on the edge" (its unit).
 EDGE_TOL = 1e-9
-
-#: A limit margin above this (negative, in the limit's own unit) counts as not crossed:
-#: IPOPT's interior point may touch a bound to within its own bound relaxation.
-SMOOTH_MARGIN_TOL = -1e-9
 
 #: A plan is drawn with a task only when, through every finger in contact, the task's
 #: kinematics T_ei(q) (eq. 30) put the object where the plan says, within this (m for the
@@ -269,24 +264,6 @@ START_DESCENT_RTOL = 1e-9
 #: dimensionless, and atol, m or rad): it ranks candidates, it is not a plan.
 LOOKAHEAD_RTOL = 1e-8
 LOOKAHEAD_ATOL = 1e-11
-
-#: IPOPT's convergence tolerance in the collocation smoother (``planner.timing.smooth``): its scaled
-#: NLP error, in practice the dual infeasibility (the objective is normalised to 1 at the
-#: initial guess and the variables to order one). Dimensionless.
-SMOOTH_IPOPT_TOL = 1e-8
-
-#: IPOPT's absolute tolerance on the constraint violation in the collocation smoother (m,
-#: rad, m/s, rad/s).
-SMOOTH_CONSTR_VIOL_TOL = 1e-11
-
-#: IPOPT's warm-start bound push and fraction (variables and slacks), multiplier bound push
-#: and initial barrier parameter in the collocation smoother's warm-started solves
-#: (dimensionless): a warm start begins this close to the previous solution's active bounds.
-SMOOTH_WARM_START_PUSH = 1e-9
-
-#: A solved collocation segment counts as a success when the closure and eq. 45 residuals on
-#: its nodes and midpoints are at most this (m, rad, m/s, rad/s).
-SMOOTH_NODE_RESIDUAL_TOL = CLOSURE_TOL
 
 #: IPOPT's convergence tolerance on a time law (``planner.timing.timelaw``): its scaled NLP error
 #: (the objective is normalised by the guess's, the variables by the nominal speed).

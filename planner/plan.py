@@ -220,15 +220,15 @@ class SmoothedSegment:
     segment
         The segment's index in the plan (0-based).
     status
-        ``solved``, ``infeasible`` or ``failed`` (``planner.timing.smooth.SmoothStatus``).
+        ``solved`` or ``failed``: whether the segment's time law was found.
     ipopt_status
-        IPOPT's ``return_status`` (None when IPOPT did not run).
+        IPOPT's ``return_status``.
     message
         What happened, in words.
     iterations
         IPOPT iterations, summed over the solves of the segment.
     nodes
-        Collocation nodes of the last solve (count).
+        Points of the segment's time-law grid (count).
     solve_time_s
         Wall time of the segment's solves and checks (s), without building the NLP.
     duration_before_s, duration_after_s
@@ -241,7 +241,7 @@ class SmoothedSegment:
 
     segment: int
     status: str
-    ipopt_status: str | None
+    ipopt_status: str
     message: str
     iterations: int
     nodes: int
@@ -262,7 +262,7 @@ class Smoothing:
         Wall time of smoothing the whole plan (s): building the NLPs, the solves, the
         diagnostics of the new segments.
     build_time_s
-        Of which building the collocation NLPs (s; 0 when they were cached).
+        Of which building the time-law NLPs (s; 0 when they were cached).
     effort_weight
         The weight of the effort against the duration in the smoother's objective
         (``PlannerSettings.smooth_effort_weight``, dimensionless).

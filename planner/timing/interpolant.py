@@ -144,16 +144,6 @@ def evaluate(
     return value, rate, acceleration
 
 
-def fine_times(t: np.ndarray, per_interval: int) -> np.ndarray:
-    """Every sample time and ``per_interval - 1`` uniform times inside each interval, (m,)."""
-    t = np.asarray(t, dtype=float).ravel()
-    if t.size < 2:
-        return t.copy()
-    s = np.linspace(0.0, 1.0, int(per_interval) + 1)[:-1]
-    inner = (t[:-1, None] + np.diff(t)[:, None] * s[None, :]).ravel()
-    return np.r_[inner, t[-1]]
-
-
 def segment_states(
     segment: Segment, times: np.ndarray, released_phi: slice | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
