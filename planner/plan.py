@@ -211,6 +211,14 @@ class Segment:
         )
 
 
+class SmoothStatus(enum.Enum):
+    """Outcome of smoothing one velocity segment; the value is what the plan's JSON summary
+    writes."""
+
+    SOLVED = "solved"  # IPOPT found the segment's time law
+    FAILED = "failed"  # IPOPT stopped without one (its status in the record)
+
+
 @dataclass(frozen=True)
 class SmoothedSegment:
     """What smoothing did to one velocity segment (``planner.timing.smooth.smooth_plan``).
@@ -220,7 +228,7 @@ class SmoothedSegment:
     segment
         The segment's index in the plan (0-based).
     status
-        ``solved`` or ``failed``: whether the segment's time law was found.
+        Whether the segment's time law was found (``SmoothStatus``).
     ipopt_status
         IPOPT's ``return_status``.
     message
@@ -240,7 +248,7 @@ class SmoothedSegment:
     """
 
     segment: int
-    status: str
+    status: SmoothStatus
     ipopt_status: str
     message: str
     iterations: int
@@ -286,7 +294,7 @@ class Smoothing:
     @property
     def failed(self) -> tuple[SmoothedSegment, ...]:
         """The segments that could not be smoothed."""
-        return tuple(s for s in self.segments if s.status != "solved")
+        return tuple(s for s in self.segments if s.status is not SmoothStatus.SOLVED)
 
 
 @dataclass(frozen=True)

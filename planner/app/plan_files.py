@@ -487,7 +487,7 @@ def _smoothing(plan: Plan) -> dict[str, Any] | None:
         "segments": [
             {
                 "segment": int(s.segment),
-                "status": s.status,
+                "status": s.status.value,
                 "ipopt_status": s.ipopt_status,
                 "message": s.message,
                 "iterations": int(s.iterations),

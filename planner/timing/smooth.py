@@ -27,6 +27,7 @@ from hyperjump.planner.plan import (
     SegmentPath,
     SmoothedSegment,
     Smoothing,
+    SmoothStatus,
 )
 from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.timing.interpolant import SplinePath
@@ -242,7 +243,7 @@ def _time_velocity_segment(
     law = result.law
     record = SmoothedSegment(
         segment=k,
-        status="solved" if result.success else "failed",
+        status=SmoothStatus.SOLVED if result.success else SmoothStatus.FAILED,
         ipopt_status=result.ipopt_status,
         message="solved" if result.success else f"IPOPT: {result.ipopt_status}",
         iterations=result.iterations,
