@@ -419,11 +419,6 @@ class CollisionScene:
             raise ValueError(f"the pair {body_a!r}, {body_b!r} is excluded from the checks")
         self._allowed.add(frozenset((body_a, body_b)))
 
-    def disallow_contact(self, body_a: str, body_b: str) -> None:
-        """Undo ``allow_contact``: the pair must keep the clearance again (e.g. a fingertip in
-        transit and the object)."""
-        self._allowed.discard(frozenset((body_a, body_b)))
-
     def is_allowed(self, body_a: str, body_b: str) -> bool:
         """Whether the pair is an intended contact."""
         return frozenset((body_a, body_b)) in self._allowed

@@ -12,7 +12,7 @@ Sources and units:
 * ``solidity``: the signed clearance of a collision scene (``models.geometry``, m), when the
   caller supplies the scene posed at the configuration.
 
-``evaluate_limits`` evaluates them all and names the tightest.
+``LimitEvaluator`` evaluates them all and names the tightest.
 """
 
 from __future__ import annotations
@@ -389,34 +389,3 @@ class LimitEvaluator:
         fingers = tuple(sorted({i for i in owners if i is not None}))
         limit = LimitId(LimitKind.SOLIDITY, pair_name(worst.body_a, worst.body_b), fingers)
         return Margin(limit, float(report.margin), "m")
-
-
-def evaluate_limits(
-    system: GraspedSystem,
-    q: Sequence[float] | np.ndarray,
-    mu: float,
-    torsional_mu: float = 0.0,
-    characteristic_length: float | None = None,
-    fingertip_patches: Mapping[str, Patch] | None = None,
-    object_patch: Patch | None = None,
-    scene: CollisionScene | None = None,
-) -> LimitReport:
-    """Every generalized joint limit at configuration q, as signed margins (one-off call).
-
-    Parameters
-    ----------
-    q : shape (n_q,)
-        The configuration [θ_1; φ_1; …].
-    mu, torsional_mu, characteristic_length
-        Friction for the form-closure test (torsional_mu in m, L in m).
-    fingertip_patches, object_patch
-        Legal contact patches (see ``patch_margins``).
-    scene
-        A collision scene already posed at q; its solidity margin is included when given.
-
-    For repeated calls on one system use a ``LimitEvaluator``.
-    """
-    evaluator = LimitEvaluator(
-        system, mu, torsional_mu, characteristic_length, fingertip_patches, object_patch
-    )
-    return evaluator(q, scene)

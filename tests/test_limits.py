@@ -22,7 +22,6 @@ from hyperjump.models.limits import (
     LimitKind,
     LimitReport,
     Margin,
-    evaluate_limits,
     form_closure_margin,
     joint_margins,
     pair_name,
@@ -52,16 +51,15 @@ def test_baton_a_and_b_sit_exactly_on_a_fingertip_patch_edge(params):
     r_o, r_f, h, _ = params
     system = baton_system(r_o, r_f, h)
     q_a = baton_configuration_a(system, r_o, r_f)
-    patches = _legal_half_cylinders(system, r_f)
+    evaluate = LimitEvaluator(
+        system,
+        MU,
+        characteristic_length=r_o,
+        fingertip_patches=_legal_half_cylinders(system, r_f),
+        object_patch=((-h / 2, h / 2), (-math.inf, math.inf)),  # the whole circumference
+    )
     for q, edge in ((q_a, "f2"), (configuration_b(system, q_a, r_o, r_f), "f3")):
-        report = evaluate_limits(
-            system,
-            q,
-            MU,
-            characteristic_length=r_o,
-            fingertip_patches=patches,
-            object_patch=((-h / 2, h / 2), (-math.inf, math.inf)),  # the whole circumference
-        )
+        report = evaluate(q)
         assert report.ok
         assert (report.tightest.kind, report.tightest.where) == ("fingertip_patch", edge)
         assert report.tightest.value == pytest.approx(0, abs=1e-18)
@@ -118,7 +116,7 @@ def test_bad_q_shape():
     r_o, r_f, h, _ = BATON_DEFAULT
     system = baton_system(r_o, r_f, h)
     with pytest.raises(ValueError, match=r"q: expected shape \(24,\)"):
-        evaluate_limits(system, np.zeros(3), MU)
+        LimitEvaluator(system, MU)(np.zeros(3))
 
 
 def _baton_scene(system, r_o, r_f, h):
