@@ -21,7 +21,6 @@ from hyperjump.models import se3
 from hyperjump.models.pose_solve import solve_pose
 from hyperjump.models.surface import ParametricSurface
 from hyperjump.models.symbolic import as_column, numeric_or_symbolic
-from hyperjump.models.tolerances import POSE_SOLVE_ACCEPT
 
 #: R0 of eq. 26.
 R0 = ca.DM([[0, 1], [-1, 0]])
@@ -160,38 +159,31 @@ def solve_contact_coordinates(
     finger_surface: ParametricSurface,
     T_FO: Any,
     phi0: Any,
-) -> Any:
-    """The contact coordinates φ with ``contact_transform(φ) = T_FO`` (Gauss-Newton on eq. 29).
+) -> tuple[np.ndarray, float]:
+    """The contact coordinates φ with ``contact_transform(φ) = T_FO`` (Gauss-Newton on eq. 29,
+    ``models.pose_solve``).
 
     Parameters
     ----------
     T_FO : shape (4, 4)
-        The wanted pose of the object in the fingertip frame (the surfaces must touch there).
+        The wanted pose of the object in the fingertip frame.
     phi0 : shape (5,)
         Starting guess [u_o; u_f; ψ].
 
     Returns
     -------
-    numpy.ndarray, shape (5,)
-
-    Raises
-    ------
-    ValueError
-        If the iteration does not reach the pose: the surfaces do not touch at T_FO (the
-        message gives the remaining error), or the guess is too far.
+    phi : numpy.ndarray, shape (5,)
+        The best φ found, also when the surfaces do not touch at T_FO.
+    error : float
+        Its remaining pose error (m or rad); the caller decides whether that is close enough
+        (``POSE_SOLVE_ACCEPT``), as for ``Chain.inverse_kinematics``.
     """
-    phi, error = solve_pose(
+    return solve_pose(
         lambda p: contact_transform(object_surface, finger_surface, p),
         lambda p: contact_body_jacobian(object_surface, finger_surface, p),
         T_FO,
         np.asarray(phi0, dtype=float).reshape(5),
     )
-    if error > POSE_SOLVE_ACCEPT:
-        raise ValueError(
-            f"no contact coordinates reach the pose: remaining error {error:.3g} "
-            "(m or rad); the surfaces do not touch there, or the guess is too far"
-        )
-    return phi
 
 
 #: Points per coordinate of the grid that ``contact_guess`` searches (count), and the weight

@@ -30,12 +30,11 @@ from pydantic import BaseModel, Tag, ValidationError
 from hyperjump.models import geometry, se3
 from hyperjump.models.bounds import MAX_MAGNITUDE
 from hyperjump.models.chain import Chain, Joint, JointType
-from hyperjump.models.contact import contact_body_jacobian, contact_guess, contact_transform
+from hyperjump.models.contact import contact_guess, contact_transform, solve_contact_coordinates
 from hyperjump.models.display import cut, is_plain_key, printable, shown
 from hyperjump.models.expression import ExpressionError, evaluate
 from hyperjump.models.files import InputFileError, read_limited, same_file
 from hyperjump.models.limits import Patch
-from hyperjump.models.pose_solve import solve_pose
 from hyperjump.models.reach import Reach, nearest_point, reach
 from hyperjump.models.surface import (
     Cylinder,
@@ -890,12 +889,7 @@ class _Builder:
                 T_FO = np.asarray(se3.inverse(chain.forward(theta))) @ T_PO
                 guess = contact_guess(surface, object_patch, finger.tip, patches[finger.name], T_FO)
                 # the best φ even when the surfaces do not touch: check_closure says how far
-                phi, _ = solve_pose(
-                    lambda p, tip=finger.tip: contact_transform(surface, tip, p),
-                    lambda p, tip=finger.tip: contact_body_jacobian(surface, tip, p),
-                    T_FO,
-                    guess,
-                )
+                phi, _ = solve_contact_coordinates(surface, finger.tip, T_FO, guess)
             thetas.append(theta)
             phis.append(phi)
         if lines:

@@ -1,6 +1,6 @@
 # Example 3 of Montana, "The Kinematics of Multi-Fingered Manipulation" (eq. 41): a planar
 # two-finger manipulator with flat pads holding a sphere. Figure 8 is missing from the text;
-# this is the reconstruction of correction 17, as built by models/examples.py::example3_system.
+# this is the reconstruction of correction 17, as built by tests/systems.py::example3_system.
 #
 # UNITS: the paper's dimensionless lengths (l1 = 6, l2 = 3, base offset 2, radius 2), NOT
 # metres; angles in radians. Everything that is a length below (friction.torsional_mu, the
@@ -60,7 +60,7 @@ hand:
 
 grasp:
   # The sphere's frame is turned by 90 deg about palm z so that both contacts lie inside its
-  # longitude patch (-pi, pi) (at v = -pi/2 and +pi/2), as examples.py does.
+  # longitude patch (-pi, pi) (at v = -pi/2 and +pi/2), as tests/systems.py does.
   object_pose: {position: [0, 0, height], quaternion: [sqrt(1/2), 0, 0, sqrt(1/2)]}
   contact_type: soft_finger
   holding_contact_type: soft_finger

@@ -16,6 +16,7 @@ from hyperjump.models.contact import (
 )
 from hyperjump.models.contact_types import ContactType, constraint_rows, virtual_joint_basis
 from hyperjump.models.surface import Cylinder, Ellipsoid, Plane, Sphere, Torus
+from hyperjump.models.tolerances import POSE_SOLVE_ACCEPT
 from tests.systems import helicoid
 
 #: Central-difference step along φ(t) = φ + t φ̇ (s) and the relative tolerance it supports.
@@ -118,11 +119,13 @@ def test_solve_contact_coordinates_round_trip():
     rng = np.random.default_rng(17)
     phi = _random_phi(rng, obj, tip)
     guess = phi + rng.normal(size=5) * 0.02
-    found = solve_contact_coordinates(obj, tip, contact_transform(obj, tip, phi), guess)
+    found, error = solve_contact_coordinates(obj, tip, contact_transform(obj, tip, phi), guess)
     np.testing.assert_allclose(found, phi, atol=1e-12)
+    assert error <= POSE_SOLVE_ACCEPT
+    # 1 cm apart along the normal: the surfaces do not touch there, and the error says so
     separated = contact_transform(obj, tip, phi) @ se3.transform(np.eye(3), [0, 0, 0.01])
-    with pytest.raises(ValueError, match="do not touch"):
-        solve_contact_coordinates(obj, tip, separated, phi)
+    _, error = solve_contact_coordinates(obj, tip, separated, phi)
+    assert error > 1e-3
 
 
 def test_contact_type_rows_eq43():

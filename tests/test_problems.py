@@ -1,5 +1,5 @@
-"""Task files (problems/): the bundled tasks against models/examples.py, error messages, the
-collision scene."""
+"""Task files (problems/): the bundled tasks against models/examples.py and tests/systems.py,
+error messages, the collision scene."""
 
 from __future__ import annotations
 
@@ -16,16 +16,15 @@ from hyperjump.models.contact_types import ContactType
 from hyperjump.models.examples import (
     BATON_DEFAULT,
     BATON_SECOND,
-    EQ41_J_F,
     PI,
     SQRT3,
     baton_configuration_a,
     baton_system,
-    example3_system,
 )
 from hyperjump.models.tolerances import CLEARANCE, CLOSURE_TOL
 from hyperjump.problems import InfeasibleTaskError, PoseGoal, RotateGoal, TaskFileError, load
 from hyperjump.problems.problem import OBJECT_BODY
+from tests.systems import EQ41_J_F, example3_system
 
 TASKS = Path(problems.__file__).parent
 BATON = TASKS / "baton.yaml"
@@ -164,7 +163,7 @@ def test_planar_sphere_joints_given_contacts_solved_eq41():
     assert np.abs(np.asarray(system.closure_residual(problem.q0))).max() < CLOSURE_TOL
     _, J_f = system.contact_closure_matrices(problem.q0)
     np.testing.assert_allclose(J_f, EQ41_J_F, atol=1e-13)
-    # the same configuration as examples.py, which solves the contacts from chosen guesses
+    # the same configuration as tests/systems.py, which solves the contacts from chosen guesses
     _, q = example3_system(PI / 6, -2 * PI / 3)
     np.testing.assert_allclose(problem.q0, q, atol=1e-13)
     assert problem.system.object_surface.radius == pytest.approx(2.0, rel=1e-15)

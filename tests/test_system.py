@@ -11,14 +11,12 @@ from hyperjump.models.contact_types import ContactType, virtual_joint_basis
 from hyperjump.models.examples import (
     BATON_DEFAULT,
     BATON_SECOND,
-    EQ41_J_F,
     PI,
     baton_configuration_a,
     baton_system,
-    example3_system,
 )
 from hyperjump.models.surface import Ellipsoid, Sphere, Torus
-from tests.systems import helicoid, random_closed_system
+from tests.systems import EQ41_J_F, example3_system, helicoid, random_closed_system
 
 #: Central-difference step along q(t) = q + t q̇ and the tolerance it supports (relative).
 FD_STEP = 1e-7
