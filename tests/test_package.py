@@ -73,7 +73,7 @@ def test_the_wheel_installs_hyperjump_and_nothing_else(wheel):
         "hyperjump/cli.py",
         "hyperjump/models/system.py",
         "hyperjump/models/support_search.c",
-        "hyperjump/planner/gaiting.py",
+        "hyperjump/planner/search/gaiting.py",
         "hyperjump/problems/baton.yaml",
         "hyperjump/problems/sweeps/baton_radii.yaml",
         "hyperjump/problems/hands/allegro_like.urdf",
@@ -85,6 +85,19 @@ def test_the_wheel_installs_hyperjump_and_nothing_else(wheel):
     entry_points = zipfile.ZipFile(wheel).read(f"hyperjump-{version}.dist-info/entry_points.txt")
     assert b"hyperjump = hyperjump.cli:main" in entry_points
 
+
+
+def test_the_wheel_has_every_module_of_the_source(wheel):
+    """Every module of the layers' folders, sub-packages included (pyproject.toml lists the
+    packages one by one), is in the wheel."""
+    names = set(zipfile.ZipFile(wheel).namelist())
+    modules = [
+        "hyperjump/" + path.relative_to(ROOT).as_posix()
+        for folder in ("models", "problems", "planner")
+        for path in sorted((ROOT / folder).rglob("*.py"))
+    ]
+    assert len(modules) > 60
+    assert [module for module in modules if module not in names] == []
 
 def test_the_installed_wheel_imports_and_plans_from_its_own_files(wheel, tmp_path):
     """The wheel's own imports and data work outside the repository: ``import hyperjump``
