@@ -86,7 +86,6 @@ def test_the_wheel_installs_hyperjump_and_nothing_else(wheel):
     assert b"hyperjump = hyperjump.cli:main" in entry_points
 
 
-
 def test_the_wheel_has_every_module_of_the_source(wheel):
     """Every module of the layers' folders, sub-packages included (pyproject.toml lists the
     packages one by one), is in the wheel."""
@@ -98,6 +97,7 @@ def test_the_wheel_has_every_module_of_the_source(wheel):
     ]
     assert len(modules) > 60
     assert [module for module in modules if module not in names] == []
+
 
 def test_the_installed_wheel_imports_and_plans_from_its_own_files(wheel, tmp_path):
     """The wheel's own imports and data work outside the repository: ``import hyperjump``
