@@ -165,10 +165,35 @@ def joint_margins(
     ``fingers`` gives the index each of the system's fingers has in the limits' ``LimitId``
     (a subsystem's fingers in the whole system's order); default 0, 1, …
     """
+    values, labels = joint_margin_values(system, q, fingers)
+    return [
+        Margin(limit, value, unit)
+        for (limit, unit), value in zip(labels, values.tolist(), strict=True)
+    ]
+
+
+def joint_margin_values(
+    system: GraspedSystem, q: np.ndarray, fingers: Sequence[int] | None = None
+) -> tuple[np.ndarray, list[tuple[LimitId, str]]]:
+    """The joint-limit margins of ``joint_margins`` as an array, for one configuration or many.
+
+    Parameters
+    ----------
+    q : shape (..., n_q)
+        Configurations.
+    fingers
+        As ``joint_margins``.
+
+    Returns
+    -------
+    values : shape (..., k)
+        min(θ - lower, upper - θ) (rad or m) of the k joints with a finite limit.
+    labels
+        Each column's (``LimitId``, unit).
+    """
     where, lower, upper, labels = _joint_table(system, _indices(system, fingers))
-    theta = np.asarray(q, dtype=float)[where]
-    values = np.minimum(theta - lower, upper - theta).tolist()
-    return [Margin(limit, value, unit) for (limit, unit), value in zip(labels, values, strict=True)]
+    theta = np.asarray(q, dtype=float)[..., where]
+    return np.minimum(theta - lower, upper - theta), labels
 
 
 _joint_tables: weakref.WeakKeyDictionary[GraspedSystem, dict] = weakref.WeakKeyDictionary()

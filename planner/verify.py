@@ -28,7 +28,7 @@ import dataclasses
 
 import numpy as np
 
-from hyperjump.models.limits import joint_margins, patch_margins
+from hyperjump.models.limits import joint_margin_values, joint_margins, patch_margins
 from hyperjump.models.motion import pose_error
 from hyperjump.models.tolerances import (
     ACCELERATION_LIMIT_RTOL,
@@ -126,12 +126,10 @@ def trajectory_violations(problem: Problem, segment: Segment) -> list[str]:
         return [*out, f"its trajectory cannot be checked: {error}"]
     times = times.ravel()
     q, q_dot, q_ddot = (a.reshape(-1, system.n_q) for a in (q, q_dot, q_ddot))
-    joints = [j for f in system.fingers for j in f.chain.joints]
-    lower = np.array([j.lower for j in joints])
-    upper = np.array([j.upper for j in joints])
-    th = q[:, theta]
-    excess = np.maximum(lower - th, th - upper)
-    _worst(out, times, excess, PLAN_MARGIN_TOL, "beyond its joint limit", joints)
+    joints = [j.name for f in system.fingers for j in f.chain.joints]
+    margins, labels = joint_margin_values(system, q)
+    bounded = [limit.where for limit, _ in labels]
+    _worst(out, times, -margins, PLAN_MARGIN_TOL, "beyond its joint limit", bounded)
     v_max = np.asarray(problem.joint_velocity_limits, dtype=float)
     a_max = np.asarray(problem.joint_acceleration_limits, dtype=float)
     fast = np.abs(q_dot[:, theta]) - v_max * (1 + VELOCITY_LIMIT_RTOL)
@@ -185,10 +183,13 @@ def trajectory_violations(problem: Problem, segment: Segment) -> list[str]:
 
 
 def _worst(out: list[str], times, excess: np.ndarray, tol: float, what: str, joints) -> None:
-    """Name the worst of ``excess`` (instants x joints) when it is above ``tol``."""
+    """Name the worst of ``excess`` (instants x joints, the joints' names ``joints``) when it
+    is above ``tol``."""
+    if not excess.size:
+        return
     k, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
     if excess[k, j] > tol:
-        out.append(f"t = {times[k]:.6g} s: joint {joints[j].name} {what} by {excess[k, j]:.3g}")
+        out.append(f"t = {times[k]:.6g} s: joint {joints[j]} {what} by {excess[k, j]:.3g}")
 
 
 def _joint_name(problem: Problem, j: int) -> str:

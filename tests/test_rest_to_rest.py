@@ -232,6 +232,24 @@ def test_verify_finds_a_trajectory_beyond_the_acceleration_limits(baton_problem,
     assert any("not at rest" in f for f in trajectory_violations(baton_problem, moving))
 
 
+def test_verify_finds_a_trajectory_beyond_a_joint_limit(baton_problem, baton_plan):
+    """The fine grid's joint check names the joint and how far it goes past its limit (the
+    margins of ``models.limits.joint_margin_values``)."""
+    system = baton_problem.system
+    jump = next(s for s in baton_plan.segments if s.kind is SegmentKind.JUMP)
+    assert trajectory_violations(baton_problem, jump) == []
+    joint = system.fingers[0].chain.joints[0]
+    k = int(system.theta_slice(0).start)
+    q = jump.q.copy()
+    q[:, k] += joint.upper - q[:, k].min() + 0.01  # every sample 0.01 or more past the limit
+    found = trajectory_violations(baton_problem, dataclasses.replace(jump, q=q))
+    beyond = [f for f in found if "beyond its joint limit" in f]
+    assert len(beyond) == 1
+    assert f"joint {joint.name} beyond its joint limit by" in beyond[0]
+    excess = float(beyond[0].rsplit(" by ", 1)[1])
+    assert excess >= 0.01
+
+
 # ---------------------------------------------------------------- the time law
 
 

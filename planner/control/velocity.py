@@ -46,7 +46,7 @@ import scipy.integrate
 from hyperjump.models.compiled import CompiledFunction
 from hyperjump.models.contact import contact_equations
 from hyperjump.models.contact_types import virtual_joint_basis
-from hyperjump.models.limits import LimitId, Patch, patch_margins
+from hyperjump.models.limits import LimitId, Margin, Patch, patch_margins
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import (
     CLOSURE_PROJECTION_ITERATIONS,
@@ -667,30 +667,50 @@ def contact_velocity_control(
 # ---------------------------------------------------------------- limits and twists
 
 
+def margin_limits(
+    system: GraspedSystem, margins: Callable[[np.ndarray], Sequence[Margin]]
+) -> list[Limit]:
+    """Margins of ``models.limits`` as one event ``Limit`` each, named and identified by their
+    ``LimitId``: the adapter from the limits' one definition to velocity control's events.
+
+    Parameters
+    ----------
+    system
+        The system whose configurations q (n_q,) the limits take.
+    margins
+        q -> the same limits' ``Margin``s in the same order at every q (e.g.
+        ``joint_margins``, ``patch_margins`` of ``system``).
+
+    All limits evaluate ``margins`` once per configuration (q's bytes are the key: a fifth
+    of the time of ``np.array_equal``, as ``KernelConstraint``'s).
+    """
+    memo: list = [None, None]  # q's bytes and the values at q
+
+    def values(q: np.ndarray) -> list[float]:
+        key = np.asarray(q, dtype=float).tobytes()
+        if key != memo[0]:
+            memo[0], memo[1] = key, [mg.value for mg in margins(q)]
+        return memo[1]
+
+    ids = [mg.limit for mg in margins(np.zeros(system.n_q))]
+    return [Limit(str(i), lambda q, k=k: values(q)[k], i) for k, i in enumerate(ids)]
+
+
 def patch_limits(
     system: GraspedSystem,
     fingertip_patches: Mapping[str, Patch] | None = None,
     object_patch: Patch | None = None,
 ) -> list[Limit]:
-    """The contact-patch limits of ``models.limits.patch_margins`` as one ``Limit`` each.
+    """The contact-patch limits of ``models.limits.patch_margins`` as one ``Limit`` each
+    (``margin_limits``).
 
     Names are ``fingertip_patch:<finger>`` and ``object_patch:<finger>``. A periodic
     coordinate is given an infinite range (e.g. ``(-math.inf, math.inf)`` for the angle
-    around a cylinder). All limits evaluate ``patch_margins`` once per configuration.
+    around a cylinder).
     """
-    memo: dict[str, object] = {"q": None, "values": None}
-
-    def values(q: np.ndarray) -> list[float]:
-        if memo["q"] is None or not np.array_equal(memo["q"], q):
-            margins = patch_margins(system, q, fingertip_patches, object_patch)
-            memo["q"], memo["values"] = q.copy(), [mg.value for mg in margins]
-        return memo["values"]  # type: ignore[return-value]
-
-    ids = [
-        mg.limit
-        for mg in patch_margins(system, np.zeros(system.n_q), fingertip_patches, object_patch)
-    ]
-    return [Limit(str(i), lambda q, k=k: values(q)[k], i) for k, i in enumerate(ids)]
+    return margin_limits(
+        system, lambda q: patch_margins(system, q, fingertip_patches, object_patch)
+    )
 
 
 # ---------------------------------------------------------------- integration

@@ -34,7 +34,7 @@ from collections.abc import Callable
 import numpy as np
 
 from hyperjump.models.compiled import build_seconds
-from hyperjump.models.limits import LimitId, LimitKind
+from hyperjump.models.limits import LimitId, LimitKind, joint_margins
 from hyperjump.models.motion import ObjectPath
 from hyperjump.models.tolerances import (
     CLOSURE_TOL,
@@ -44,7 +44,14 @@ from hyperjump.models.tolerances import (
     PROGRESS_TOL,
     START_MARGIN_TOL,
 )
-from hyperjump.planner.control.velocity import Limit, SampleDensity, Status, follow, patch_limits
+from hyperjump.planner.control.velocity import (
+    Limit,
+    SampleDensity,
+    Status,
+    follow,
+    margin_limits,
+    patch_limits,
+)
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
 from hyperjump.planner.progress import ProgressMessage
 from hyperjump.planner.search import jumps
@@ -126,7 +133,7 @@ class _Search:
         self.stall = _Stall()
         self.events = [
             *patch_limits(system, problem.fingertip_patches, problem.object_patch),
-            *self._joint_limits(),
+            *margin_limits(system, lambda q: joint_margins(system, q)),
             Limit("form_closure", self._closure_margin, self._closure_id()),
         ]
         if len(problem.bodies) > 1:
@@ -261,25 +268,6 @@ class _Search:
         return object_path.around_obstacles(self.problem, self.path, self.report)
 
     # ---------------------------------------------------------------- limits
-    def _joint_limits(self) -> list[Limit]:
-        system = self.problem.system
-        limits = []
-        for i, finger in enumerate(system.fingers):
-            s = system.theta_slice(i)
-            for j, joint in enumerate(finger.chain.joints):
-                if math.isinf(joint.lower) and math.isinf(joint.upper):
-                    continue
-                k = s.start + j
-                limit = LimitId(LimitKind.JOINT, joint.name, (i,))
-                limits.append(
-                    Limit(
-                        str(limit),
-                        lambda q, k=k, lo=joint.lower, hi=joint.upper: min(q[k] - lo, hi - q[k]),
-                        limit,
-                    )
-                )
-        return limits
-
     def _closure_id(self) -> LimitId:
         names = "+".join(f.name for f in self.problem.system.fingers)
         return LimitId(LimitKind.FORM_CLOSURE, names, tuple(range(self.problem.system.m)))

@@ -77,7 +77,7 @@ from hyperjump.models.tolerances import (
     ROOM_TIE_RTOL,
     START_MARGIN_TOL,
 )
-from hyperjump.planner.control.velocity import Limit, Status, follow, patch_limits
+from hyperjump.planner.control.velocity import Limit, Status, follow, margin_limits
 from hyperjump.planner.search.manifold import (
     BatchKernel,
     KernelConstraint,
@@ -291,18 +291,15 @@ def _finger_limits(problem: Problem, finger: int) -> list[Limit]:
     """One finger's own limits (joints with a finite range, contact patches) as margins of its
     single-finger subsystem's [θ; φ], named by their ``LimitId`` in the whole system."""
     sub = problem.system.subsystem((finger,))
-    chain = sub.fingers[0].chain
-    limits = []
-    for j, joint in enumerate(chain.joints):
-        if math.isinf(joint.lower) and math.isinf(joint.upper):
-            continue
-        limit = LimitId(LimitKind.JOINT, joint.name, (finger,))
-        margin = lambda x, j=j, lo=joint.lower, hi=joint.upper: min(x[j] - lo, hi - x[j])  # noqa: E731
-        limits.append(Limit(str(limit), margin, limit))
-    for patch in patch_limits(sub, problem.fingertip_patches, problem.object_patch):
-        limit = dataclasses.replace(patch.id, fingers=(finger,))
-        limits.append(Limit(str(limit), patch.margin, limit))
-    return limits
+    index = (finger,)
+    patches, object_patch = problem.fingertip_patches, problem.object_patch
+    return margin_limits(
+        sub,
+        lambda x: [
+            *joint_margins(sub, x, index),
+            *patch_margins(sub, x, patches, object_patch, index),
+        ],
+    )
 
 
 def _run_to_limit(

@@ -31,6 +31,7 @@ from hyperjump.models import se3
 from hyperjump.models.compiled import compile_function
 from hyperjump.models.contact import contact_transform
 from hyperjump.models.contact_types import ContactType
+from hyperjump.models.limits import joint_margin_values
 from hyperjump.models.motion import pose_error
 from hyperjump.models.tolerances import (
     CLOSURE_TOL,
@@ -195,11 +196,14 @@ class _Mechanism:
         out[self.theta_index] = th
         return out
 
+    def within_joint_limits(self, q: np.ndarray) -> bool:
+        """Every joint-limit margin (``models.limits.joint_margin_values``) at q (n_q,) is >= 0."""
+        margins, _ = joint_margin_values(self.problem.system, q)
+        return not np.any(margins < 0)
+
     def valid(self, th: np.ndarray) -> bool:
-        if np.any(th < self.lower) or np.any(th > self.upper):
-            return False
         q_th = self.configuration(th)
-        return self.problem.solidity(q_th).value >= 0
+        return self.within_joint_limits(q_th) and self.problem.solidity(q_th).value >= 0
 
     def densify(self, xa: np.ndarray, xb: np.ndarray) -> list[np.ndarray] | None:
         """Points of the straight piece xa -> xb (xb included), each projected onto the
@@ -231,7 +235,7 @@ class _Mechanism:
                 )
             found.append(theta)
         theta = np.concatenate(found)
-        if np.any(theta < self.lower) or np.any(theta > self.upper):
+        if not self.within_joint_limits(self.configuration(theta)):
             return "the goal pose needs joint values beyond their limits"
         return theta
 
