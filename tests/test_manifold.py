@@ -1,10 +1,12 @@
-"""OMPL on the closure manifold: the constraint, the three spaces, seeded sampling.
+"""OMPL on the closure manifold: the constraint, the three spaces, seeded sampling; the one
+RRTConnect set-up (``rrt_connect``).
 
 The case is the re-engagement of finger 3 at configuration b of the baton (§3.5): the object
 is held still by fingers 1 and 2, finger 3's joints and contact coordinates (8 numbers) must
 close onto the object (6 equations), and the new three-finger grasp must be in form closure.
 """
 
+import itertools
 import subprocess
 import sys
 import textwrap
@@ -18,9 +20,12 @@ from hyperjump.planner.search.manifold import (
     SPACES,
     BatchKernel,
     KernelConstraint,
+    box_space,
     project_batch,
+    rrt_connect,
     sample_manifold,
     sample_projected,
+    seed_ompl,
 )
 from tests.test_baton_grasp import configuration_b, configuration_from_paper
 
@@ -276,3 +281,70 @@ def test_the_batched_sampler_stops_at_its_budget(reengagement):
     )
     assert len(result.states) == 0
     assert result.attempts == 150
+
+
+# ---------------------------------------------------------------- rrt_connect
+
+
+def _read_xy(state) -> np.ndarray:
+    return np.array([state[0], state[1]])
+
+
+def _place_xy(state, x: np.ndarray) -> None:
+    state[0], state[1] = float(x[0]), float(x[1])
+
+
+def _beside_the_wall(x: np.ndarray) -> bool:
+    """Clear of a wall x in (0.45, 0.55), y < 0.8 in the unit square."""
+    return not (0.45 < x[0] < 0.55 and x[1] < 0.8)
+
+
+def _straight_clear(a: np.ndarray, b: np.ndarray) -> bool:
+    return all(_beside_the_wall(a + t * (b - a)) for t in np.linspace(0.0, 1.0, 200))
+
+
+def test_rrt_connect_goes_around_a_wall_the_same_way_after_the_same_seed():
+    start, goal = np.array([0.1, 0.1]), np.array([0.9, 0.1])
+    paths = []
+    for _ in range(2):
+        seed_ompl(5)
+        path = rrt_connect(
+            box_space(np.zeros(2), np.ones(2)),
+            _read_xy,
+            _beside_the_wall,
+            _place_xy,
+            start,
+            goal,
+            5.0,
+            motion=_straight_clear,
+            simplify=True,
+        )
+        assert path is not None
+        np.testing.assert_array_equal(path[0], start)
+        np.testing.assert_array_equal(path[-1], goal)
+        assert all(_straight_clear(a, b) for a, b in itertools.pairwise(path))
+        assert max(x[1] for x in path) >= 0.8  # over the wall
+        paths.append(np.array(path))
+    np.testing.assert_array_equal(paths[0], paths[1])
+
+
+def test_rrt_connect_gives_up_when_its_budget_is_spent():
+    checks = [0]
+
+    def blocked(x: np.ndarray) -> bool:  # a wall across the whole square
+        checks[0] += 1
+        return not 0.45 < x[0] < 0.55
+
+    seed_ompl(5)
+    path = rrt_connect(
+        box_space(np.zeros(2), np.ones(2)),
+        _read_xy,
+        blocked,
+        _place_xy,
+        np.array([0.1, 0.5]),
+        np.array([0.9, 0.5]),
+        lambda: checks[0] >= 500,
+        resolution=0.01,
+    )
+    assert path is None
+    assert checks[0] >= 500

@@ -45,8 +45,6 @@ from functools import cache, cached_property, cmp_to_key
 
 import casadi as ca
 import numpy as np
-from ompl import base as ob
-from ompl import geometric as og
 from scipy.optimize import least_squares
 
 from hyperjump.models import se3
@@ -83,6 +81,7 @@ from hyperjump.planner.search.manifold import (
     KernelConstraint,
     box_space,
     plan_generator,
+    rrt_connect,
     sample_manifold,
     sample_projected,
 )
@@ -1124,20 +1123,15 @@ def _displacement_bounds(problem: Problem, finger: int) -> np.ndarray:
     return np.array(weights)
 
 
-class _ConservativeMotion(ob.MotionValidator):
+class _ConservativeMotion:
     """A straight motion in joint space is valid when every point of it keeps the finger's
     clearance: from each checked point it advances by the gap there divided by the most any
     point of the finger moves per unit of the motion (``_displacement_bounds``), so nothing
     between checks can come closer than the clearance (conservative advancement); each
     checked point must keep ``TRANSIT_MARGIN`` more, which bounds the number of checks."""
 
-    def __init__(self, info, gap, weights: np.ndarray, n: int, checks: list[int]) -> None:
-        super().__init__(info)
-        self._gap, self._weights, self._n, self._checks = gap, weights, n, checks
-
-    def checkMotion(self, s1, s2, *last) -> bool:
-        n = self._n
-        return self.clear(np.array([s1[j] for j in range(n)]), np.array([s2[j] for j in range(n)]))
+    def __init__(self, gap, weights: np.ndarray, checks: list[int]) -> None:
+        self._gap, self._weights, self._checks = gap, weights, checks
 
     def clear(self, a: np.ndarray, b: np.ndarray) -> bool:
         """The straight motion from a to b in joint space keeps the clearance."""
@@ -1207,30 +1201,29 @@ def transit(
             return None
     lower = np.maximum(chain.lower, np.minimum(lift_a, lift_b) - 0.1)
     upper = np.minimum(chain.upper, np.maximum(lift_a, lift_b) + 0.1)
-    space = box_space(lower, upper)
-    setup = og.SimpleSetup(space)
     checks = [0]
 
-    def valid(state) -> bool:
+    def valid(theta: np.ndarray) -> bool:
         checks[0] += 1
-        return bool(clear(np.array([state[j] for j in range(n)])))
+        return clear(theta)
 
-    setup.setStateValidityChecker(valid)
-    info = setup.getSpaceInformation()
-    weights = _displacement_bounds(problem, finger)
-    motion = _ConservativeMotion(info, gap, weights, n, checks)
-    info.setMotionValidator(motion)
-    start, goal = space.allocState(), space.allocState()
-    for j in range(n):
-        start[j], goal[j] = float(lift_a[j]), float(lift_b[j])
-    setup.setStartAndGoalStates(start, goal)
-    setup.setPlanner(og.RRTConnect(info))
-    budget = ob.PlannerTerminationCondition(
-        lambda: checks[0] >= TRANSIT_CHECKS or search_clock() > deadline
+    def place(state, theta: np.ndarray) -> None:
+        for j in range(n):
+            state[j] = float(theta[j])
+
+    motion = _ConservativeMotion(gap, _displacement_bounds(problem, finger), checks)
+    states = rrt_connect(
+        box_space(lower, upper),
+        lambda state: np.array([state[j] for j in range(n)]),
+        valid,
+        place,
+        lift_a,
+        lift_b,
+        lambda: checks[0] >= TRANSIT_CHECKS or search_clock() > deadline,
+        motion=motion.clear,
     )
-    if not setup.solve(budget) or not setup.haveExactSolutionPath():
+    if states is None:
         return None
-    states = [np.array([s[j] for j in range(n)]) for s in setup.getSolutionPath().getStates()]
     middle = np.array(_shortcut(states, motion.clear))
     # middle runs from lift_a to lift_b: the lift and the approach are its first and last pieces
     return Transit(np.vstack([theta_a, middle, theta_b]), 1, len(middle))

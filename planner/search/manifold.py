@@ -1,4 +1,6 @@
-"""OMPL on the closed-chain configuration space (paper §3.2): constraint, spaces, sampling.
+"""OMPL on the closed-chain configuration space (paper §3.2): constraint, spaces, sampling;
+and the one RRTConnect set-up of every OMPL search (``rrt_connect``: jumps' transits, the
+object's path around obstacles, the within-mode search).
 
 The closure of the chain (eq. 35) is an ``ompl.base.Constraint`` whose function and analytic
 Jacobian come from a compiled kinematics kernel (``models.compiled``: generated C, a few µs a
@@ -16,15 +18,21 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 from ompl import base as ob
+from ompl import geometric as og
 from ompl import util as ou
 
 from hyperjump.models.compiled import CompiledFunction
 from hyperjump.models.tolerances import OMPL_SAMPLE_PROJECTION_ITERATIONS, PROJECTION_TOL
 
 log = logging.getLogger(__name__)
+
+#: What ``rrt_connect``'s caller reads from an OMPL state, and what it places into one.
+V = TypeVar("V")
+T = TypeVar("T")
 
 #: The constrained state spaces that may be chosen by name.
 SPACES = ("projected", "atlas", "tangent_bundle")
@@ -129,6 +137,86 @@ def box_space(lower: np.ndarray, upper: np.ndarray) -> ob.RealVectorStateSpace:
         bounds.setHigh(i, float(upper[i]))
     space.setBounds(bounds)
     return space
+
+
+def rrt_connect(
+    space: ob.StateSpace,
+    read: Callable[[ob.State], V],
+    valid: Callable[[V], bool],
+    place: Callable[[ob.State, T], None],
+    start: T,
+    goal: T,
+    budget: float | Callable[[], bool],
+    info: ob.SpaceInformation | None = None,
+    motion: Callable[[V, V], bool] | None = None,
+    resolution: float | None = None,
+    simplify: bool = False,
+) -> list[V] | None:
+    """A path from ``start`` to ``goal`` by OMPL's RRTConnect (``og.SimpleSetup``), every
+    OMPL object made and dropped here; None when none is found within the budget.
+
+    OMPL's random numbers are the plan's (``seed_ompl`` at its start): the same calls in
+    the same order give the same path.
+
+    Parameters
+    ----------
+    space
+        The state space.
+    read
+        An OMPL state -> the caller's value (e.g. a joint vector (n,), a pose (4, 4)).
+    valid
+        Validity of a read state.
+    place
+        Writes the caller's value into an OMPL state (for ``start`` and ``goal``).
+    start, goal
+        The path's ends, as ``place`` takes them.
+    budget
+        Seconds, or a predicate that is true when the search must stop (a count of checks).
+    info
+        The space information to plan in (a constrained space's); default the setup's own.
+    motion
+        Validity of the straight motion between two read states (OMPL's default motion
+        validator, discrete at ``resolution``, when None).
+    resolution
+        The validity-checking resolution of the default motion validator (a fraction of the
+        space's extent); OMPL's default when None.
+    simplify
+        Simplify the solution (``SimpleSetup.simplifySolution``) before it is read.
+
+    Returns
+    -------
+    The path's states, read, from start to goal.
+    """
+    setup = og.SimpleSetup(space if info is None else info)
+    setup.setStateValidityChecker(lambda state: bool(valid(read(state))))
+    info = setup.getSpaceInformation() if info is None else info
+    if resolution is not None:
+        info.setStateValidityCheckingResolution(resolution)
+    if motion is not None:
+        info.setMotionValidator(_PredicateMotion(info, read, motion))
+    start_state, goal_state = space.allocState(), space.allocState()
+    place(start_state, start)
+    place(goal_state, goal)
+    setup.setStartAndGoalStates(start_state, goal_state)
+    setup.setPlanner(og.RRTConnect(info))
+    condition = ob.PlannerTerminationCondition(budget) if callable(budget) else budget
+    if not setup.solve(condition) or not setup.haveExactSolutionPath():
+        return None
+    if simplify:
+        setup.simplifySolution()
+    return [read(state) for state in setup.getSolutionPath().getStates()]
+
+
+class _PredicateMotion(ob.MotionValidator):
+    """OMPL's motion validator of a predicate on the two read ends of a motion
+    (``rrt_connect``'s ``motion``)."""
+
+    def __init__(self, info: ob.SpaceInformation, read: Callable, motion: Callable) -> None:
+        super().__init__(info)
+        self._read, self._motion = read, motion
+
+    def checkMotion(self, s1, s2, *last) -> bool:
+        return bool(self._motion(self._read(s1), self._read(s2)))
 
 
 class BatchKernel:

@@ -24,7 +24,6 @@ from collections.abc import Callable
 
 import numpy as np
 from ompl import base as ob
-from ompl import geometric as og
 
 from hyperjump.models import se3
 from hyperjump.models.geometry import CollisionScene
@@ -35,6 +34,7 @@ from hyperjump.models.motion import (
     pose_error,
     straight_length,
 )
+from hyperjump.planner.search.manifold import rrt_connect
 from hyperjump.problems import Problem
 
 log = logging.getLogger(__name__)
@@ -174,21 +174,15 @@ def _plan_translation(
 
     space = ob.RealVectorStateSpace(3)
     space.setBounds(_bounds(T_start, T_end, scale))
-    setup = og.SimpleSetup(space)
-    checks = [0]
-
-    def valid(state) -> bool:
-        checks[0] += 1
-        return bool(carried.clear(pose(np.array([state[0], state[1], state[2]]))))
-
-    corners = _solve(
-        setup, space, valid, checks, lambda st, T: _set_point(st, T[:3, 3]), T_start, T_end, scale
+    return _solve(
+        space,
+        lambda st: pose(np.array([st[0], st[1], st[2]])),
+        lambda st, T: _set_point(st, T[:3, 3]),
+        carried,
+        T_start,
+        T_end,
+        scale,
     )
-    if corners is None:
-        return None
-    poses = [pose(np.array([st[0], st[1], st[2]])) for st in corners]
-    poses[0], poses[-1] = T_start.copy(), T_end.copy()
-    return poses
 
 
 def _bounds(T_start: np.ndarray, T_end: np.ndarray, scale: float) -> ob.RealVectorBounds:
@@ -201,24 +195,41 @@ def _bounds(T_start: np.ndarray, T_end: np.ndarray, scale: float) -> ob.RealVect
     return bounds
 
 
-def _solve(setup, space, valid, checks, place, T_start, T_end, scale):
-    """RRTConnect from T_start to T_end within ``CHECK_BUDGET`` validity checks, simplified;
-    the path's states, or None."""
-    setup.setStateValidityChecker(valid)
-    info = setup.getSpaceInformation()
+def _solve(
+    space: ob.StateSpace,
+    read: Callable[[ob.State], np.ndarray],
+    place: Callable[[ob.State, np.ndarray], None],
+    carried: _Carried,
+    T_start: np.ndarray,
+    T_end: np.ndarray,
+    scale: float,
+) -> list[np.ndarray] | None:
+    """Poses (4, 4) from T_start to T_end, clear for ``carried``, by RRTConnect
+    (``rrt_connect``: ``read`` makes a state a pose, ``place`` a pose a state) within
+    ``CHECK_BUDGET`` validity checks, simplified, its ends exactly T_start and T_end; None
+    when there is none."""
+    checks = [0]
+
+    def valid(T: np.ndarray) -> bool:
+        checks[0] += 1
+        return carried.clear(T)
+
     # checking resolution: a fraction of the space's extent, the step of a straight piece
-    extent = space.getMaximumExtent()
-    info.setStateValidityCheckingResolution(min(STEP_FRACTION * scale / extent, 0.01))
-    start, goal = space.allocState(), space.allocState()
-    place(start, T_start)
-    place(goal, T_end)
-    setup.setStartAndGoalStates(start, goal)
-    setup.setPlanner(og.RRTConnect(info))
-    budget = ob.PlannerTerminationCondition(lambda: checks[0] >= CHECK_BUDGET)
-    if not setup.solve(budget) or not setup.haveExactSolutionPath():
-        return None
-    setup.simplifySolution()
-    return list(setup.getSolutionPath().getStates())
+    resolution = min(STEP_FRACTION * scale / space.getMaximumExtent(), 0.01)
+    poses = rrt_connect(
+        space,
+        read,
+        valid,
+        place,
+        T_start,
+        T_end,
+        lambda: checks[0] >= CHECK_BUDGET,
+        resolution=resolution,
+        simplify=True,
+    )
+    if poses is not None:
+        poses[0], poses[-1] = T_start.copy(), T_end.copy()
+    return poses
 
 
 def _set_point(state, p: np.ndarray) -> None:
@@ -233,19 +244,7 @@ def _plan_se3(
     None."""
     space = ob.SE3StateSpace()
     space.setBounds(_bounds(T_start, T_end, scale))
-    setup = og.SimpleSetup(space)
-    checks = [0]
-
-    def valid(state) -> bool:
-        checks[0] += 1
-        return bool(carried.clear(_pose(state)))
-
-    states = _solve(setup, space, valid, checks, _set, T_start, T_end, scale)
-    if states is None:
-        return None
-    poses = [_pose(s) for s in states]
-    poses[0], poses[-1] = T_start.copy(), T_end.copy()
-    return poses
+    return _solve(space, _pose, _set, carried, T_start, T_end, scale)
 
 
 def _pose(state) -> np.ndarray:

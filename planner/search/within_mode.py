@@ -25,7 +25,6 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 from ompl import base as ob
-from ompl import geometric as og
 
 from hyperjump.models import se3
 from hyperjump.models.compiled import compile_function
@@ -40,7 +39,7 @@ from hyperjump.models.tolerances import (
     RANK_RTOL,
 )
 from hyperjump.planner.plan import Plan, PlanStatus, Segment
-from hyperjump.planner.search.manifold import KernelConstraint, box_space, seed_ompl
+from hyperjump.planner.search.manifold import KernelConstraint, box_space, rrt_connect, seed_ompl
 from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.timing.rest_to_rest import at_velocity_limits
 from hyperjump.problems import Problem
@@ -52,24 +51,6 @@ FIXED_CONTACTS = (ContactType.ADHESIVE, ContactType.RIGID_CONFORMING)
 #: The longest step between checked (and returned) path states, as a fraction of the joint
 #: space's extent.
 MAX_STEP_FRACTION = 0.005
-
-
-class _StraightProjectedMotion(ob.MotionValidator):
-    """A motion is valid when every point of the straight piece in θ between its ends,
-    projected onto the manifold, is valid (``check``): the same curve the returned path
-    follows, so that what OMPL accepted is what is written."""
-
-    def __init__(self, info: ob.SpaceInformation, check: Callable, n: int) -> None:
-        super().__init__(info)
-        self._check = check
-        self._n = n
-
-    def checkMotion(self, s1, s2, *last) -> bool:
-        n = self._n
-        return bool(
-            self._check(np.array([s1[k] for k in range(n)]), np.array([s2[k] for k in range(n)]))
-            is not None
-        )
 
 
 class WithinModePlanner:
@@ -253,21 +234,22 @@ class _Mechanism:
                 return f"the {label} configuration collides"
         ambient = box_space(self.lower, self.upper)  # kept alive beside the projected space
         space = ob.ProjectedStateSpace(ambient, self.constraint)
-        info = ob.ConstrainedSpaceInformation(space)
-        setup = og.SimpleSetup(info)
-        setup.setStateValidityChecker(
-            lambda s: bool(self.valid(np.array([s[k] for k in range(n)])))
+        corners = rrt_connect(
+            space,
+            lambda state: np.array([state[k] for k in range(n)]),
+            self.valid,
+            lambda state, theta: state.copy([float(v) for v in theta]),
+            theta_start,
+            theta_goal,
+            time_limit,
+            info=ob.ConstrainedSpaceInformation(space),
+            # the straight piece in θ, projected (densify): the curve the returned path
+            # follows, so that what OMPL accepted is what is written
+            motion=lambda xa, xb: self.densify(xa, xb) is not None,
+            simplify=True,
         )
-        info.setMotionValidator(_StraightProjectedMotion(info, self.densify, n))
-        start, goal = space.allocState(), space.allocState()
-        start.copy([float(v) for v in theta_start])
-        goal.copy([float(v) for v in theta_goal])
-        setup.setStartAndGoalStates(start, goal)
-        setup.setPlanner(og.RRTConnect(info))
-        if not setup.solve(time_limit) or not setup.haveExactSolutionPath():
+        if corners is None:
             return f"no collision-free path on the closure manifold within {time_limit:.3g} s"
-        setup.simplifySolution()
-        corners = [np.array([v[k] for k in range(n)]) for v in setup.getSolutionPath().getStates()]
         thetas = [corners[0]]
         for xa, xb in itertools.pairwise(corners):
             piece = self.densify(xa, xb)
