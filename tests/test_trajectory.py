@@ -11,7 +11,7 @@ import pytest
 
 from hyperjump.models import se3
 from hyperjump.models.tolerances import QUATERNION_ROUND_TRIP_TOL
-from hyperjump.planner.app import plan_files as trajectory
+from hyperjump.planner.app import outputs
 from hyperjump.planner.app.plan_files import (
     csv_header,
     read_csv,
@@ -193,7 +193,7 @@ def test_a_failing_write_leaves_the_existing_file_untouched(baton_plan, tmp_path
     def broken_replace(src, dst):
         raise OSError("disk full (simulated)")
 
-    monkeypatch.setattr(trajectory.os, "replace", broken_replace)
+    monkeypatch.setattr(outputs.os, "replace", broken_replace)
     shorter = dataclasses.replace(baton_plan, segments=baton_plan.segments[:1])
     with pytest.raises(OSError, match="simulated"):
         write_csv(shorter, path)
@@ -203,16 +203,17 @@ def test_a_failing_write_leaves_the_existing_file_untouched(baton_plan, tmp_path
     assert os.listdir(tmp_path) == ["plan.csv"]  # no temporary file left
 
 
-def test_an_interrupted_write_leaves_no_temporary_file(tmp_path):
+def test_an_interrupted_write_leaves_no_temporary_file(tmp_path, monkeypatch):
     path = tmp_path / "out.txt"
     path.write_text("old")
 
-    def interrupted(stream):
-        stream.write("partial")
+    def interrupted(fd):  # the data are in the temporary file, not yet on the disk
+        assert os.listdir(tmp_path) != ["out.txt"]
         raise KeyboardInterrupt
 
+    monkeypatch.setattr(outputs.os, "fsync", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        trajectory.atomic_write(path, interrupted)
+        outputs.atomic_write(path, "partial")
     assert path.read_text() == "old"
     assert os.listdir(tmp_path) == ["out.txt"]
 

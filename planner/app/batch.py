@@ -23,10 +23,11 @@ The results directory::
 file's bytes, the parameters, the seed and the settings, ``problems.sweep.Run.digest``). A
 second batch into the same directory skips the runs whose ``row.json`` says planned and whose
 files are there, and runs the others again (failed or missing). Every file is written
-atomically (``trajectory.atomic_write``) and ``row.json`` after the others, so a killed batch
-leaves no half-written file and never a row for outputs that are not complete. Outputs travel
-back to the driver as bytes, so a Ray cluster needs no shared file system for them (each node
-must see the task files at the driver's paths; a node that sees a different file reports it).
+atomically (``planner.app.outputs.atomic_write``) and ``row.json`` after the others, so a
+killed batch leaves no half-written file and never a row for outputs that are not complete.
+Outputs travel back to the driver as bytes, so a Ray cluster needs no shared file system for
+them (each node must see the task files at the driver's paths; a node that sees a different
+file reports it).
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hyperjump.planner.app.plan_files import atomic_write
+from hyperjump.planner.app.outputs import atomic_write
 from hyperjump.problems.sweep import Run, Sweep
 
 log = logging.getLogger(__name__)
@@ -449,14 +450,14 @@ def record(out: Path, run: Run, result: RunResult) -> dict[str, Any]:
         row["smoothing_time_s"] = (summary.get("smoothing") or {}).get("time_s")
         row["seed"] = summary.get("seed", run.seed)
         for path, data in ((plan_csv, result.plan_csv), (summary_json, result.summary_json)):
-            atomic_write(path, lambda stream, data=data: stream.write(data), binary=True)
+            atomic_write(path, data)
         row.update(csv=_relative(out, plan_csv), json=_relative(out, summary_json))
     else:  # no stale plan beside a failed row
         for path in (plan_csv, summary_json):
             path.unlink(missing_ok=True)
-    atomic_write(folder / _LOG, lambda stream: stream.write(result.log))
+    atomic_write(folder / _LOG, result.log)
     stored = {**row, "digest": run.digest}
-    atomic_write(folder / _ROW, lambda stream: stream.write(json.dumps(stored, indent=2) + "\n"))
+    atomic_write(folder / _ROW, json.dumps(stored, indent=2) + "\n")
     return row
 
 
@@ -532,7 +533,7 @@ def write_table(out: Path, rows: Sequence[Mapping[str, Any]]) -> None:
     buffer = io.BytesIO()
     pq.write_table(table, buffer)
     data = buffer.getvalue()
-    atomic_write(out / TABLE, lambda stream: stream.write(data), binary=True)
+    atomic_write(out / TABLE, data)
     text = io.StringIO()
     writer = csv.writer(text, lineterminator="\n")
     writer.writerow([name for name, _ in COLUMNS])
@@ -540,7 +541,7 @@ def write_table(out: Path, rows: Sequence[Mapping[str, Any]]) -> None:
         writer.writerow(
             "" if row[n] is None else (repr(row[n]) if k == "float" else row[n]) for n, k in COLUMNS
         )
-    atomic_write(out / TABLE_CSV, lambda stream: stream.write(text.getvalue()))
+    atomic_write(out / TABLE_CSV, text.getvalue())
 
 
 def read_table(out: str | Path) -> list[dict[str, Any]]:

@@ -21,7 +21,7 @@ from typing import Any
 
 from hyperjump.models.expression import ExpressionError, evaluate
 from hyperjump.planner.app.batch import BatchError
-from hyperjump.planner.app.plan_files import atomic_write
+from hyperjump.planner.app.outputs import atomic_write
 
 #: Keys that are columns rather than parameters.
 _COLUMN_KEYS = ("task", "seed", "settings")
@@ -247,4 +247,4 @@ def render_png(rows: Sequence[Mapping[str, Any]], keys: Sequence[str], dpi: int 
 def plot_summary(rows: Sequence[Mapping[str, Any]], keys: Sequence[str], path: str | Path) -> None:
     """Write ``render_png(rows, keys)`` to ``path`` atomically."""
     data = render_png(rows, keys)
-    atomic_write(path, lambda stream: stream.write(data), binary=True)
+    atomic_write(path, data)

@@ -10,7 +10,8 @@ outputs on one file. A symbolic link given as an output is followed: its target 
 when all of them are complete are they renamed over their targets, one after the other, with
 Ctrl-C and SIGTERM held (``models.signals.deferred_signals``) so that the renames are not cut
 in the middle. A failure before the renames (a full disk, an interrupt) removes the
-temporary files and leaves every target as it was.
+temporary files and leaves every target as it was. It is the one writer of files:
+``atomic_write`` is ``commit`` of one file (the CSV, JSON, plots, pages, batch files).
 """
 
 from __future__ import annotations
@@ -128,6 +129,13 @@ def commit(files: Sequence[tuple[Path, str | bytes]]) -> None:
         for tmp, _ in temporaries:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
+
+
+def atomic_write(path: str | Path, data: str | bytes) -> None:
+    """Write one file (text as UTF-8, or bytes) atomically: ``commit`` of it alone. On any
+    error (including KeyboardInterrupt) no temporary file is left and an existing ``path``
+    stays byte for byte as it was; the error propagates."""
+    commit([(Path(path), data)])
 
 
 def _temporary(path: Path, data: str | bytes) -> str:

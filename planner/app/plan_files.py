@@ -30,29 +30,27 @@ coordinates' rates (``q_dot``), the path and time law, the ``rest_to_rest`` clai
 jump's ``transit`` times. A plan read back is its samples (the joints' Hermite interpolant
 between them is known from θ and θ̇).
 
-Writing is atomic (``atomic_write``): a temporary file in the target's directory, renamed
-over the target only when complete; on any error the temporary file is removed and an
-existing target stays as it was.
+Writing is atomic (``planner.app.outputs.atomic_write``): a temporary file in the target's
+directory, renamed over the target only when complete; on any error the temporary file is
+removed and an existing target stays as it was.
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import dataclasses
 import io
 import json
 import math
-import os
-import tempfile
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
 from hyperjump.models import se3
 from hyperjump.models.tolerances import ROTATION_TOL
+from hyperjump.planner.app.outputs import atomic_write
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind, StateLayout
 from hyperjump.planner.timing.interpolant import knot_accelerations
 
@@ -69,42 +67,6 @@ def _pose_from_row(position: Sequence[float], quaternion: Sequence[float]) -> np
     T[:3, :3] = se3.quaternion_rotation(np.asarray(quaternion, dtype=float))
     T[:3, 3] = position
     return T
-
-
-# ---------------------------------------------------------------- atomic writing
-
-
-def atomic_write(path: str | Path, write: Callable[[IO[Any]], None], binary: bool = False) -> None:
-    """Write a file through ``write(stream)`` atomically.
-
-    The data go to a temporary file in the target's directory, which is flushed, synced and
-    renamed over ``path`` (``os.replace``) only when ``write`` returned. On any error
-    (including KeyboardInterrupt) the temporary file is removed and an existing ``path``
-    stays byte for byte as it was; the error propagates.
-    """
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else _TEXT)) as stream:
-            write(stream)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.chmod(tmp, path.stat().st_mode & 0o777 if path.exists() else _default_mode())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
-_TEXT = {"encoding": "utf-8", "newline": ""}
-
-
-def _default_mode() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
 
 
 # ---------------------------------------------------------------- CSV
@@ -210,7 +172,7 @@ def write_csv(plan: Plan, path: str | Path) -> None:
         written and an existing file stays as it was.
     """
     text = csv_text(plan)
-    atomic_write(path, lambda stream: stream.write(text))
+    atomic_write(path, text)
 
 
 def csv_text(plan: Plan) -> str:
@@ -507,7 +469,7 @@ def write_json(data: Mapping[str, Any], path: str | Path) -> None:
     """Write a summary (``summary``) as JSON, atomically; NaN and infinities are refused
     (ValueError, nothing written)."""
     text = json_text(data)
-    atomic_write(path, lambda stream: stream.write(text))
+    atomic_write(path, text)
 
 
 def json_text(data: Mapping[str, Any]) -> str:

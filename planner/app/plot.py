@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from hyperjump.planner.app.plan_files import atomic_write
+from hyperjump.planner.app.outputs import atomic_write
 from hyperjump.planner.plan import Plan, SegmentKind
 
 #: Colours of the fingers (cycled).
@@ -48,7 +48,7 @@ def plot_plan(plan: Plan, problem: Any | None, path: str | Path) -> None:
     """Draw ``plan`` (with the task ``problem`` for shapes and units, or None) into a PNG at
     ``path``, atomically (an existing file stays as it was on any error)."""
     data = render_png(plan, problem)
-    atomic_write(path, lambda stream: stream.write(data), binary=True)
+    atomic_write(path, data)
 
 
 def render_png(plan: Plan, problem: Any | None = None, dpi: int = 110) -> bytes:

@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from hyperjump.models.se3 import quaternion_from_rotation
-from hyperjump.planner.app.plan_files import atomic_write
+from hyperjump.planner.app.outputs import atomic_write
 from hyperjump.planner.plan import Plan
 
 #: Version of the page's data block (``view_data``); bump on an incompatible change.
@@ -80,7 +80,7 @@ VIEW_ELEVATION = 20.0
 def write_html(plan: Plan, problem: Any, path: str | Path) -> None:
     """Write the page of ``plan`` (see ``render_html``) to ``path``, atomically."""
     text = render_html(plan, problem)
-    atomic_write(path, lambda stream: stream.write(text))
+    atomic_write(path, text)
 
 
 def render_html(plan: Plan, problem: Any) -> str:
