@@ -293,20 +293,39 @@ class WrenchModel:
         first = self.generators[0]
         if first is not None and all(g is first for g in self.generators):
             # one friction model for every contact (the usual case): all at once
-            R, p = T[:, :3, :3], T[:, :3, 3]
-            f = R @ first[:3]  # (m, 3, k)
-            tau = _hat(p) @ f + R @ first[3:]
-            return np.concatenate([f, tau / L], axis=1).transpose(1, 0, 2).reshape(6, -1)
+            both = _placed(first, T[:, :3, :3], T[:, :3, 3], L)  # (m, 6, k)
+            return both.transpose(1, 0, 2).reshape(6, -1)
         columns = []
         for i, local in enumerate(self.generators):
             if local is None:
                 columns.append(_DIRECTIONS.T.copy())
                 continue
-            R, p = T[i, :3, :3], T[i, :3, 3]
-            f = R @ local[:3]
-            tau = _hat(p) @ f + R @ local[3:]
-            columns.append(np.vstack([f, tau / L]))
+            columns.append(_placed(local, T[i, :3, :3], T[i, :3, 3], L))
         return np.hstack(columns)
+
+
+def _placed(local: np.ndarray, R: np.ndarray, p: np.ndarray, L: float) -> np.ndarray:
+    """A contact's primitive wrenches [f; τ/L] in the object frame, about its origin.
+
+    Parameters
+    ----------
+    local : (6, k)
+        The primitive [f; m] in contact axes (``_local_generators``; N, N·m).
+    R : (..., 3, 3)
+        The contact axes in the object frame.
+    p : (..., 3)
+        The contact point in the object frame (m).
+    L
+        The characteristic length (m).
+
+    Returns
+    -------
+    (..., 6, k)
+        f = R f_local and τ = p × f + R m_local, torques divided by L.
+    """
+    f = R @ local[:3]
+    tau = _hat(p) @ f + R @ local[3:]
+    return np.concatenate([f, tau / L], axis=-2)
 
 
 def primitive_wrenches(
