@@ -192,7 +192,8 @@ def joint_margin_values(
         Each column's (``LimitId``, unit).
     """
     where, lower, upper, labels = _joint_table(system, _indices(system, fingers))
-    theta = np.asarray(q, dtype=float)[..., where]
+    q = np.asarray(q, dtype=float)
+    theta = q[where] if q.ndim == 1 else q[..., where]  # a 1-D index is 4x faster
     return np.minimum(theta - lower, upper - theta), labels
 
 
