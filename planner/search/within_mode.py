@@ -25,12 +25,12 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 from ompl import base as ob
-from ompl import geometric as og
 
 from hyperjump.models import se3
 from hyperjump.models.compiled import compile_function
 from hyperjump.models.contact import contact_transform
 from hyperjump.models.contact_types import ContactType
+from hyperjump.models.limits import joint_margin_values
 from hyperjump.models.motion import pose_error
 from hyperjump.models.tolerances import (
     CLOSURE_TOL,
@@ -39,7 +39,7 @@ from hyperjump.models.tolerances import (
     RANK_RTOL,
 )
 from hyperjump.planner.plan import Plan, PlanStatus, Segment
-from hyperjump.planner.search.manifold import KernelConstraint, box_space, seed_ompl
+from hyperjump.planner.search.manifold import KernelConstraint, box_space, rrt_connect, seed_ompl
 from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.timing.rest_to_rest import at_velocity_limits
 from hyperjump.problems import Problem
@@ -51,24 +51,6 @@ FIXED_CONTACTS = (ContactType.ADHESIVE, ContactType.RIGID_CONFORMING)
 #: The longest step between checked (and returned) path states, as a fraction of the joint
 #: space's extent.
 MAX_STEP_FRACTION = 0.005
-
-
-class _StraightProjectedMotion(ob.MotionValidator):
-    """A motion is valid when every point of the straight piece in θ between its ends,
-    projected onto the manifold, is valid (``check``): the same curve the returned path
-    follows, so that what OMPL accepted is what is written."""
-
-    def __init__(self, info: ob.SpaceInformation, check: Callable, n: int) -> None:
-        super().__init__(info)
-        self._check = check
-        self._n = n
-
-    def checkMotion(self, s1, s2, *last) -> bool:
-        n = self._n
-        return bool(
-            self._check(np.array([s1[k] for k in range(n)]), np.array([s2[k] for k in range(n)]))
-            is not None
-        )
 
 
 class WithinModePlanner:
@@ -195,11 +177,14 @@ class _Mechanism:
         out[self.theta_index] = th
         return out
 
+    def within_joint_limits(self, q: np.ndarray) -> bool:
+        """Every joint-limit margin (``models.limits.joint_margin_values``) at q (n_q,) is >= 0."""
+        margins, _ = joint_margin_values(self.problem.system, q)
+        return not np.any(margins < 0)
+
     def valid(self, th: np.ndarray) -> bool:
-        if np.any(th < self.lower) or np.any(th > self.upper):
-            return False
         q_th = self.configuration(th)
-        return self.problem.solidity(q_th).value >= 0
+        return self.within_joint_limits(q_th) and self.problem.solidity(q_th).value >= 0
 
     def densify(self, xa: np.ndarray, xb: np.ndarray) -> list[np.ndarray] | None:
         """Points of the straight piece xa -> xb (xb included), each projected onto the
@@ -231,7 +216,7 @@ class _Mechanism:
                 )
             found.append(theta)
         theta = np.concatenate(found)
-        if np.any(theta < self.lower) or np.any(theta > self.upper):
+        if not self.within_joint_limits(self.configuration(theta)):
             return "the goal pose needs joint values beyond their limits"
         return theta
 
@@ -249,21 +234,22 @@ class _Mechanism:
                 return f"the {label} configuration collides"
         ambient = box_space(self.lower, self.upper)  # kept alive beside the projected space
         space = ob.ProjectedStateSpace(ambient, self.constraint)
-        info = ob.ConstrainedSpaceInformation(space)
-        setup = og.SimpleSetup(info)
-        setup.setStateValidityChecker(
-            lambda s: bool(self.valid(np.array([s[k] for k in range(n)])))
+        corners = rrt_connect(
+            space,
+            lambda state: np.array([state[k] for k in range(n)]),
+            self.valid,
+            lambda state, theta: state.copy([float(v) for v in theta]),
+            theta_start,
+            theta_goal,
+            time_limit,
+            info=ob.ConstrainedSpaceInformation(space),
+            # the straight piece in θ, projected (densify): the curve the returned path
+            # follows, so that what OMPL accepted is what is written
+            motion=lambda xa, xb: self.densify(xa, xb) is not None,
+            simplify=True,
         )
-        info.setMotionValidator(_StraightProjectedMotion(info, self.densify, n))
-        start, goal = space.allocState(), space.allocState()
-        start.copy([float(v) for v in theta_start])
-        goal.copy([float(v) for v in theta_goal])
-        setup.setStartAndGoalStates(start, goal)
-        setup.setPlanner(og.RRTConnect(info))
-        if not setup.solve(time_limit) or not setup.haveExactSolutionPath():
+        if corners is None:
             return f"no collision-free path on the closure manifold within {time_limit:.3g} s"
-        setup.simplifySolution()
-        corners = [np.array([v[k] for k in range(n)]) for v in setup.getSolutionPath().getStates()]
         thetas = [corners[0]]
         for xa, xb in itertools.pairwise(corners):
             piece = self.densify(xa, xb)
