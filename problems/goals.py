@@ -3,7 +3,9 @@
 Every goal answers the same three questions through its ``path`` (``models.motion.ObjectPath``):
 the object's body twist now (``path.body_twist(s) · path.speed(s)``), how much is left
 (``path.length - s``) and whether it is reached (the object at ``path.T_end``). The search
-follows the path; it does not assume an angle.
+follows the path; it does not assume an angle. What else it asks of a goal (whether the motion
+could go on past its end, the progress as an angle and in words) is the ``Goal`` protocol: a
+new kind of goal is a class with these members, and the search plans it as it is.
 
 * ``RotateGoal``: turn by an angle about a palm axis through a point (default the object-frame
   origin at the start), at a rate;
@@ -18,13 +20,59 @@ Conventions: palm frame, SI units, radians; ``T_PO`` the pose of the object in t
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from hyperjump.models import se3
 from hyperjump.models.motion import ObjectPath, rotation_piece, straight_piece
+
+
+class Goal(Protocol):
+    """What the planners ask of a goal.
+
+    Attributes
+    ----------
+    kind
+        Its name in reports ("rotate", "pose", …).
+    periodic
+        The motion could go on past the goal as it went so far (a turn): the search then
+        leaves the hand ready to continue and plans its jumps as if the motion went on.
+    """
+
+    kind: str
+    periodic: bool
+
+    def path(self, T_PO: np.ndarray, length_scale: float) -> ObjectPath:
+        """The object's path from the pose T_PO (4, 4) at the start; ``length_scale`` (m)
+        turns translation into progress (radian-equivalents, ``models.motion``)."""
+        ...
+
+    def object_angle(self, progress: float) -> float:
+        """The object's rotation about the goal's axis (rad, signed) after ``progress``
+        along its path; 0 for a goal without an axis."""
+        ...
+
+    def how_far(self, progress: float, length: float) -> str:
+        """How far the object got (``progress`` of the path's ``length``), in words."""
+        ...
+
+
+class _AlongThePath:
+    """``Goal``'s members for a goal without an axis that ends where its path does."""
+
+    periodic = False
+
+    def object_angle(self, progress: float) -> float:
+        """0: the goal has no axis."""
+        return 0.0
+
+    def how_far(self, progress: float, length: float) -> str:
+        """The progress along the path, in words."""
+        return f"the object made {progress:.6g} of {length:.6g} of its path"
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +87,7 @@ class RotateGoal:
     centre: np.ndarray | None = None
 
     kind = "rotate"
+    periodic = True
 
     @property
     def angular_velocity(self) -> np.ndarray:
@@ -70,9 +119,17 @@ class RotateGoal:
         T[:3, 3] = c + R @ (T_PO[:3, 3] - c)
         return T
 
+    def object_angle(self, progress: float) -> float:
+        """The angle turned (rad), signed as ``angle``: progress is the angle's size."""
+        return math.copysign(progress, self.angle)
+
+    def how_far(self, progress: float, length: float) -> str:
+        """The angle turned, in words."""
+        return f"the object turned by {progress:.6g} rad"
+
 
 @dataclass(frozen=True, eq=False)
-class OrientGoal:
+class OrientGoal(_AlongThePath):
     """Bring the object to the orientation ``R_PO`` (3, 3) along the geodesic, turning about
     its origin at ``rate`` (rad/s)."""
 
@@ -95,7 +152,7 @@ class OrientGoal:
 
 
 @dataclass(frozen=True, eq=False)
-class PoseGoal:
+class PoseGoal(_AlongThePath):
     """Bring the object to the pose ``T_PO`` (4, 4): the origin on the straight line at most at
     ``linear_rate`` (m/s), the orientation on the geodesic at most at ``angular_rate`` (rad/s)
     (either may be None when the goal does not need it)."""
@@ -122,7 +179,7 @@ class PoseGoal:
 
 
 @dataclass(frozen=True, eq=False)
-class WaypointsGoal:
+class WaypointsGoal(_AlongThePath):
     """Pass the poses ``T_PO`` (k, 4, 4) in order, each reached as a ``PoseGoal`` with the
     rates given (m/s, rad/s)."""
 
@@ -164,6 +221,3 @@ def _pieces(
     if not pieces:
         raise ValueError("the goal is the start pose: there is nothing to do")
     return ObjectPath(pieces)
-
-
-Goal = RotateGoal | OrientGoal | PoseGoal | WaypointsGoal

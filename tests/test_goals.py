@@ -15,7 +15,7 @@ import pytest
 
 from hyperjump import problems
 from hyperjump.models.limits import LimitId, LimitKind
-from hyperjump.models.motion import pose_error
+from hyperjump.models.motion import ObjectPath, pose_error, rotation_piece
 from hyperjump.planner.plan import PlanStatus, SegmentKind
 from hyperjump.planner.registry import plan
 from hyperjump.planner.search import jumps
@@ -148,6 +148,51 @@ def test_the_planar_sphere_of_example_3_is_lifted_by_half(tmp_path):
     _reached(problem, result)
     lift = result.segments[-1].T_PO[-1][:3, 3] - np.asarray(problem.T_PO0)[:3, 3]
     np.testing.assert_allclose(lift, [0, 0, 0.5], atol=1e-9)
+
+
+# ---------------------------------------------------------------- a goal of a new kind
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Spin:
+    """A goal kind the planner does not know: a turn about the palm axis through the object
+    origin at the start, by the ``Goal`` protocol alone (no ``problems.goals`` class)."""
+
+    axis: np.ndarray
+    angle: float
+    rate: float
+
+    kind = "spin"
+    periodic = True
+
+    def path(self, T_PO: np.ndarray, length_scale: float) -> ObjectPath:
+        T_PO = np.asarray(T_PO, dtype=float)
+        return ObjectPath([rotation_piece(T_PO, self.axis, self.angle, self.rate, T_PO[:3, 3])])
+
+    def object_angle(self, progress: float) -> float:
+        return math.copysign(progress, self.angle)
+
+    def how_far(self, progress: float, length: float) -> str:
+        return f"spun {progress:.6g} of {length:.6g} rad"
+
+
+def test_a_goal_of_a_new_kind_is_planned_by_the_protocol_alone():
+    """The baton's half turn asked by a goal class of the test's own: the search plans it
+    through ``Goal``'s members (periodic: the hand is left ready to go on) and finds the plan
+    of the task's own rotation goal, sample for sample."""
+    problem = problems.load(BATON)
+    given = problem.goal
+    assert given.centre is None  # the axis through the object origin, as _Spin's
+    spin = _Spin(np.array(given.axis), given.angle, given.rate)
+    result = plan(dataclasses.replace(problem, goal=spin))
+    _reached(problem, result)
+    assert result.object_angle == spin.object_angle(result.progress)
+    assert result.object_angle == pytest.approx(given.angle, abs=1e-12)
+    reference = plan(problem)
+    assert [s.event for s in result.segments] == [s.event for s in reference.segments]
+    for a, b in zip(result.segments, reference.segments, strict=True):
+        np.testing.assert_array_equal(a.t, b.t)
+        np.testing.assert_array_equal(a.q, b.q)
 
 
 # ---------------------------------------------------------------- obstacles

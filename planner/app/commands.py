@@ -40,6 +40,7 @@ from hyperjump.models.signals import (
     raise_if_received,
     restore_handlers,
 )
+from hyperjump.planner.errors import Infeasible
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERNAL = 0, 1, 2, 3
 #: Exit code of a run stopped by Ctrl-C (128 + SIGINT, the shell's convention).
@@ -56,10 +57,6 @@ _written: list[str] = []
 
 class BadInput(Exception):
     """Input the user must fix (exit 1); the message says what and where."""
-
-
-class Infeasible(Exception):
-    """A well-formed task that cannot be planned from or that fails a check (exit 2)."""
 
 
 # ---------------------------------------------------------------- parsing

@@ -45,6 +45,7 @@ from hyperjump.models.tolerances import (
     START_MARGIN_TOL,
 )
 from hyperjump.planner.control.velocity import Limit, SampleDensity, Status, follow, patch_limits
+from hyperjump.planner.errors import Infeasible
 from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
 from hyperjump.planner.progress import ProgressMessage
 from hyperjump.planner.search import jumps
@@ -53,16 +54,11 @@ from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.stopwatch import Stopwatch, measure, search_clock
 from hyperjump.planner.timing.rest_to_rest import rest_to_rest
 from hyperjump.problems import Problem
-from hyperjump.problems.goals import RotateGoal
 
 log = logging.getLogger(__name__)
 
 #: Fractions of a velocity segment to back off to when no finger can jump at its end.
 BACK_OFF = (0.75, 0.5, 0.25)
-
-
-class Infeasible(Exception):
-    """The search cannot go on (the message is the reason)."""
 
 
 class _NoRoom(Exception):
@@ -149,7 +145,7 @@ class _Search:
     def _loop(self) -> None:
         q, t = np.array(self.problem.q0), 0.0
         total = self.path.length
-        periodic = isinstance(self.problem.goal, RotateGoal)
+        periodic = self.problem.goal.periodic
         while True:
             self._guard()
             s_stop = self.path.piece_end(self.s)
@@ -222,16 +218,12 @@ class _Search:
             )
 
     def _how_far(self) -> str:
-        goal = self.problem.goal
-        if isinstance(goal, RotateGoal):
-            return f"the object turned by {self.s:.6g} rad"
-        return f"the object made {self.s:.6g} of {self.path.length:.6g} of its path"
+        return self.problem.goal.how_far(self.s, self.path.length)
 
     def finish(self, status: PlanStatus, reason: str) -> Plan:
         problem = self.problem
         system = problem.system
-        goal = problem.goal
-        angle = math.copysign(self.s, goal.angle) if isinstance(goal, RotateGoal) else 0.0
+        angle = problem.goal.object_angle(self.s)
         error = None
         if self.segments:
             from hyperjump.models.motion import pose_error
@@ -411,7 +403,7 @@ class _Search:
         s = self.s if s is None else s
         # a turn looks half a turn ahead even near its end, as if it went on: the hand stays
         # ready to continue (the paper's a'), and its last jumps are chosen as the others are
-        periodic = isinstance(problem.goal, RotateGoal)
+        periodic = problem.goal.periodic
         horizon = math.pi if periodic else min(remaining, math.pi)
         motion = jumps.Motion(self.path, s)
         reasons = []

@@ -35,6 +35,7 @@ from hyperjump.models.motion import (
     pose_error,
     straight_length,
 )
+from hyperjump.planner.errors import Infeasible
 from hyperjump.problems import Problem
 
 log = logging.getLogger(__name__)
@@ -105,12 +106,10 @@ def around_obstacles(
 
     Raises
     ------
-    hyperjump.planner.search.gaiting.Infeasible
+    hyperjump.planner.errors.Infeasible
         When an end of a piece is itself too close to an obstacle, or OMPL finds no path
         within its budget.
     """
-    from hyperjump.planner.search.gaiting import Infeasible
-
     if not any(b.static for b in problem.bodies):
         return path
     carried = _Carried(problem)
