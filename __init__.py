@@ -39,6 +39,7 @@ _PUBLIC: dict[str, tuple[str, str]] = {
     "check": ("hyperjump.planner.app.check", "check"),
     "plan": ("hyperjump.planner.registry", "plan"),
     "PLANNERS": ("hyperjump.planner.registry", "PLANNERS"),
+    "Planner": ("hyperjump.planner.registry", "Planner"),
     "smooth": ("hyperjump.planner.timing.smooth", "smooth_plan"),
     "Plan": ("hyperjump.planner.plan", "Plan"),
     "Segment": ("hyperjump.planner.plan", "Segment"),

@@ -3,8 +3,10 @@
 A planner is an object with a ``name``, a one-line ``description``, ``applies(problem)``
 (None when it can plan the task, else the reason it cannot) and
 ``plan(problem, *, seed, time_limit, progress) -> Plan`` (an infeasible task is a plan with
-``PlanStatus.INFEASIBLE`` and a reason, never an exception). ``PLANNERS`` lists them in the
-order ``plan`` tries them when the task does not name one:
+``PlanStatus.INFEASIBLE`` and a reason, never an exception): the ``Planner`` protocol.
+``plan`` and ``choose`` take a planner by its name or as such an object (one of the
+``PLANNERS`` or not). ``PLANNERS`` lists them in the order ``plan`` tries them when the task
+does not name one:
 
 * ``within_mode``: a parallel mechanism (every contact adhesive or rigid): OMPL on its closure
   manifold (``planner.search.within_mode``);
@@ -54,22 +56,24 @@ class UnknownPlanner(ValueError):
     """A planner name that is not in ``PLANNERS``."""
 
 
-def choose(problem: Problem, name: str | None = None) -> tuple[Planner | None, str]:
-    """The planner for a task: ``name`` (or the task's ``planner.name``) if given, else the
-    first of ``PLANNERS`` that applies. Returns (the planner, "") or (None, why none can).
+def choose(problem: Problem, planner: str | Planner | None = None) -> tuple[Planner | None, str]:
+    """The planner for a task: ``planner`` (a name of ``PLANNERS`` or a ``Planner``; default
+    the task's ``planner.name``) if given, else the first of ``PLANNERS`` that applies.
+    Returns (the planner, "") or (None, why none can).
 
     Raises
     ------
     UnknownPlanner
         When the name is not a planner's.
     """
-    name = name if name is not None else problem.settings.name
-    if name is not None:
-        if name not in PLANNERS:
-            raise UnknownPlanner(f"planner {name!r}: expected one of {', '.join(PLANNERS)}")
-        chosen = PLANNERS[name]
-        reason = chosen.applies(problem)
-        return (None, f"planner {name}: {reason}") if reason else (chosen, "")
+    planner = planner if planner is not None else problem.settings.name
+    if isinstance(planner, str):
+        if planner not in PLANNERS:
+            raise UnknownPlanner(f"planner {planner!r}: expected one of {', '.join(PLANNERS)}")
+        planner = PLANNERS[planner]
+    if planner is not None:
+        reason = planner.applies(problem)
+        return (None, f"planner {planner.name}: {reason}") if reason else (planner, "")
     reasons = []
     for planner in PLANNERS.values():
         reason = planner.applies(problem)
@@ -82,7 +86,7 @@ def choose(problem: Problem, name: str | None = None) -> tuple[Planner | None, s
 def plan(
     problem: Problem,
     *,
-    planner: str | None = None,
+    planner: str | Planner | None = None,
     seed: int | None = None,
     time_limit: float | None = None,
     progress: Callable[[str], None] | None = None,
@@ -104,7 +108,8 @@ def plan(
     problem
         The task (``problems.load``).
     planner
-        A planner's name (``PLANNERS``); default the task's, else the first that applies.
+        A planner's name (``PLANNERS``) or a ``Planner`` object; default the task's, else the
+        first that applies.
     seed
         The random seed (default the task's).
     time_limit

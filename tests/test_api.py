@@ -39,3 +39,42 @@ def test_plan_through_the_interface_round_trips_through_csv(tmp_path):
     for a, b in zip(back.segments, plan.segments, strict=True):
         np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
     assert hj.summary(plan)["outcome"] == "planned"
+
+
+class _StandIn:
+    """A planner outside ``PLANNERS`` (the ``Planner`` protocol): it plans nothing, or it
+    refuses the task, and it keeps what it was called with."""
+
+    name = "stand_in"
+    description = "a planner of the test's own"
+
+    def __init__(self, refusal: str | None = None) -> None:
+        self.refusal = refusal
+        self.calls: list[dict] = []
+
+    def applies(self, problem) -> str | None:
+        return self.refusal
+
+    def plan(self, problem, *, seed, time_limit, progress=None):
+        self.calls.append({"seed": seed, "time_limit": time_limit})
+        system = problem.system
+        return hj.Plan(
+            hj.PlanStatus.INFEASIBLE,
+            "the stand-in plans nothing",
+            tuple(f.name for f in system.fingers),
+            tuple(tuple(j.name for j in f.chain.joints) for f in system.fingers),
+            seed=seed,
+        )
+
+
+def test_a_planner_is_passed_as_an_object_as_well_as_by_name():
+    problem = hj.load(BATON)
+    stand_in = _StandIn()
+    result = hj.plan(problem, planner=stand_in, seed=3, time_limit=7.0)
+    assert stand_in.calls == [{"seed": 3, "time_limit": 7.0}]
+    assert result.status is hj.PlanStatus.INFEASIBLE
+    assert result.reason == "the stand-in plans nothing"
+    refusing = _StandIn(refusal="not this task")
+    result = hj.plan(problem, planner=refusing)
+    assert refusing.calls == []
+    assert result.reason == "planner stand_in: not this task"
