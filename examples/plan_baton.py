@@ -28,7 +28,7 @@ def main(out: Path) -> int:
     jumps = [s for s in plan.segments if s.kind is hj.SegmentKind.JUMP]
     duration = plan.segments[-1].t[-1] - plan.segments[0].t[0]
     print(f"{info['segments']} segments, {len(jumps)} jumps, {duration:.3f} s of motion")
-    print("released in order:", " ".join(s.released for s in jumps))
+    print("released in order:", " ".join(plan.finger_names[s.released] for s in jumps))
     print(f"smallest margin {info['min_margin']:.3g} at {info['min_margin_where']}")
     return 0
 

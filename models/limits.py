@@ -21,7 +21,7 @@ import enum
 import math
 import weakref
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -61,17 +61,55 @@ class LimitId:
     fingers
         The indices of the fingers it concerns (system order): the joint's or patch's finger,
         the contact set's fingers, the fingers whose bodies a solidity pair holds; empty for
-        none (the object against an obstacle).
+        none (the object against an obstacle). Not part of its identity: in one system kind
+        and where decide them, and a limit read from a file (``parse``) may not know them.
 
-    ``str(limit)`` is ``"kind:where"`` (the CSV's ``min_margin_where``, reports).
+    ``str(limit)`` is ``"kind:where"`` (the CSV's ``min_margin_where``, reports); ``parse``
+    reads it back.
     """
 
     kind: LimitKind
     where: str
-    fingers: tuple[int, ...] = ()
+    fingers: tuple[int, ...] = field(default=(), compare=False)
 
     def __str__(self) -> str:
         return f"{self.kind.value}:{self.where}"
+
+    @classmethod
+    def parse(
+        cls,
+        text: str,
+        finger_names: Sequence[str] = (),
+        joint_names: Sequence[Sequence[str]] = (),
+    ) -> LimitId:
+        """The limit of its text ``"kind:where"`` (``str(limit)``), with the fingers that the
+        names tell: a joint's (``joint_names``, per finger in system order), a patch's and a
+        contact set's (``finger_names``); none for solidity (its bodies' fingers are the
+        task's) or a name not found.
+
+        Raises
+        ------
+        ValueError
+            When the text is not ``kind:where`` with a kind of ``LimitKind`` and a ``where``.
+        """
+        kind_text, colon, where = text.partition(":")
+        kinds = [k.value for k in LimitKind]
+        if not colon or not where or kind_text not in kinds:
+            raise ValueError(
+                f"limit {text!r}: expected kind:where with kind one of {', '.join(kinds)}"
+            )
+        kind = LimitKind(kind_text)
+        index = {name: i for i, name in enumerate(finger_names)}
+        if kind is LimitKind.FORM_CLOSURE:
+            names = where.split("+")
+            fingers = tuple(index[n] for n in names) if set(names) <= set(index) else ()
+        elif kind in (LimitKind.FINGERTIP_PATCH, LimitKind.OBJECT_PATCH):
+            fingers = (index[where],) if where in index else ()
+        elif kind is LimitKind.SOLIDITY:
+            fingers = ()
+        else:  # a joint's limits: its finger
+            fingers = tuple(i for i, joints in enumerate(joint_names) if where in joints)[:1]
+        return cls(kind, where, fingers)
 
     @property
     def finger(self) -> int | None:

@@ -69,6 +69,73 @@ class StateLayout:
         return np.concatenate([np.arange(self.n_q)[s] for s in self.theta])
 
 
+class SegmentEnd(enum.Enum):
+    """What ended a velocity segment when no limit did (its text for output: ``str``)."""
+
+    GOAL = "goal"  # the end of the goal's path
+    WAYPOINT = "waypoint"  # the end of a piece of the path (a waypoint, a corner of a detour)
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class BackOff:
+    """A velocity segment cut short before what ended it, so that a jump is possible at its
+    new end (``planner.search.gaiting``).
+
+    Attributes
+    ----------
+    before
+        What ended the segment before it was cut.
+    """
+
+    before: LimitId | SegmentEnd
+
+    def __str__(self) -> str:
+        return f"back-off before {self.before}"
+
+
+#: What ended a velocity segment: a limit, the goal or a waypoint, or a back-off before one.
+Event = LimitId | SegmentEnd | BackOff
+
+
+def event_text(event: Event | None) -> str:
+    """An event as the plan files and reports write it ("fingertip_patch:f3", "goal",
+    "back-off before joint:f2_pip", …; "" for none: a jump)."""
+    return "" if event is None else str(event)
+
+
+def parse_event(
+    text: str, finger_names: Sequence[str] = (), joint_names: Sequence[Sequence[str]] = ()
+) -> Event | None:
+    """The event of its text (``event_text``); a limit's fingers as ``LimitId.parse`` finds
+    them from the names.
+
+    Raises
+    ------
+    ValueError
+        When the text is neither "", a ``SegmentEnd``, a back-off nor a limit.
+    """
+    if not text:
+        return None
+    back_off = "back-off before "
+    if text.startswith(back_off):
+        before = parse_event(text[len(back_off) :], finger_names, joint_names)
+        if before is None or isinstance(before, BackOff):
+            raise ValueError(f"event {text!r}: expected a limit, goal or waypoint after back-off")
+        return BackOff(before)
+    ends = {end.value: end for end in SegmentEnd}
+    if text in ends:
+        return ends[text]
+    try:
+        return LimitId.parse(text, finger_names, joint_names)
+    except ValueError as error:
+        raise ValueError(
+            f"event {text!r}: expected {', '.join(ends)}, a back-off or a limit ({error})"
+        ) from None
+
+
 class SegmentPath(Protocol):
     """The geometric path of a velocity segment between its samples (a velocity-control path:
     ``planner.control.velocity.DensePath``; a sampled one:
@@ -118,15 +185,13 @@ class Segment:
         Largest entry of the eq. 45 physical-constraint residual Q~ ṽ_c (m/s or rad/s).
     min_margin : (k,)
         The smallest generalized-joint-limit margin at each sample (in its limit's unit).
-    min_margin_where : tuple of str, length k
-        Which limit each ``min_margin`` belongs to ("kind:where").
+    min_margin_where : tuple of LimitId, length k
+        Which limit each ``min_margin`` belongs to.
     released
-        The finger a jump releases (its name), or None.
+        The finger a jump releases (its index, system order), or None.
     event
-        What ended a velocity segment ("fingertip_patch:f3", "goal", "waypoint", …), or ""
-        for a jump.
-    event_limit
-        The limit that ended a velocity segment (None at the goal, a waypoint, or for a jump).
+        What ended a velocity segment (a limit, the goal, a waypoint, a back-off: ``Event``),
+        or None for a jump.
     progress : (k,), optional
         The goal's progress at each sample (radian-equivalents, ``models.motion``); constant
         in a jump. None when unknown (a plan read from a CSV).
@@ -164,10 +229,9 @@ class Segment:
     closure_residual: np.ndarray
     rolling_residual: np.ndarray
     min_margin: np.ndarray
-    min_margin_where: tuple[str, ...]
-    released: str | None = None
-    event: str = ""
-    event_limit: LimitId | None = None
+    min_margin_where: tuple[LimitId, ...]
+    released: int | None = None
+    event: Event | None = None
     progress: np.ndarray | None = None
     slowdown: float = 1.0
     q_dot: np.ndarray | None = None
@@ -181,6 +245,13 @@ class Segment:
     def duration(self) -> float:
         """t_end - t_start (s)."""
         return float(self.t[-1] - self.t[0])
+
+    @property
+    def event_limit(self) -> LimitId | None:
+        """The limit that ended the segment (through a back-off); None at the goal, a
+        waypoint, or for a jump."""
+        event = self.event.before if isinstance(self.event, BackOff) else self.event
+        return event if isinstance(event, LimitId) else None
 
     def head(self, k: int) -> Segment:
         """The segment up to and including sample k (1 <= k < len(t)): every per-sample array
@@ -358,9 +429,10 @@ class Plan:
         """Largest eq. 45 residual over every sample (m/s or rad/s); 0 for an empty plan."""
         return max((float(s.rolling_residual.max()) for s in self.segments), default=0.0)
 
-    def min_margin(self) -> tuple[float, str]:
-        """The smallest limit margin over the plan and the limit it belongs to."""
-        best, where = np.inf, ""
+    def min_margin(self) -> tuple[float, LimitId | None]:
+        """The smallest limit margin over the plan and the limit it belongs to (inf and None
+        for an empty plan)."""
+        best, where = np.inf, None
         for s in self.segments:
             k = int(np.argmin(s.min_margin))
             if s.min_margin[k] < best:

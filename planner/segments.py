@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hyperjump.models.limits import LimitEvaluator, LimitId, Margin, joint_margins
-from hyperjump.planner.plan import Segment, SegmentKind, SegmentPath
+from hyperjump.planner.plan import Event, Segment, SegmentKind, SegmentPath
 from hyperjump.planner.stopwatch import measured
 from hyperjump.planner.timing.interpolant import knot_accelerations
 from hyperjump.problems import Problem
@@ -70,8 +70,7 @@ class SegmentBuilder:
         q: np.ndarray,
         q_dot: np.ndarray,
         theta_dot: np.ndarray,
-        event: str = "",
-        event_limit: LimitId | None = None,
+        event: Event | None = None,
         progress: np.ndarray | None = None,
         slowdown: float = 1.0,
         T_PO: np.ndarray | None = None,
@@ -91,8 +90,8 @@ class SegmentBuilder:
             Configurations and their time derivatives (m, rad; per s).
         theta_dot : (k, Σ n_i)
             Joint rates (m/s or rad/s).
-        event, event_limit
-            What ended it (text; the limit's ``LimitId`` when a limit did).
+        event
+            What ended it (a limit, the goal, a waypoint, a back-off).
         progress : (k,), optional
             The goal's progress at the samples.
         slowdown
@@ -137,16 +136,17 @@ class SegmentBuilder:
         T_PO = np.asarray(T_PO, dtype=float)
         closure = np.empty(len(q))
         value = np.empty(len(q))
-        where: list[str] = [""] * len(q)
+        where: list[LimitId] = []
         for j, qk in enumerate(q):
             if index[j] >= 0:
                 i = int(index[j])
                 closure[j], value[j] = source.closure_residual[i], source.min_margin[i]
-                where[j] = source.min_margin_where[i]
+                where.append(source.min_margin_where[i])
                 continue
             closure[j] = np.abs(system.closure_compiled(qk)[0]).max(initial=0.0)
             tight = self.margins(qk, T_PO[j])
-            value[j], where[j] = tight.value, str(tight.limit)
+            value[j] = tight.value
+            where.append(tight.limit)
         rolling = np.array(
             [
                 np.abs(system.physical_compiled(qk, qd)[0]).max(initial=0.0)
@@ -166,7 +166,6 @@ class SegmentBuilder:
             min_margin_where=tuple(where),
             released=None,
             event=event,
-            event_limit=event_limit,
             progress=None if progress is None else np.asarray(progress, dtype=float),
             slowdown=float(slowdown),
             q_dot=q_dot,
@@ -242,9 +241,8 @@ class SegmentBuilder:
             closure_residual=closure,
             rolling_residual=np.zeros(k),
             min_margin=np.array([m.value for m in tight]),
-            min_margin_where=tuple(str(m.limit) for m in tight),
-            released=system.fingers[release].name,
-            event="",
+            min_margin_where=tuple(m.limit for m in tight),
+            released=release,
             progress=None if progress is None else np.full(k, float(progress)),
             q_dot=q_dot,
             theta_ddot=np.asarray(theta_ddot, dtype=float),

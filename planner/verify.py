@@ -115,9 +115,7 @@ def trajectory_violations(problem: Problem, segment: Segment) -> list[str]:
         out.append(f"the joints are not at rest at its ends (|θ̇| up to {np.abs(ends).max():.3g})")
     if segment.q_dot is not None and np.any(segment.q_dot[[0, -1]] != 0):
         out.append("the contact coordinates are not at rest at its ends")
-    released = None
-    if segment.kind is SegmentKind.JUMP and segment.released is not None:
-        released = [f.name for f in system.fingers].index(segment.released)
+    released = segment.released if segment.kind is SegmentKind.JUMP else None
     try:
         times, q, q_dot, q_ddot = fine_states(
             segment, FINE_SAMPLES, None if released is None else system.phi_slice(released)

@@ -74,11 +74,8 @@ def table(problem, plan) -> list[str]:
             mine = f"({got[0]:.12f}, {got[1]:.12f}), (0, {got[2]:.12f})"
             rows.append(f"| {phase} end, contact {i + 1} ({eqs}) | {paper} | {mine} | {diff:.1e} |")
     ends = [(s.q[0], s.q[-1], s.released) for s in jumps]
-    names = [f.name for f in system.fingers]
-    for (jump, (finger, source, expected)), (q0, q1, released) in zip(
-        JUMPS.items(), ends, strict=False
-    ):
-        i = names.index(released)
+    for (jump, (finger, source, expected)), (q0, q1, i) in zip(JUMPS.items(), ends, strict=False):
+        released = system.fingers[i].name
         d = (q1[system.theta_slice(i)] - q0[system.theta_slice(i)]) / (r_o + r_f)
         diff = float(np.abs(d - np.array(expected)).max())
         paper = "[" + ", ".join(_fraction(x) for x in expected) + "] (r_o + r_f)"

@@ -81,8 +81,8 @@ def test_the_baton_turns_with_the_papers_gait_and_contacts(values):
         assert violations(problem, result) == []
         kinds = [s.kind for s in result.segments]
         assert kinds == [SegmentKind.VELOCITY, SegmentKind.JUMP] * 3 * half_turns
-        released = [s.released for s in result.segments if s.released]
-        assert released == ["f3", "f1", "f2"] * half_turns
+        released = [s.released for s in result.segments if s.released is not None]
+        assert released == [2, 0, 1] * half_turns  # f3, f1, f2
         assert abs(result.object_angle) == pytest.approx(half_turns * PI, abs=1e-9)
         system = problem.system
         configurations = [result.segments[0].q[0]] + [s.q[-1] for s in result.segments]

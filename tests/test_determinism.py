@@ -52,5 +52,5 @@ def test_five_half_turns_give_the_papers_gait_for_every_seed(seed):
     result = plan(problems.load(BATON, {"half_turns": "5"}), seed=seed, smooth=False)
     assert result.status.value == "planned", result.reason
     assert (len(result.segments), result.n_jumps) == (30, 15)
-    assert [s.released for s in result.segments if s.released] == ["f3", "f1", "f2"] * 5
+    assert [s.released for s in result.segments if s.released is not None] == [2, 0, 1] * 5
     assert result.object_angle == pytest.approx(-5 * 3.141592653589793, abs=1e-9)

@@ -16,7 +16,7 @@ import pytest
 from hyperjump import problems
 from hyperjump.models.limits import LimitId, LimitKind
 from hyperjump.models.motion import ObjectPath, pose_error, rotation_piece
-from hyperjump.planner.plan import PlanStatus, SegmentKind
+from hyperjump.planner.plan import PlanStatus, SegmentEnd, SegmentKind
 from hyperjump.planner.registry import plan
 from hyperjump.planner.search import jumps
 from hyperjump.planner.verify import violations
@@ -132,11 +132,13 @@ def test_waypoints_are_passed_in_order(tmp_path):
     result = plan(problem)
     _reached(problem, result)
     events = [s.event for s in result.segments if s.kind is SegmentKind.VELOCITY]
-    assert events.count("waypoint") >= 2
+    assert events.count(SegmentEnd.WAYPOINT) >= 2
     assert result.n_jumps >= 1
     targets = problem.goal.poses
     # each waypoint is where a segment ends, in order
-    ends = [s.T_PO[-1] for s in result.segments if s.event in ("waypoint", "goal")]
+    ends = [
+        s.T_PO[-1] for s in result.segments if s.event in (SegmentEnd.WAYPOINT, SegmentEnd.GOAL)
+    ]
     np.testing.assert_allclose(ends[0][:3, 3], targets[0][:3, 3], atol=1e-9)
     assert max(pose_error(targets[1], ends[1])) < 1e-9
 
@@ -206,7 +208,7 @@ def test_the_object_is_carried_around_an_obstacle():
     assert len(straight.pieces) == 1
     result = plan(problem)
     _reached(problem, result)
-    assert any(s.event == "waypoint" for s in result.segments)  # it went round
+    assert any(s.event is SegmentEnd.WAYPOINT for s in result.segments)  # it went round
     bar_y, half = problem.parameters["travel"] / 2, 0.005
     for s in result.segments:
         near = np.abs(s.T_PO[:, 1, 3] - bar_y) < half + problem.parameters["r_o"]
@@ -291,9 +293,9 @@ def test_after_a_joint_limit_that_joints_finger_is_released(tmp_path):
     problem = problems.load(variant(BATON, tmp_path, change))
     result = plan(problem)
     first, jump = result.segments[0], result.segments[1]
-    assert first.event.endswith("joint:f10_x")
+    assert first.event_limit == LimitId(LimitKind.JOINT, "f10_x")
     assert jump.kind is SegmentKind.JUMP
-    assert jump.released == "f10"
+    assert result.finger_names[jump.released] == "f10"
     # during f10's jump its own joint limits count, and f1's contact limits too
     assert violations(problem, result) == []
 
@@ -333,7 +335,7 @@ def test_a_four_finger_hand_turns_a_ball_by_gaiting():
     result = plan(problem)
     _reached(problem, result)
     assert result.n_jumps >= 2
-    assert len({s.released for s in result.segments if s.released}) >= 2
+    assert len({s.released for s in result.segments if s.released is not None}) >= 2
 
 
 def test_the_three_finger_hand_turns_an_oblate_spheroid_by_gaiting():
@@ -344,4 +346,4 @@ def test_the_three_finger_hand_turns_an_oblate_spheroid_by_gaiting():
     result = plan(problem)
     _reached(problem, result)
     assert result.n_jumps >= 3
-    assert {s.released for s in result.segments if s.released} == {"f1", "f2", "f3"}
+    assert {s.released for s in result.segments if s.released is not None} == {0, 1, 2}

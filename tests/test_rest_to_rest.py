@@ -111,13 +111,12 @@ def test_limits_closure_and_eq45_on_a_1ms_grid(default_plan):
     v_max, a_max = problem.joint_velocity_limits, problem.joint_acceleration_limits
     joints = [j for f in system.fingers for j in f.chain.joints]
     lower, upper = np.array([j.lower for j in joints]), np.array([j.upper for j in joints])
-    names = [f.name for f in system.fingers]
     worst = {"closure": 0.0, "eq45": 0.0, "rate": 0.0, "acceleration": 0.0}
     for segment in result.segments:
         times = on_grid(segment)
         released = None
         if segment.kind is SegmentKind.JUMP:
-            released = system.phi_slice(names.index(segment.released))
+            released = system.phi_slice(segment.released)
         q, q_dot, q_ddot = segment_states(segment, times, released)
         th = q[:, theta]
         assert np.all(th >= lower - 1e-12)
@@ -289,12 +288,11 @@ def test_sample_rate_500_gives_uniform_times_and_the_trajectorys_values(
     t0, t_end = baton_plan.segments[0].t[0], baton_plan.segments[-1].t[-1]
     np.testing.assert_array_equal(t, t0 + np.arange(t.size) / 500.0)
     assert t[-1] >= t_end > t[-2]  # at rest at the end: held there
-    names = [f.name for f in baton_problem.system.fingers]
     theta = baton_problem.system.theta_index
     for original, row in zip(baton_plan.segments, back.segments, strict=True):
         released = None
         if original.kind is SegmentKind.JUMP:
-            released = baton_problem.system.phi_slice(names.index(original.released))
+            released = baton_problem.system.phi_slice(original.released)
         inside = np.minimum(row.t, original.t[-1])
         q, q_dot, q_ddot = segment_states(original, inside, released)
         np.testing.assert_array_equal(row.q, q)

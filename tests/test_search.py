@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from hyperjump import problems
-from hyperjump.planner.plan import PlanStatus, SegmentKind
+from hyperjump.models.limits import LimitId, LimitKind
+from hyperjump.planner.plan import BackOff, PlanStatus, SegmentEnd, SegmentKind
 from hyperjump.planner.registry import plan
 from hyperjump.planner.verify import violations
 from tests.paths import BATON
@@ -51,11 +52,11 @@ def test_half_turn_is_a_b_jump3_c_d_jump1_e_f_jump2(half_turn):
     assert result.status is PlanStatus.PLANNED, result.reason
     kinds = [s.kind for s in result.segments]
     assert kinds == [SegmentKind.VELOCITY, SegmentKind.JUMP] * 3
-    assert [s.released for s in result.segments if s.released] == ["f3", "f1", "f2"]
+    assert [s.released for s in result.segments if s.released is not None] == [2, 0, 1]
     assert [s.event for s in result.segments if s.kind is SegmentKind.VELOCITY] == [
-        "fingertip_patch:f3",
-        "fingertip_patch:f1",
-        "goal",
+        LimitId(LimitKind.FINGERTIP_PATCH, "f3"),
+        LimitId(LimitKind.FINGERTIP_PATCH, "f1"),
+        SegmentEnd.GOAL,
     ]
     assert result.object_angle == pytest.approx(-PI, abs=1e-9)
 
@@ -80,11 +81,10 @@ def test_jump_translations_and_joints_back_at_a(half_turn):
     system = problem.system
     scale = problem.parameters["r_o"] + problem.parameters["r_f"]
     expected = {"f3": (-math.sqrt(3), 0, 1), "f1": (math.sqrt(3), 0, 1), "f2": (0, 0, -2)}
-    names = [f.name for f in system.fingers]
-    for segment in (s for s in result.segments if s.released):
-        i = names.index(segment.released)
+    for segment in (s for s in result.segments if s.released is not None):
+        i = segment.released
         move = segment.q[-1][system.theta_slice(i)] - segment.q[0][system.theta_slice(i)]
-        np.testing.assert_allclose(move / scale, expected[segment.released], atol=RTOL)
+        np.testing.assert_allclose(move / scale, expected[system.fingers[i].name], atol=RTOL)
     start, end = result.segments[0].q[0], result.segments[-1].q[-1]
     for i in range(3):
         np.testing.assert_allclose(
@@ -249,7 +249,8 @@ def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypa
     result = plan(problems.load(BATON), time_limit=60)
     assert result.status is PlanStatus.PLANNED, result.reason
     first = result.segments[0]
-    assert first.event == "back-off before fingertip_patch:f3"
+    assert first.event == BackOff(LimitId(LimitKind.FINGERTIP_PATCH, "f3"))
+    assert first.event_limit == LimitId(LimitKind.FINGERTIP_PATCH, "f3")
     assert first.t[-1] < first_end - 0.1
     assert result.object_angle == pytest.approx(-PI, abs=1e-9)
     assert result.min_margin()[0] >= -1e-12

@@ -45,11 +45,10 @@ def test_the_ball_turns_by_the_goal_with_jumps(short_turn):
     V, J = SegmentKind.VELOCITY, SegmentKind.JUMP
     assert kinds == [V, J, V, J, V]
     assert result.n_jumps == 2
-    assert [s.event for s in result.segments[::2]] == ["joint:f3_pip", "joint:f2_pip", "goal"]
-    assert [s.released for s in result.segments] == [None, "f3", None, "f2", None]
-    names = list(result.finger_names)
+    assert [str(s.event) for s in result.segments[::2]] == ["joint:f3_pip", "joint:f2_pip", "goal"]
+    assert [s.released for s in result.segments] == [None, 2, None, 1, None]  # f3, f2
     for segment in result.segments:
-        expected = [name != segment.released for name in names]
+        expected = [i != segment.released for i in range(len(result.finger_names))]
         assert list(np.asarray(segment.in_contact, dtype=bool)) == expected
     goal = problem.goal.target_pose(np.asarray(problem.T_PO0))
     final = result.segments[-1].T_PO[-1]

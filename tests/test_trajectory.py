@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from hyperjump.models import se3
+from hyperjump.models.limits import LimitId, LimitKind
 from hyperjump.models.tolerances import QUATERNION_ROUND_TRIP_TOL
 from hyperjump.planner.app import plan_files as trajectory
 from hyperjump.planner.app.plan_files import (
@@ -20,7 +21,7 @@ from hyperjump.planner.app.plan_files import (
     write_csv,
     write_json,
 )
-from hyperjump.planner.plan import Plan, PlanStatus, SegmentKind
+from hyperjump.planner.plan import BackOff, Plan, PlanStatus, SegmentEnd, SegmentKind, parse_event
 
 #: The rotation block of T_PO passes through the quaternion (dimensionless).
 ROTATION_ROUND_TRIP_TOL = QUATERNION_ROUND_TRIP_TOL
@@ -64,7 +65,7 @@ def test_quaternion_of_the_identity_and_bad_shape():
 def test_plan_segments_continue_and_report_their_residuals(baton_plan):
     kinds = [s.kind for s in baton_plan.segments]
     assert kinds == [SegmentKind.VELOCITY, SegmentKind.JUMP] * 3
-    assert [s.released for s in baton_plan.segments if s.released] == ["f3", "f1", "f2"]
+    assert [s.released for s in baton_plan.segments if s.released is not None] == [2, 0, 1]
     assert baton_plan.object_angle == pytest.approx(-math.pi, rel=1e-12)
     for a, b in zip(baton_plan.segments, baton_plan.segments[1:], strict=False):
         assert a.t[-1] == b.t[0]  # times continue
@@ -99,7 +100,7 @@ def test_csv_round_trip_is_exact(baton_plan, tmp_path):
     for field in ("progress", "goal_length", "goal_error"):
         assert getattr(back, field) == getattr(baton_plan, field), field
     # the search's bookkeeping, and the trajectory between the samples (read_csv says so)
-    not_in_files = {"event_limit", "progress", "q_dot", "rest_to_rest", "transit"}
+    not_in_files = {"progress", "q_dot", "rest_to_rest", "transit"}
     not_in_files |= {"path", "time_law"}
     for a, b in zip(baton_plan.segments, back.segments, strict=True):
         for f in dataclasses.fields(a):
@@ -156,7 +157,61 @@ def test_read_without_summary_defaults_the_metadata(baton_plan, tmp_path):
     assert back.seed == 0
     assert back.joint_names[0] == ("f1_0", "f1_1", "f1_2")
     assert [s.released for s in back.segments] == [s.released for s in baton_plan.segments]
-    assert all(s.event == "" for s in back.segments)
+    assert all(s.event is None for s in back.segments)
+
+
+def test_read_back_limits_and_events_are_values_again(baton_plan, tmp_path):
+    """The files hold a limit's and an event's text; reading gives the LimitId and Event back,
+    with the fingers that the finger and joint names tell (a solidity pair's are the task's)."""
+    path, meta = tmp_path / "plan.csv", tmp_path / "plan.json"
+    write_csv(baton_plan, path)
+    write_json(summary(baton_plan), meta)
+    back = read_csv(path, summary=read_json(meta))
+    assert [s.event for s in back.segments] == [s.event for s in baton_plan.segments]
+    assert back.segments[0].event == LimitId(LimitKind.FINGERTIP_PATCH, "f3")
+    assert back.segments[0].event.fingers == (2,)
+    assert back.segments[-2].event is SegmentEnd.GOAL
+    kinds = set()
+    for a, b in zip(baton_plan.segments, back.segments, strict=True):
+        for x, y in zip(a.min_margin_where, b.min_margin_where, strict=True):
+            assert type(y) is LimitId
+            assert y == x
+            kinds.add(y.kind)
+            if y.kind is not LimitKind.SOLIDITY:
+                assert y.fingers == x.fingers, y
+    assert {LimitKind.FINGERTIP_PATCH, LimitKind.SOLIDITY} <= kinds
+    names, joints = baton_plan.finger_names, baton_plan.joint_names
+    patch = LimitId(LimitKind.OBJECT_PATCH, "f1", (0,))
+    for event in (patch, SegmentEnd.WAYPOINT, BackOff(patch), BackOff(SegmentEnd.GOAL)):
+        found = parse_event(str(event), names, joints)
+        assert found == event
+        assert str(found) == str(event)
+    closure = LimitId.parse("form_closure:f1+f3", names, joints)
+    assert closure == LimitId(LimitKind.FORM_CLOSURE, "f1+f3")
+    assert closure.fingers == (0, 2)
+    assert LimitId.parse(f"joint:{joints[1][2]}", names, joints).fingers == (1,)
+    assert parse_event("", names, joints) is None
+
+
+def test_a_margin_or_event_that_names_no_limit_is_refused(baton_plan, tmp_path):
+    path = tmp_path / "plan.csv"
+    write_csv(baton_plan, path)
+    lines = path.read_text().splitlines()
+    row = lines[3].split(",")
+    row[-1] = "fingertip-patch:f3"
+    path.write_text("\n".join([*lines[:3], ",".join(row), *lines[4:]]) + "\n")
+    with pytest.raises(
+        ValueError,
+        match=r"segment 0, row 2: min_margin_where: limit 'fingertip-patch:f3': expected "
+        r"kind:where with kind one of joint, fingertip_patch",
+    ):
+        read_csv(path)
+    write_csv(baton_plan, path)
+    events = summary(baton_plan)["events"]
+    with pytest.raises(ValueError, match=r"the summary's events: event 'goal!'"):
+        read_csv(path, summary={"events": ["goal!", *events[1:]]})
+    with pytest.raises(ValueError, match=r"event 'back-off before ': expected a limit"):
+        read_csv(path, summary={"events": ["back-off before ", *events[1:]]})
 
 
 def test_read_rejects_a_file_that_is_not_a_plan(tmp_path):
@@ -230,7 +285,10 @@ def test_summary_has_the_reported_values(baton_plan, tmp_path):
     assert info["max_closure_residual"] == baton_plan.max_closure_residual
     path = tmp_path / "s.json"
     write_json(info, path)
-    assert json.loads(path.read_text()) == info
+    assert json.loads(path.read_text()) == {
+        **info,
+        "min_margin_where": str(baton_plan.min_margin()[1]),
+    }
 
 
 def test_summary_of_an_empty_infeasible_plan_is_valid_json(tmp_path):

@@ -94,7 +94,7 @@ def test_the_ball_turns_with_a_jump(short_turn):
     assert result.status is PlanStatus.PLANNED, result.reason
     assert result.n_jumps >= 1
     assert [s.kind for s in result.segments][:2] == [SegmentKind.VELOCITY, SegmentKind.JUMP]
-    released = {s.released for s in result.segments if s.kind is SegmentKind.JUMP}
+    released = {result.finger_names[s.released] for s in result.segments if s.released is not None}
     assert released == set(FINGERS)  # every finger gaits
     # smoothed by default: every velocity segment from rest to rest (the jumps are)
     assert result.smoothing is not None

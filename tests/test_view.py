@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from hyperjump import problems
+from hyperjump.models.limits import LimitId, LimitKind
 from hyperjump.models.tolerances import QUATERNION_ROUND_TRIP_TOL
 from hyperjump.planner.app.plan_files import read_csv, write_csv
 from hyperjump.planner.app.view import read_page_data, render_html, view_data
@@ -44,7 +45,7 @@ def _still_plan(problem, k=3):
         closure_residual=np.zeros(k),
         rolling_residual=np.zeros(k),
         min_margin=np.ones(k),
-        min_margin_where=("joint:f1_1",) * k,
+        min_margin_where=(LimitId(LimitKind.JOINT, "f1_1", (0,)),) * k,
     )
     return Plan(
         status=PlanStatus.PLANNED,

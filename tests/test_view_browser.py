@@ -104,11 +104,11 @@ def test_the_page_plays_in_headless_chromium(page_file, baton_problem):
             segment = plan.segments[state["segment"]]
             text = page.locator("#segment").inner_text()
             assert f"{segment.kind.value}" in text
-            if segment.released:
-                assert f"{segment.released} released" in text
+            if segment.released is not None:
+                assert f"{plan.finger_names[segment.released]} released" in text
 
             # at a sample's time the page draws that sample: the object and a fingertip
-            jump = next(s for s in plan.segments if s.released == "f1")
+            jump = next(s for s in plan.segments if s.released == 0)  # f1
             r = len(jump.t) // 2
             page.evaluate(f"hyperjumpView.setTime({float(jump.t[r])!r})")
             for name, expected in (

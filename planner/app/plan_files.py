@@ -20,15 +20,16 @@ CSV layout (one header row, comma-separated, SI units, every value finite, float
 Segments are the runs of equal ``segment``; a segment's first and last instants are rows, so
 the instant between two segments appears twice. ``read_csv`` gives back every array bit for
 bit except the rotation block of ``T_PO``, which passes through the quaternion (a few ulp;
-writing what was read gives the same file but for the last digit of a quaternion). What the
-CSV does not hold (status, reason, seed, planning time, object angle, the goal's progress and
-error, events, slowdowns, joint names) comes from the JSON summary (``summary``) when it is
-passed to ``read_csv``, else it is defaulted there. Neither holds a segment's ``event_limit``
-(the search's typed identity of the limit; its text is the event), its ``progress`` samples,
-nor what makes its trajectory between the samples (``planner.timing.interpolant``): the contact
-coordinates' rates (``q_dot``), the path and time law, the ``rest_to_rest`` claim and a
-jump's ``transit`` times. A plan read back is its samples (the joints' Hermite interpolant
-between them is known from θ and θ̇).
+writing what was read gives the same file but for the last digit of a quaternion), and the
+limits of ``min_margin_where`` and the events as ``LimitId`` and ``Event`` values again
+(``LimitId.parse``, ``planner.plan.parse_event``: a limit's fingers as far as the finger and
+joint names tell them). What the CSV does not hold (status, reason, seed, planning time,
+object angle, the goal's progress and error, events, slowdowns, joint names) comes from the
+JSON summary (``summary``) when it is passed to ``read_csv``, else it is defaulted there.
+Neither holds a segment's ``progress`` samples, nor what makes its trajectory between the
+samples (``planner.timing.interpolant``): the contact coordinates' rates (``q_dot``), the path
+and time law, the ``rest_to_rest`` claim and a jump's ``transit`` times. A plan read back is
+its samples (the joints' Hermite interpolant between them is known from θ and θ̇).
 
 Writing is atomic (``atomic_write``): a temporary file in the target's directory, renamed
 over the target only when complete; on any error the temporary file is removed and an
@@ -52,8 +53,18 @@ from typing import IO, Any
 import numpy as np
 
 from hyperjump.models import se3
+from hyperjump.models.limits import LimitId
 from hyperjump.models.tolerances import ROTATION_TOL
-from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind, StateLayout
+from hyperjump.planner.plan import (
+    Event,
+    Plan,
+    PlanStatus,
+    Segment,
+    SegmentKind,
+    StateLayout,
+    event_text,
+    parse_event,
+)
 from hyperjump.planner.timing.interpolant import knot_accelerations
 
 _PHI_NAMES = ("uo1", "uo2", "uf1", "uf2", "psi")
@@ -253,7 +264,7 @@ def read_csv(
         The JSON summary of the same plan (``summary``), for what the CSV does not hold:
         ``outcome``, ``reason``, ``seed``, ``planning_time_s``, ``object_angle_rad``,
         ``events`` (per segment), ``joint_names``. Without it: status planned, reason "",
-        seed 0, planning time 0, object angle 0, events "".
+        seed 0, planning time 0, object angle 0, no events.
     joint_names
         Per finger its joints' names; default the summary's, else ``<finger>_<j>``.
 
@@ -263,7 +274,9 @@ def read_csv(
     Raises
     ------
     ValueError
-        The file is not a plan CSV (columns, numbers, segment numbering), naming the line.
+        The file is not a plan CSV (columns, numbers, segment numbering, a
+        ``min_margin_where`` that is not a limit), naming the line; an event of the summary
+        that is not one.
     """
     file = str(path)
     with open(path, encoding="utf-8", newline="") as stream:
@@ -299,15 +312,20 @@ def read_csv(
                 f"{file}:{line}: segment = {number}: expected {len(groups) - 1} or {len(groups)}"
             )
         groups[-1].append(row)
-    events = list(summary.get("events") or [""] * len(groups))
-    if len(events) != len(groups):
-        raise ValueError(f"{file}: {len(groups)} segments but {len(events)} events in the summary")
+    texts = list(summary.get("events") or [""] * len(groups))
+    if len(texts) != len(groups):
+        raise ValueError(f"{file}: {len(groups)} segments but {len(texts)} events in the summary")
+    try:
+        events = [parse_event(str(text), fingers, joint_names) for text in texts]
+    except ValueError as error:
+        raise ValueError(f"{file}: the summary's events: {error}") from None
+    limits = _Limits(fingers, joint_names, file)
     slowdowns = list(summary.get("slowdowns") or [1.0] * len(groups))
     if len(slowdowns) != len(groups):
         raise ValueError(f"{file}: {len(groups)} segments but {len(slowdowns)} slowdowns")
     segments = [
         dataclasses.replace(
-            _segment(group, fingers, counts, layout, events[s], file),
+            _segment(group, fingers, counts, layout, events[s], limits, file),
             slowdown=float(slowdowns[s]),
         )
         for s, group in enumerate(groups)
@@ -330,12 +348,34 @@ def read_csv(
     )
 
 
+class _Limits:
+    """The ``min_margin_where`` texts of one file as ``LimitId`` values, each parsed once."""
+
+    def __init__(
+        self, fingers: Sequence[str], joint_names: Sequence[Sequence[str]], file: str
+    ) -> None:
+        self.fingers, self.joint_names, self.file = fingers, joint_names, file
+        self.found: dict[str, LimitId] = {}
+
+    def __call__(self, text: str, where: str) -> LimitId:
+        """The limit of ``text``, read at ``where`` (segment and row, for the error)."""
+        limit = self.found.get(text)
+        if limit is None:
+            try:
+                limit = LimitId.parse(text, self.fingers, self.joint_names)
+            except ValueError as error:
+                raise ValueError(f"{self.file}: {where}: min_margin_where: {error}") from None
+            self.found[text] = limit
+        return limit
+
+
 def _segment(
     rows: list[list[str]],
     fingers: list[str],
     counts: list[int],
     layout: StateLayout,
-    event: str,
+    event: Event | None,
+    limits: _Limits,
     file: str,
 ) -> Segment:
     m = len(fingers)
@@ -386,7 +426,7 @@ def _segment(
         )
     T_PO = np.array([_pose_from_row(x[col : col + 3], x[col + 3 : col + 7]) for x in numbers])
     col += 7
-    free = [fingers[i] for i in range(m) if not in_contact[i]]
+    free = [i for i in range(m) if not in_contact[i]]
     return Segment(
         kind=kind,
         t=t,
@@ -397,9 +437,11 @@ def _segment(
         closure_residual=numbers[:, col].copy(),
         rolling_residual=numbers[:, col + 1].copy(),
         min_margin=numbers[:, col + 2].copy(),
-        min_margin_where=tuple(row[-1] for row in rows),
+        min_margin_where=tuple(
+            limits(row[-1], f"segment {row[1]}, row {r}") for r, row in enumerate(rows)
+        ),
         released=free[0] if kind is SegmentKind.JUMP and free else None,
-        event=str(event),
+        event=event,
         theta_ddot=theta_ddot,
     )
 
@@ -417,13 +459,15 @@ def summary(plan: Plan) -> dict[str, Any]:
     Keys: ``outcome`` (planned / infeasible), ``reason``, ``segments``, ``velocity_segments``,
     ``jumps``, ``samples``, ``duration_s``, ``planning_time_s``, ``max_closure_residual``
     (m or rad), ``max_rolling_residual`` (m/s or rad/s), ``min_margin`` and
-    ``min_margin_where`` (None for an empty plan), ``seed``, ``object_angle_rad`` (about the
-    goal axis), ``object_rotation_rad`` and ``object_translation_m`` (start to end),
+    ``min_margin_where`` (its ``LimitId``; None for an empty plan), ``seed``,
+    ``object_angle_rad`` (about the goal axis), ``object_rotation_rad`` and
+    ``object_translation_m`` (start to end),
     ``progress`` and ``goal_length`` (the goal's progress made and in all, radian-equivalents),
     ``goal_error_m`` and ``goal_error_rad`` (the last pose against the goal's; None when not
     measured), ``slowest`` (the smallest fraction of the goal's nominal speed any segment
     moved at: below 1 where joint velocity limits slowed the object), ``finger_names``,
-    ``joint_names``, ``events``, ``released`` and ``slowdowns`` (per segment), ``timings_s``
+    ``joint_names``, ``events`` (as text, ``planner.plan.event_text``), ``released`` (the
+    finger's name, None for a velocity segment) and ``slowdowns`` (per segment), ``timings_s``
     (wall time per stage of the planner, ``planner.stopwatch``, and ``smoothing``),
     ``smoothed`` (whether the velocity segments were smoothed) and ``smoothing`` (None, or
     ``time_s``, ``build_time_s``, ``effort_weight``, ``fallback``, ``iterations``,
@@ -452,7 +496,7 @@ def summary(plan: Plan) -> dict[str, Any]:
         "max_closure_residual": float(plan.max_closure_residual),
         "max_rolling_residual": float(plan.max_rolling_residual),
         "min_margin": _finite_or_none(low),
-        "min_margin_where": where or None,
+        "min_margin_where": where,
         "seed": int(plan.seed),
         "object_angle_rad": float(plan.object_angle),
         "object_rotation_rad": rotation,
@@ -464,8 +508,10 @@ def summary(plan: Plan) -> dict[str, Any]:
         "goal_error_m": None if plan.goal_error is None else float(plan.goal_error[0]),
         "goal_error_rad": None if plan.goal_error is None else float(plan.goal_error[1]),
         "slowest": min((float(s.slowdown) for s in plan.segments), default=1.0),
-        "events": [s.event for s in plan.segments],
-        "released": [s.released for s in plan.segments],
+        "events": [event_text(s.event) for s in plan.segments],
+        "released": [
+            None if s.released is None else plan.finger_names[s.released] for s in plan.segments
+        ],
         "slowdowns": [float(s.slowdown) for s in plan.segments],
         "timings_s": {k: float(v) for k, v in plan.timings.items()},
         "smoothed": plan.smoothing is not None,
@@ -511,8 +557,16 @@ def write_json(data: Mapping[str, Any], path: str | Path) -> None:
 
 
 def json_text(data: Mapping[str, Any]) -> str:
-    """The JSON of a summary (what ``write_json`` writes); ValueError for NaN or infinities."""
-    return json.dumps(data, indent=2, allow_nan=False) + "\n"
+    """The JSON of a summary (what ``write_json`` writes), a limit as its text ("kind:where");
+    ValueError for NaN or infinities."""
+    return json.dumps(data, indent=2, allow_nan=False, default=_limit_text) + "\n"
+
+
+def _limit_text(value: Any) -> str:
+    """A summary's ``LimitId`` as JSON writes it; TypeError for anything else (as ``json``)."""
+    if isinstance(value, LimitId):
+        return str(value)
+    raise TypeError(f"Object of type {type(value).__name__} is not JSON serializable")
 
 
 def read_json(path: str | Path) -> dict[str, Any]:

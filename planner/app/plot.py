@@ -183,7 +183,7 @@ def _margins(ax, plan: Plan) -> None:
     kinds: dict[str, list[tuple[float, float]]] = {}
     for s in plan.segments:
         for tk, value, where in zip(s.t, s.min_margin, s.min_margin_where, strict=True):
-            kinds.setdefault(where.split(":", 1)[0], []).append((tk, value))
+            kinds.setdefault(where.kind.value, []).append((tk, value))
     for s in plan.segments:
         ax.plot(s.t, s.min_margin, color="0.3", lw=1.0)
     markers = "os^vDP"
@@ -329,7 +329,12 @@ def _strip(figure, cell, plan: Plan, problem: Any | None, snapshots: list[int]) 
         if kind == "jump":
             ax.set_facecolor("0.93")
         ax.set_title(
-            f"{label} t = {t:.2f} s\n{kind}" + (f", {seg.released} free" if kind == "jump" else ""),
+            f"{label} t = {t:.2f} s\n{kind}"
+            + (
+                f", {plan.finger_names[seg.released]} free"
+                if kind == "jump" and seg.released is not None
+                else ""
+            ),
             fontsize=8,
         )
         if problem is None:

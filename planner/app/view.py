@@ -46,7 +46,7 @@ import numpy as np
 
 from hyperjump.models.se3 import quaternion_from_rotation
 from hyperjump.planner.app.plan_files import atomic_write
-from hyperjump.planner.plan import Plan
+from hyperjump.planner.plan import Plan, event_text
 
 #: Version of the page's data block (``view_data``); bump on an incompatible change.
 DATA_VERSION = 1
@@ -192,8 +192,8 @@ def view_data(plan: Plan, problem: Any) -> dict[str, Any]:
         "segments": [
             {
                 "kind": s.kind.value,
-                "released": s.released,
-                "event": s.event,
+                "released": None if s.released is None else plan.finger_names[s.released],
+                "event": event_text(s.event),
                 "in_contact": [bool(x) for x in s.in_contact],
                 "start": int(starts[i]),
                 "stop": int(starts[i + 1]),

@@ -46,7 +46,7 @@ from hyperjump.models.tolerances import (
 )
 from hyperjump.planner.control.velocity import Limit, SampleDensity, Status, follow, patch_limits
 from hyperjump.planner.errors import Infeasible
-from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
+from hyperjump.planner.plan import BackOff, Plan, PlanStatus, Segment, SegmentEnd, SegmentKind
 from hyperjump.planner.progress import ProgressMessage
 from hyperjump.planner.search import jumps
 from hyperjump.planner.search.manifold import seed_ompl
@@ -156,7 +156,7 @@ class _Search:
                 if self.segments and self.segments[-1].kind is SegmentKind.JUMP:
                     raise Infeasible(f"no room to move: {blocked} is on its boundary") from None
                 jump = self.jump(q, t, blocked.limit, total - self.s)
-                q, t = self._append(jump, f"jump of {jump.released} (no room)")
+                q, t = self._append(jump, f"jump of {self._name(jump)} (no room)")
                 continue
             moved = float(segment.progress[-1] - segment.progress[0])
             self.s += moved
@@ -165,7 +165,7 @@ class _Search:
                 f"velocity, progress {self.s:.6g} of {total:.6g}, ended by {segment.event}",
             )
             done = self.s >= total - GOAL_TOL
-            if segment.event == "waypoint":
+            if segment.event is SegmentEnd.WAYPOINT:
                 continue  # a waypoint passed: on along the next piece
             if done and not (periodic and self.on_edge(q)):
                 break
@@ -182,7 +182,7 @@ class _Search:
                 jump, shorter = self.back_off(segment, no_jump)
                 self.segments[-1] = shorter
                 self.s -= moved - float(shorter.progress[-1] - shorter.progress[0])
-            q, t = self._append(jump, f"jump of {jump.released}")
+            q, t = self._append(jump, f"jump of {self._name(jump)}")
             if done:
                 break
 
@@ -196,6 +196,10 @@ class _Search:
             )
         )
         return segment.q[-1], float(segment.t[-1])
+
+    def _name(self, jump: Segment) -> str:
+        """The name of the finger a jump releases (for messages)."""
+        return self.problem.system.fingers[jump.released].name
 
     def _guard(self) -> None:
         if search_clock() > self.deadline:
@@ -349,19 +353,15 @@ class _Search:
             raise _NoRoom(limit, str(limit) if limit is not None else traj.event or "")
         reached = traj.status is Status.TIME or float(traj.s[-1]) >= remaining - GOAL_TOL
         if reached:
-            event = "goal" if s_stop >= path.length - GOAL_TOL else "waypoint"
-            limit = None
+            event = SegmentEnd.GOAL if s_stop >= path.length - GOAL_TOL else SegmentEnd.WAYPOINT
         else:
-            event, limit = traj.event or "", self._which_pair(traj.event_limit, traj.q[-1])
-            if limit is not None:
-                event = str(limit)
+            event = self._which_pair(traj.event_limit, traj.q[-1])
         return self.builder.velocity(
             t=t0 + traj.t,
             q=traj.q,
             q_dot=traj.q_dot,
             theta_dot=traj.theta_dot,
             event=event,
-            event_limit=limit,
             progress=s0 + traj.s,
             slowdown=float(traj.speed.min()) / speed,
             path=traj.path,
@@ -382,7 +382,7 @@ class _Search:
                 )
             except Infeasible:
                 continue
-            shorter = dataclasses.replace(segment.head(k), event=f"back-off before {segment.event}")
+            shorter = dataclasses.replace(segment.head(k), event=BackOff(segment.event))
             self.report(
                 f"segment {len(self.segments)}: backed off to {fraction:.0%} of the segment to "
                 f"jump, progress {s_k:.6g} of {self.path.length:.6g}"

@@ -38,7 +38,7 @@ from hyperjump.models.tolerances import (
     PROJECTION_TOL,
     RANK_RTOL,
 )
-from hyperjump.planner.plan import Plan, PlanStatus, Segment
+from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentEnd
 from hyperjump.planner.search.manifold import KernelConstraint, box_space, seed_ompl
 from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.timing.rest_to_rest import at_velocity_limits
@@ -294,6 +294,6 @@ class _Mechanism:
             q=qs,
             q_dot=q_dot,
             theta_dot=theta_dot,
-            event="goal",
+            event=SegmentEnd.GOAL,
             progress=np.full(len(times), progress),
         )

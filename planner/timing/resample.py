@@ -88,9 +88,7 @@ def _resampled(builder, problem: Problem, segment: Segment, times: np.ndarray) -
     system = problem.system
     theta = system.theta_index
     inside = np.minimum(times, segment.t[-1])
-    released = None
-    if segment.kind is SegmentKind.JUMP and segment.released is not None:
-        released = [f.name for f in system.fingers].index(segment.released)
+    released = segment.released if segment.kind is SegmentKind.JUMP else None
     q, q_dot, q_ddot = segment_states(
         segment, inside, None if released is None else system.phi_slice(released)
     )
@@ -108,7 +106,6 @@ def _resampled(builder, problem: Problem, segment: Segment, times: np.ndarray) -
             theta_dot=q_dot[:, theta],
             theta_ddot=q_ddot[:, theta],
             event=segment.event,
-            event_limit=segment.event_limit,
             progress=progress,
             slowdown=segment.slowdown,
         )

@@ -1654,7 +1654,6 @@ def _timed_samples(
         theta_dot=q_dot[:, theta_index],
         theta_ddot=q_ddot[:, theta_index],
         event=segment.event,
-        event_limit=segment.event_limit,
         progress=s_progress,
         slowdown=segment.slowdown,
         rest_to_rest=True,
