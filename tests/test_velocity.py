@@ -600,6 +600,7 @@ def test_contact_velocity_q_dot_against_finite_differences_random_system(random_
 def test_goal_angle_and_time_end_the_motion(baton):
     traj = integrate(baton.system, baton.q_a, baton.twist, 1.0, goal_angle=PI / 6)
     assert traj.status is Status.GOAL_ANGLE
+    assert traj.limit is None
     assert traj.t_end == pytest.approx(PI / (6 * baton.omega), rel=COORD_RTOL)
     short = 0.25 * baton.duration
     traj = integrate(baton.system, baton.q_a, baton.twist, short, baton.limits, samples=5)
@@ -653,7 +654,9 @@ def test_limit_crossed_at_the_start(baton):
     crossed = Limit("always_out", lambda q: -1.0)
     traj = integrate(baton.system, baton.q_a, baton.twist, 1.0, [crossed])
     assert traj.status is Status.LIMIT_AT_START
+    assert traj.limit is crossed
     assert traj.event == "always_out"
+    assert traj.event_limit is None  # an ad-hoc limit has no LimitId
 
 
 def test_a_custom_signed_limit_stops_the_motion(baton):
@@ -664,6 +667,7 @@ def test_a_custom_signed_limit_stops_the_motion(baton):
     limit = Limit("theta_1x", lambda q: q[k] - (x0 - 1e-3))
     traj = integrate(baton.system, baton.q_a, baton.twist, 10.0, [limit, *baton.limits])
     assert traj.status is Status.LIMIT
+    assert traj.limit is limit
     assert traj.event == "theta_1x"
     expected = x0 - 1e-3 - EVENT_SLACK
     assert traj.q_end[k] == pytest.approx(expected, abs=10 * INTEGRATION_ATOL)

@@ -266,10 +266,8 @@ class Trajectory:
         Whether any sample was projected (its drift exceeded ``DRIFT_TOL``).
     status
         How it ended.
-    event
-        The name of the limit (or goal) that ended it, or None.
-    event_limit
-        The ``LimitId`` of the limit that ended it, when it has one.
+    limit
+        The limit that ended it (``Status.LIMIT``, ``Status.LIMIT_AT_START``), or None.
     n_steps, nfev
         Accepted solver steps and right-hand-side evaluations.
     max_twist_residual : float
@@ -292,13 +290,22 @@ class Trajectory:
     closure_after: np.ndarray
     projected: bool
     status: Status
-    event: str | None
-    event_limit: LimitId | None
+    limit: Limit | None
     n_steps: int
     nfev: int
     max_twist_residual: float
     message: str = ""
     path: DensePath | None = None
+
+    @property
+    def event(self) -> str | None:
+        """The name of the limit that ended it, for reports; None when no limit did."""
+        return None if self.limit is None else self.limit.name
+
+    @property
+    def event_limit(self) -> LimitId | None:
+        """The ``LimitId`` of the limit that ended it, when it has one."""
+        return None if self.limit is None else self.limit.id
 
     @property
     def t_end(self) -> float:
@@ -817,7 +824,7 @@ def follow(
     Returns
     -------
     Trajectory
-        Ends with ``Status.LIMIT`` (``event`` names the limit), ``GOAL_ANGLE``, ``TIME`` (the
+        Ends with ``Status.LIMIT`` (``limit`` is the limit), ``GOAL_ANGLE``, ``TIME`` (the
         end of the progress), ``NOT_ACHIEVABLE`` (at the start, or when the eq. 50 residual
         leaves the tolerance), ``LIMIT_AT_START`` or ``SOLVER_FAILED``.
     """
@@ -838,13 +845,13 @@ def follow(
         if not np.all(bounds > 0):
             raise ValueError("joint_velocity_limits: expected positive numbers")
     field = _ControlField(kin, _twist_function(twist), speed, bounds)
-    run = _Finisher(kin, field, {limit.name: limit for limit in limits}, project)
+    run = _Finisher(kin, field, project)
     y0 = np.r_[q0, 0.0, 0.0]
     stopped = _stopped_at_start(field, q0, limits)
     if stopped is not None:
-        status, event, message = stopped
-        return run.finish(status, event, message, np.zeros(1), y0[None])
-    events, names = _events(field, limits, goal_angle, n_q)
+        status, limit, message = stopped
+        return run.finish(status, limit, message, np.zeros(1), y0[None])
+    events, enders = _events(field, limits, goal_angle, n_q)
     sol = scipy.integrate.solve_ivp(
         field.rhs,
         (0.0, float(s_end)),
@@ -859,16 +866,13 @@ def follow(
     n_steps, nfev = len(sol.t) - 1, int(sol.nfev)
     if sol.status == -1:
         return run.finish(Status.SOLVER_FAILED, None, sol.message, sol.t, sol.y.T, n_steps, nfev)
-    status, event = Status.TIME, None
+    status, limit = Status.TIME, None
     if sol.status == 1:
         fired = [k for k, te in enumerate(sol.t_events) if te.size]
-        k = min(fired, key=lambda j: sol.t_events[j][0])
-        event = names[k]
-        status = {"goal_angle": Status.GOAL_ANGLE, "achievable": Status.NOT_ACHIEVABLE}.get(
-            event, Status.LIMIT
-        )
+        ender = enders[min(fired, key=lambda j: sol.t_events[j][0])]
+        status, limit = (Status.LIMIT, ender) if isinstance(ender, Limit) else (ender, None)
     s_samples, Y = _samples(sol, samples, y0)
-    return run.finish(status, event, sol.message, s_samples, Y, n_steps, nfev, sol.sol)
+    return run.finish(status, limit, sol.message, s_samples, Y, n_steps, nfev, sol.sol)
 
 
 def _twist_function(twist: TwistSource) -> Callable[[float, np.ndarray], np.ndarray]:
@@ -949,13 +953,12 @@ class _Finisher:
 
     kin: VelocityKinematics
     field: _ControlField
-    by_name: dict[str, Limit]
     project: str
 
     def finish(
         self,
         status: Status,
-        event: str | None,
+        limit: Limit | None,
         message: str,
         s: np.ndarray,
         Y: np.ndarray,
@@ -966,12 +969,10 @@ class _Finisher:
         """The trajectory of the states Y (k, n_q + 2) at the progress values s (k,), with its
         dense path when the solver's dense output ``solution`` is given."""
         field = self.field
-        event_limit = self.by_name[event].id if event in self.by_name else None
         trajectory = _trajectory(
             self.kin,
             status,
-            event,
-            event_limit,
+            limit,
             message,
             s,
             Y,
@@ -998,8 +999,8 @@ class _Finisher:
 
 def _stopped_at_start(
     field: _ControlField, q0: np.ndarray, limits: Sequence[Limit]
-) -> tuple[Status, str | None, str] | None:
-    """(status, event, message) when the motion cannot start at q0: the twist is not
+) -> tuple[Status, Limit | None, str] | None:
+    """(status, limit, message) when the motion cannot start at q0: the twist is not
     achievable (eq. 50), a limit is crossed, or a limit on its boundary is crossed at once
     (probed ``START_PROBE`` along the motion); None when it can."""
     start = field.control(0.0, q0)
@@ -1011,30 +1012,32 @@ def _stopped_at_start(
         value = float(limit.margin(q0))
         if value < -START_MARGIN_TOL:
             message = f"{limit.name} is crossed at the start (margin {value:.3g})"
-            return Status.LIMIT_AT_START, limit.name, message
+            return Status.LIMIT_AT_START, limit, message
         # On its boundary (to rounding) and about to be crossed: no sign change for the
         # event to see, so it ends the motion here (the caller may jump first).
         if value <= START_MARGIN_TOL and float(limit.margin(probe)) < value - START_DESCENT:
             message = f"{limit.name} is on its boundary and the motion crosses it"
-            return Status.LIMIT, limit.name, message
+            return Status.LIMIT, limit, message
     return None
 
 
 def _events(
     field: _ControlField, limits: Sequence[Limit], goal_angle: float | None, n_q: int
-) -> tuple[list[Callable[[float, np.ndarray], float]], list[str]]:
-    """The solver's terminal events and their names: every limit's margin (plus
-    ``EVENT_SLACK``), the goal angle, and the achievability of the twist."""
-    events, names = [], []
+) -> tuple[list[Callable[[float, np.ndarray], float]], list[Limit | Status]]:
+    """The solver's terminal events and what each one ends the motion with: every limit's
+    margin (plus ``EVENT_SLACK``; the limit), the goal angle (``Status.GOAL_ANGLE``), and the
+    achievability of the twist (``Status.NOT_ACHIEVABLE``)."""
+    events: list[Callable[[float, np.ndarray], float]] = []
+    enders: list[Limit | Status] = []
     for limit in limits:
         events.append(_terminal(lambda s, y, f=limit.margin: float(f(y[:n_q])) + EVENT_SLACK))
-        names.append(limit.name)
+        enders.append(limit)
     if goal_angle is not None:
         events.append(_terminal(lambda s, y: goal_angle - y[n_q]))
-        names.append("goal_angle")
+        enders.append(Status.GOAL_ANGLE)
     events.append(_terminal(lambda s, y: field.achievable_margin(s, y)))
-    names.append("achievable")
-    return events, names
+    enders.append(Status.NOT_ACHIEVABLE)
+    return events, enders
 
 
 def _samples(
@@ -1179,9 +1182,7 @@ def project_to_closure(system: GraspedSystem, q: np.ndarray) -> tuple[np.ndarray
     return q, float(np.abs(r).max(initial=0.0)), CLOSURE_PROJECTION_ITERATIONS
 
 
-def _trajectory(
-    kin, status, event, event_limit, message, s, Y, n_steps, nfev, control, project, speed, rate
-):
+def _trajectory(kin, status, limit, message, s, Y, n_steps, nfev, control, project, speed, rate):
     system = kin.system
     n_q = system.n_q
     Q = np.array(Y[:, :n_q])
@@ -1209,8 +1210,7 @@ def _trajectory(
         closure_after=after,
         projected=projected,
         status=status,
-        event=event,
-        event_limit=event_limit,
+        limit=limit,
         n_steps=n_steps,
         nfev=nfev,
         max_twist_residual=max(r.residual for r in results),
