@@ -52,7 +52,8 @@ from hyperjump.planner.control.velocity import (
     margin_limits,
     patch_limits,
 )
-from hyperjump.planner.plan import Plan, PlanStatus, Segment, SegmentKind
+from hyperjump.planner.errors import Infeasible
+from hyperjump.planner.plan import BackOff, Plan, PlanStatus, Segment, SegmentEnd, SegmentKind
 from hyperjump.planner.progress import ProgressMessage
 from hyperjump.planner.search import jumps
 from hyperjump.planner.search.manifold import seed_ompl
@@ -60,16 +61,11 @@ from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.stopwatch import Stopwatch, measure, search_clock
 from hyperjump.planner.timing.rest_to_rest import rest_to_rest
 from hyperjump.problems import Problem
-from hyperjump.problems.goals import RotateGoal
 
 log = logging.getLogger(__name__)
 
 #: Fractions of a velocity segment to back off to when no finger can jump at its end.
 BACK_OFF = (0.75, 0.5, 0.25)
-
-
-class Infeasible(Exception):
-    """The search cannot go on (the message is the reason)."""
 
 
 class _NoRoom(Exception):
@@ -156,7 +152,7 @@ class _Search:
     def _loop(self) -> None:
         q, t = np.array(self.problem.q0), 0.0
         total = self.path.length
-        periodic = isinstance(self.problem.goal, RotateGoal)
+        periodic = self.problem.goal.periodic
         while True:
             self._guard()
             s_stop = self.path.piece_end(self.s)
@@ -167,7 +163,7 @@ class _Search:
                 if self.segments and self.segments[-1].kind is SegmentKind.JUMP:
                     raise Infeasible(f"no room to move: {blocked} is on its boundary") from None
                 jump = self.jump(q, t, blocked.limit, total - self.s)
-                q, t = self._append(jump, f"jump of {jump.released} (no room)")
+                q, t = self._append(jump, f"jump of {self._name(jump)} (no room)")
                 continue
             moved = float(segment.progress[-1] - segment.progress[0])
             self.s += moved
@@ -176,7 +172,7 @@ class _Search:
                 f"velocity, progress {self.s:.6g} of {total:.6g}, ended by {segment.event}",
             )
             done = self.s >= total - GOAL_TOL
-            if segment.event == "waypoint":
+            if segment.event is SegmentEnd.WAYPOINT:
                 continue  # a waypoint passed: on along the next piece
             if done and not (periodic and self.on_edge(q)):
                 break
@@ -193,7 +189,7 @@ class _Search:
                 jump, shorter = self.back_off(segment, no_jump)
                 self.segments[-1] = shorter
                 self.s -= moved - float(shorter.progress[-1] - shorter.progress[0])
-            q, t = self._append(jump, f"jump of {jump.released}")
+            q, t = self._append(jump, f"jump of {self._name(jump)}")
             if done:
                 break
 
@@ -207,6 +203,10 @@ class _Search:
             )
         )
         return segment.q[-1], float(segment.t[-1])
+
+    def _name(self, jump: Segment) -> str:
+        """The name of the finger a jump releases (for messages)."""
+        return self.problem.system.fingers[jump.released].name
 
     def _guard(self) -> None:
         if search_clock() > self.deadline:
@@ -229,16 +229,12 @@ class _Search:
             )
 
     def _how_far(self) -> str:
-        goal = self.problem.goal
-        if isinstance(goal, RotateGoal):
-            return f"the object turned by {self.s:.6g} rad"
-        return f"the object made {self.s:.6g} of {self.path.length:.6g} of its path"
+        return self.problem.goal.how_far(self.s, self.path.length)
 
     def finish(self, status: PlanStatus, reason: str) -> Plan:
         problem = self.problem
         system = problem.system
-        goal = problem.goal
-        angle = math.copysign(self.s, goal.angle) if isinstance(goal, RotateGoal) else 0.0
+        angle = problem.goal.object_angle(self.s)
         error = None
         if self.segments:
             from hyperjump.models.motion import pose_error
@@ -345,19 +341,15 @@ class _Search:
             raise _NoRoom(limit, str(limit) if limit is not None else traj.event or "")
         reached = traj.status is Status.TIME or float(traj.s[-1]) >= remaining - GOAL_TOL
         if reached:
-            event = "goal" if s_stop >= path.length - GOAL_TOL else "waypoint"
-            limit = None
+            event = SegmentEnd.GOAL if s_stop >= path.length - GOAL_TOL else SegmentEnd.WAYPOINT
         else:
-            event, limit = traj.event or "", self._which_pair(traj.event_limit, traj.q[-1])
-            if limit is not None:
-                event = str(limit)
+            event = self._which_pair(traj.event_limit, traj.q[-1])
         return self.builder.velocity(
             t=t0 + traj.t,
             q=traj.q,
             q_dot=traj.q_dot,
             theta_dot=traj.theta_dot,
             event=event,
-            event_limit=limit,
             progress=s0 + traj.s,
             slowdown=float(traj.speed.min()) / speed,
             path=traj.path,
@@ -378,7 +370,7 @@ class _Search:
                 )
             except Infeasible:
                 continue
-            shorter = dataclasses.replace(segment.head(k), event=f"back-off before {segment.event}")
+            shorter = dataclasses.replace(segment.head(k), event=BackOff(segment.event))
             self.report(
                 f"segment {len(self.segments)}: backed off to {fraction:.0%} of the segment to "
                 f"jump, progress {s_k:.6g} of {self.path.length:.6g}"
@@ -399,7 +391,7 @@ class _Search:
         s = self.s if s is None else s
         # a turn looks half a turn ahead even near its end, as if it went on: the hand stays
         # ready to continue (the paper's a'), and its last jumps are chosen as the others are
-        periodic = isinstance(problem.goal, RotateGoal)
+        periodic = problem.goal.periodic
         horizon = math.pi if periodic else min(remaining, math.pi)
         motion = jumps.Motion(self.path, s)
         reasons = []
