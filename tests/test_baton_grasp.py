@@ -2,73 +2,27 @@
 
 Configuration b is built from the paper's numbers alone: the object turned by -π/3 about palm y
 (correction 9), the contact coordinates of eqs. 69-71 and ψ unchanged (ψ̇ = 0, eq. 59). The
-Cartesian fingertips cannot rotate, so the chain closes only if eqs. 69-71 are right.
+Cartesian fingertips cannot rotate, so the chain closes only if eqs. 69-71 are right
+(``tests/paper.py`` builds b, d and f).
 """
 
 import numpy as np
 import pytest
 
 from hyperjump.models import se3
-from hyperjump.models.contact import contact_transform
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.examples import (
     BATON_DEFAULT,
     BATON_SECOND,
-    PI,
     baton_configuration_a,
     baton_system,
 )
 from hyperjump.models.form_closure import force_closure
+from tests.paper import configuration_b, configuration_d, configuration_f
 
 #: Coulomb friction and torsional friction (m) assumed for the baton's contacts.
 MU = 0.5
 TORSIONAL_MU = 1e-3
-
-
-def configuration_from_paper(system, q_a, angle, contacts, psis):
-    """q with the object turned by ``angle`` about palm y from (a), the given contact
-    coordinates [(u_o, u_f)] per finger and ψ per finger; θ follows from closure, and the
-    fingertip orientations (fixed on Cartesian fingers) must come out unchanged."""
-    turn = se3.transform(se3.rotation_about([0, 1, 0], angle), np.zeros(3))
-    T_PO = turn @ system.object_pose(q_a)
-    thetas, phis = [], []
-    for finger, (u_o, u_f), psi in zip(system.fingers, contacts, psis, strict=True):
-        phi = np.r_[u_o, u_f, psi]
-        T_PF = T_PO @ se3.inverse(contact_transform(system.object_surface, finger.tip, phi))
-        np.testing.assert_allclose(T_PF[:3, :3], finger.chain.end[:3, :3], atol=1e-14)
-        thetas.append(T_PF[:3, 3])
-        phis.append(phi)
-    return system.join(thetas, phis)
-
-
-def configuration_b(system, q_a, r_o, r_f):
-    """b: turned by -π/3, contacts of eqs. 69-71, ψ unchanged from (a) (ψ̇ = 0, eq. 59)."""
-    contacts = [
-        ((PI * r_f / 6, r_o * PI), (0, PI * r_f / 6)),  # eq. 69
-        ((PI * r_f / 6, 0), (0, -PI * r_f / 6)),  # eq. 70
-        ((-PI * r_f / 2, 0), (0, PI * r_f / 2)),  # eq. 71
-    ]
-    return configuration_from_paper(system, q_a, -PI / 3, contacts, (-PI / 2, PI / 2, PI / 2))
-
-
-def configuration_d(system, q_a, r_o, r_f):
-    """d: turned by -2π/3, eqs. 76-78; ψ_3 = -π/2 since finger 3 re-engaged at c (correction 11)."""
-    contacts = [
-        ((PI * r_f / 2, r_o * PI), (0, PI * r_f / 2)),  # eq. 76
-        ((-PI * r_f / 6, 0), (0, PI * r_f / 6)),  # eq. 77
-        ((-PI * r_f / 6, r_o * PI), (0, -PI * r_f / 6)),  # eq. 78
-    ]
-    return configuration_from_paper(system, q_a, -2 * PI / 3, contacts, (-PI / 2, PI / 2, -PI / 2))
-
-
-def configuration_f(system, q_a, r_o, r_f):
-    """f: turned by -π, eqs. 83-85; ψ_1 = +π/2 since finger 1 re-engaged at e (correction 11)."""
-    contacts = [
-        ((PI * r_f / 6, 0), (0, -PI * r_f / 6)),  # eq. 83
-        ((-PI * r_f / 2, 0), (0, PI * r_f / 2)),  # eq. 84
-        ((PI * r_f / 6, r_o * PI), (0, PI * r_f / 6)),  # eq. 85
-    ]
-    return configuration_from_paper(system, q_a, -PI, contacts, (PI / 2, PI / 2, -PI / 2))
 
 
 def object_contact_frames(system, q, fingers):

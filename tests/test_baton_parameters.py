@@ -28,8 +28,8 @@ from hyperjump import problems
 from hyperjump.planner.plan import PlanStatus, SegmentKind
 from hyperjump.planner.registry import plan
 from hyperjump.planner.verify import violations
+from tests.paper import RTOL, paper_contacts
 from tests.paths import BATON
-from tests.test_search import RTOL, paper_contacts
 
 PI = math.pi
 LABELS = ["a", "b", "c", "d", "e", "f", "a'"]

@@ -30,7 +30,7 @@ from hyperjump.models.limits import (
 )
 from hyperjump.models.surface import Sphere
 from hyperjump.models.system import Finger, GraspedSystem
-from tests.test_baton_grasp import configuration_b
+from tests.paper import configuration_b
 
 MU = 0.5
 #: FCL's capsule-capsule distance at touching contacts is exact to rounding: ~1e-14 m here.

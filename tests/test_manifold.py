@@ -12,17 +12,15 @@ import textwrap
 import numpy as np
 import pytest
 
-from hyperjump.models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
-from hyperjump.models.limits import LimitEvaluator
+from hyperjump.models.examples import BATON_DEFAULT, PI
 from hyperjump.planner.search.manifold import (
     SPACES,
     BatchKernel,
-    KernelConstraint,
     project_batch,
     sample_manifold,
     sample_projected,
 )
-from tests.test_baton_grasp import configuration_b, configuration_from_paper
+from tests.paper import configuration_from_paper, reengagement_case, reengagement_constraint
 
 #: Central-difference step (m or rad) and the tolerance it supports for the pose Jacobian.
 FD_STEP = 1e-7
@@ -30,50 +28,12 @@ FD_TOL = 1e-7
 #: States returned by the sampler satisfy the constraint to this (m or rad).
 ON_MANIFOLD = 1e-9
 
-R_O, R_F, H, _ = BATON_DEFAULT
-
-
-def reengagement_case():
-    """The re-engagement of finger 3 at b: constraint data, bounds and the validity test."""
-    system = baton_system(R_O, R_F, H)
-    q_a = baton_configuration_a(system, R_O, R_F)
-    q_b = configuration_b(system, q_a, R_O, R_F)
-    finger3 = system.subsystem([2])
-    T_PO = system.object_pose(q_b)
-    x_b = system.restrict(q_b, [2])
-    lower = np.r_[x_b[:3] - 0.05, -H / 2, -PI * R_O, -R_F, -PI * R_F / 2, -PI]
-    upper = np.r_[x_b[:3] + 0.05, H / 2, PI * R_O, R_F, PI * R_F / 2, PI]
-    limits = LimitEvaluator(system, 0.5, characteristic_length=R_O)
-
-    def grasp(x):
-        q = q_b.copy()
-        q[system.finger_slice(2)] = x
-        return q
-
-    def valid(x):
-        closure = next(m for m in limits(grasp(x)).margins if m.kind == "form_closure")
-        return closure.value > 0
-
-    return {
-        "system": system,
-        "finger3": finger3,
-        "T_PO": T_PO,
-        "x_b": x_b,
-        "q_a": q_a,
-        "lower": lower,
-        "upper": upper,
-        "valid": valid,
-        "grasp": grasp,
-    }
+R_O, R_F, _, _ = BATON_DEFAULT
 
 
 @pytest.fixture(scope="module")
 def reengagement():
     return reengagement_case()
-
-
-def _constraint(case):
-    return KernelConstraint(case["finger3"].pose_compiled, 8, 6, [case["T_PO"].ravel(order="F")])
 
 
 def test_pose_jacobian_against_finite_differences(reengagement):
@@ -89,7 +49,7 @@ def test_pose_jacobian_against_finite_differences(reengagement):
 
 def test_constraint_callbacks_write_the_kernel_values(reengagement):
     case = reengagement
-    constraint = _constraint(case)
+    constraint = reengagement_constraint(case)
     x = case["x_b"] + 1e-3
     out, jac = np.zeros(6), np.zeros((6, 8))
     constraint.function(x, out)
@@ -121,7 +81,7 @@ def test_the_papers_reengagement_c_is_on_the_manifold_and_valid(reengagement):
 def test_sampled_reengagements_are_on_the_manifold_and_valid(reengagement, space):
     case = reengagement
     result = sample_manifold(
-        _constraint(case),
+        reengagement_constraint(case),
         case["lower"],
         case["upper"],
         case["valid"],
@@ -143,7 +103,7 @@ def test_bad_space_and_bounds(reengagement):
     case = reengagement
     with pytest.raises(ValueError, match="expected one of projected, atlas, tangent_bundle"):
         sample_manifold(
-            _constraint(case),
+            reengagement_constraint(case),
             case["lower"],
             case["upper"],
             case["valid"],
@@ -153,10 +113,17 @@ def test_bad_space_and_bounds(reengagement):
         )
     with pytest.raises(ValueError, match="expected at least one anchor"):
         sample_manifold(
-            _constraint(case), case["lower"], case["upper"], case["valid"], 1, space="atlas"
+            reengagement_constraint(case),
+            case["lower"],
+            case["upper"],
+            case["valid"],
+            1,
+            space="atlas",
         )
     with pytest.raises(ValueError, match="lower < upper"):
-        sample_manifold(_constraint(case), case["upper"], case["lower"], case["valid"], 1)
+        sample_manifold(
+            reengagement_constraint(case), case["upper"], case["lower"], case["valid"], 1
+        )
 
 
 _SCRIPT = textwrap.dedent(
@@ -164,10 +131,11 @@ _SCRIPT = textwrap.dedent(
     import sys
     import numpy as np
     from hyperjump.planner.search.manifold import sample_manifold, seed_ompl
-    from tests.test_manifold import _constraint, reengagement_case
+    from tests.paper import reengagement_case, reengagement_constraint
     seed_ompl(int(sys.argv[1]))
     case = reengagement_case()
-    result = sample_manifold(_constraint(case), case["lower"], case["upper"], case["valid"], 3)
+    constraint = reengagement_constraint(case)
+    result = sample_manifold(constraint, case["lower"], case["upper"], case["valid"], 3)
     states = result.states
     sys.stdout.write(states.tobytes().hex())
     """
@@ -229,7 +197,7 @@ def test_a_batched_newton_step_is_ompls(reengagement):
     case = reengagement
     X = _ambient(case, 60, seed=3)
     stepped, _ = project_batch(_batch(case), X, PROJECTION_TOL, 1)
-    constraint = _constraint(case)
+    constraint = reengagement_constraint(case)
     constraint.setTolerance(PROJECTION_TOL)
     constraint.setMaxIterations(1)
     space = ob.ProjectedStateSpace(ob.RealVectorStateSpace(8), constraint)

@@ -17,25 +17,11 @@ from hyperjump import problems
 from hyperjump.planner.plan import PlanStatus, SegmentKind
 from hyperjump.planner.registry import plan
 from hyperjump.planner.verify import violations
+from tests.paper import RTOL, paper_contacts
 from tests.paths import BATON
 
 PI = math.pi
-RTOL = 1e-6
 SECOND = {"r_o": 0.013, "r_f": 0.0061, "h": 0.05, "omega": 2.3}
-
-
-def paper_contacts(r_o, r_f):
-    """(u_o, u_f) of every finger at a, b, c, d, e, f, a' (eqs. 53-86, correction 11)."""
-    a, b = PI * r_f, PI * r_o
-    return {
-        "a": [(-a / 6, b, 0, -a / 6), (a / 2, 0, 0, -a / 2), (-a / 6, 0, 0, a / 6)],
-        "b": [(a / 6, b, 0, a / 6), (a / 6, 0, 0, -a / 6), (-a / 2, 0, 0, a / 2)],
-        "c": [(a / 6, b, 0, a / 6), (a / 6, 0, 0, -a / 6), (-a / 2, b, 0, -a / 2)],
-        "d": [(a / 2, b, 0, a / 2), (-a / 6, 0, 0, a / 6), (-a / 6, b, 0, -a / 6)],
-        "e": [(a / 2, 0, 0, -a / 2), (-a / 6, 0, 0, a / 6), (-a / 6, b, 0, -a / 6)],
-        "f": [(a / 6, 0, 0, -a / 6), (-a / 2, 0, 0, a / 2), (a / 6, b, 0, a / 6)],
-        "a'": [(a / 6, 0, 0, -a / 6), (-a / 2, b, 0, -a / 2), (a / 6, b, 0, a / 6)],
-    }
 
 
 @pytest.fixture(scope="module", params=["paper", "second"])

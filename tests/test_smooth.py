@@ -2,7 +2,7 @@
 
 The exact phase a→b is built from the paper alone: at local time t the object has turned by
 -ω0 t about palm y, the contact coordinates are eqs. 60-62 with ψ constant (eq. 56), and θ
-follows from closure (``configuration_from_paper`` of ``tests/test_baton_grasp.py``); the
+follows from closure (``configuration_from_paper`` of ``tests/paper.py``); the
 joint velocities are eqs. 66-68 (with ω0 t as the angle). The phase lasts π/(3 ω0).
 """
 
@@ -25,7 +25,7 @@ from hyperjump.planner.timing.smooth import (
     hermite,
     smoother_for,
 )
-from tests.test_baton_grasp import configuration_b, configuration_from_paper
+from tests.paper import configuration_b, configuration_from_paper
 
 #: Nodes of the smoothed segments in these tests.
 N_NODES = 20

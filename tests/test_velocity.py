@@ -1,7 +1,7 @@
 """Kinematics-based velocity control (§3.3.3): eqs. 49-50, eq. 38, and the baton phases of §3.5.
 
 The baton phases a->b, c->d and e->f are integrated from configurations a, c and e (built from
-the paper's contact coordinates and closure alone, like ``tests/test_baton_grasp.py``) with a
+the paper's contact coordinates and closure alone, like ``tests/paper.py``) with a
 constant body twist (rotation about palm y at -ω0, the centre at the palm origin, correction
 9) and the legal fingertip patches |v_f| <= π r_f/2 as terminal events. Nothing stops a
 phase but the event. Both parameter sets of correction 10 run.
