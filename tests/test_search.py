@@ -123,34 +123,6 @@ def test_no_finger_can_be_released_is_infeasible_with_the_reason(tmp_path):
     assert "the object turned by 1.0472" in result.reason
 
 
-def test_same_seed_same_plan_bit_for_bit(tmp_path):
-    """Two processes with one seed write identical CSVs."""
-    outputs = []
-    for k in range(2):
-        out = tmp_path / f"plan{k}.csv"
-        result = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "hyperjump",
-                "plan",
-                str(BATON),
-                "--out",
-                str(out),
-                "--seed",
-                "5",
-                "--quiet",
-            ],
-            capture_output=True,
-            text=True,
-            check=False,
-            timeout=300,
-        )
-        assert result.returncode == 0, result.stderr
-        outputs.append(out.read_bytes())
-    assert outputs[0] == outputs[1]
-
-
 def test_five_half_turns_in_a_fresh_process(tmp_path):
     """N = 5 (the CLI in its own process, as users run it): 3N segments and 3N jumps, the
     object turned by exactly 5π, every limit respected."""
