@@ -1,4 +1,10 @@
-"""Shared fixtures: the baton task and the planner's plan of its half turn (built once)."""
+"""Shared fixtures: the baton task and the planner's plan of its half turn (built once), and a
+mocked search clock for the time limit."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
 
 import pytest
 
@@ -17,3 +23,43 @@ def baton_plan(baton_problem):
     from hyperjump.planner.registry import plan
 
     return plan(baton_problem)
+
+
+@dataclasses.dataclass
+class SegmentClock:
+    """A search clock that counts work, not seconds: it reads ``now`` (s), which only the
+    gaiting search's velocity segments advance, by ``step`` (s) each. ``reengagements``
+    counts the re-engagement searches (``jumps.reengage``) the plan started."""
+
+    step: float
+    now: float = 0.0
+    reengagements: int = 0
+
+
+@pytest.fixture
+def segment_clock(monkeypatch) -> Callable[[float], SegmentClock]:
+    """Install a ``SegmentClock`` of the given step (s per velocity segment) as the search
+    clock (``planner.stopwatch.search_clock``, as the gaiting search and the jumps read it),
+    so that a test of the time limit does not depend on how fast the machine plans."""
+    from hyperjump.planner.search import gaiting, jumps
+
+    def install(step: float) -> SegmentClock:
+        clock = SegmentClock(step)
+        velocity_segment, reengage = gaiting._Search.velocity_segment, jumps.reengage
+
+        def timed_segment(self, *args, **kwargs):
+            segment = velocity_segment(self, *args, **kwargs)
+            clock.now += clock.step
+            return segment
+
+        def counted_reengage(*args, **kwargs):
+            clock.reengagements += 1
+            return reengage(*args, **kwargs)
+
+        monkeypatch.setattr(gaiting, "search_clock", lambda: clock.now)
+        monkeypatch.setattr(jumps, "search_clock", lambda: clock.now)
+        monkeypatch.setattr(gaiting._Search, "velocity_segment", timed_segment)
+        monkeypatch.setattr(jumps, "reengage", counted_reengage)
+        return clock
+
+    return install

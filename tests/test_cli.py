@@ -317,21 +317,17 @@ def test_plan_infeasible_task_at_load(fake_search, tmp_path, capsys):
     assert "finger f2 is off by" in capsys.readouterr().err
 
 
-def test_plan_with_the_real_search_stops_at_its_time_limit(tmp_path):
-    """End to end with the real planner, in a subprocess: a time limit too short for any plan
-    ends infeasible with that reason, and nothing is written."""
+def test_plan_with_the_real_search_stops_at_its_time_limit(segment_clock, tmp_path, capsys):
+    """End to end with the real planner through the command line: a search whose clock passes
+    its time limit (mocked, ``conftest.segment_clock``: the first segment takes 60 s of a 30 s
+    limit) ends infeasible with that reason, and nothing is written."""
+    segment_clock(60.0)
     out = tmp_path / "baton.csv"
-    argv = ["plan", str(BATON), "--out", str(out), "--time-limit", "0.01", "--quiet"]
-    result = subprocess.run(
-        [sys.executable, "-m", "hyperjump", *argv],
-        capture_output=True,
-        text=True,
-        check=False,
-        timeout=120,
-    )
-    assert result.returncode == 2, result.stderr
-    assert "time limit" in result.stderr
-    assert "closure residual" in result.stdout
+    argv = ["plan", str(BATON), "--out", str(out), "--time-limit", "30", "--quiet"]
+    assert cli.main(argv) == 2
+    printed = capsys.readouterr()
+    assert "time limit reached during a jump" in printed.err
+    assert "closure residual" in printed.out
     assert not out.exists()
 
 

@@ -213,13 +213,20 @@ def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypa
     assert result.min_margin()[0] >= -1e-12
 
 
-def test_the_time_limit_is_honoured():
-    """A plan that cannot finish in time stops within a small overshoot, and says why (five
-    half turns take about 3 s here: far more than the 0.5 s limit)."""
-    result = plan(problems.load(BATON, overrides={"half_turns": 5}), time_limit=0.5)
+def test_the_time_limit_is_honoured(segment_clock):
+    """The limit is a safety net on the search clock: the search goes on while the clock is
+    short of it and starts no more work once the clock has passed it; the plan ends infeasible
+    and says why. The clock is mocked (``conftest.segment_clock``): each velocity segment
+    takes 25 s of a 60 s limit, so the third segment passes it and its jump is not searched
+    (independent of how fast the machine plans)."""
+    clock = segment_clock(25.0)
+    result = plan(problems.load(BATON, overrides={"half_turns": 5}), time_limit=60)
     assert result.status is PlanStatus.INFEASIBLE
-    assert "time limit" in result.reason
-    assert result.planning_time_s < 0.5 + 0.5  # at most one OMPL call's slack
+    assert result.reason.startswith("time limit reached during a jump;"), result.reason
+    kinds = [s.kind for s in result.segments]
+    assert kinds == [SegmentKind.VELOCITY, SegmentKind.JUMP] * 2 + [SegmentKind.VELOCITY]
+    assert clock.reengagements == 2  # after the first two segments only
+    assert result.object_angle == pytest.approx(-PI, abs=1e-9)  # three segments of π/3
 
 
 def test_a_jump_whose_holding_finger_has_no_room_is_given_up_at_once(baton_problem, baton_plan):
