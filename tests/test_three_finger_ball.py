@@ -1,11 +1,13 @@
 """A Stanford/JPL-style hand (three fingers of three revolute joints, hemispherical tips)
 turns a ball about the vertical: the planner on a task unlike the baton.
 
-The full turn (``problems/three_finger_ball.yaml`` as written, 2π) plans in ~7 minutes (41
-segments, 40 jumps; ``benchmarks/bench_plan.py`` style numbers are in the issue note); the
-test plans 54° of it (``turns=0.15``): the first segment ends at f3's pip joint limit, then
-jumps of f3 and f2 (in that order, each released because its own joint limit ended the
-segment before) let the turn go on.
+The full turn (``problems/three_finger_ball.yaml`` as written, 2π, seed 0) is 75 segments: 38
+velocity segments, each ended by a pip joint's limit (the last by the goal), and 37 jumps, the
+fingers released mostly in the order f3, f2, f1; it plans in under a minute (its time is in
+BENCHMARKS.md, from ``benchmarks/bench_plan.py``). The test plans 54° of it
+(``turns=0.15``): the first segment ends at f3's pip joint limit, then jumps of f3 and f2 (in
+that order, each released because its own joint limit ended the segment before) let the turn
+go on.
 """
 
 import math
