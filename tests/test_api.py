@@ -27,6 +27,7 @@ def test_every_public_name_resolves_and_is_listed():
         hj.nothing
 
 
+@pytest.mark.slow
 def test_plan_through_the_interface_round_trips_through_csv(tmp_path):
     problem = hj.load(BATON, overrides={"half_turns": 1})
     plan = hj.plan(problem, seed=0)

@@ -99,6 +99,7 @@ def single_runs(tmp_path_factory):
 # ---------------------------------------------------------------- pool, Ray, single runs
 
 
+@pytest.mark.slow
 def test_the_table_has_a_row_per_run_with_the_required_columns(pool_results):
     rows = _table(pool_results)
     assert len(rows) == 4
@@ -125,6 +126,7 @@ def test_the_table_has_a_row_per_run_with_the_required_columns(pool_results):
     assert all(r["reason"] == "" for r in copy)  # no value: an empty cell
 
 
+@pytest.mark.slow
 def test_pool_and_ray_give_the_same_table(pool_results, ray_results):
     pool, ray = _table(pool_results), _table(ray_results)
     assert _stable(pool) == _stable(ray)
@@ -141,6 +143,7 @@ def _without_wall_times(summary):
     return {**summary, "smoothing": {**kept, "segments": segments}}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("results", ["pool_results", "ray_results"])
 def test_each_run_writes_what_the_single_run_cli_writes(results, single_runs, request):
     out = request.getfixturevalue(results)
@@ -154,6 +157,7 @@ def test_each_run_writes_what_the_single_run_cli_writes(results, single_runs, re
         assert _without_wall_times(written) == _without_wall_times(timeless)
 
 
+@pytest.mark.slow
 def test_a_second_batch_skips_every_run_done(pool_results, tmp_path, capsys):
     before = {p: p.stat().st_mtime_ns for p in pool_results.glob("runs/*/*")}
     rows = _table(pool_results)
@@ -163,6 +167,7 @@ def test_a_second_batch_skips_every_run_done(pool_results, tmp_path, capsys):
     assert _table(pool_results) == rows
 
 
+@pytest.mark.slow
 def test_summary_groups_by_a_parameter_and_plots(pool_results, tmp_path, capsys):
     figure = tmp_path / "sweep.png"
     assert cli.main(["batch", "--summary", str(pool_results), "--plot", str(figure)]) == 0
@@ -184,6 +189,7 @@ def test_summary_groups_by_a_parameter_and_plots(pool_results, tmp_path, capsys)
 # ---------------------------------------------------------------- resuming after a kill
 
 
+@pytest.mark.slow
 def test_resuming_after_a_kill_runs_only_what_is_missing(tmp_path, single_runs, capsys):
     """One run at a time; the batch (and its plan processes) are killed with SIGKILL as soon
     as one run is recorded: no half-written file, and the next batch runs only the rest."""
@@ -218,6 +224,7 @@ def test_resuming_after_a_kill_runs_only_what_is_missing(tmp_path, single_runs, 
 # ---------------------------------------------------------------- failures are rows
 
 
+@pytest.mark.slow
 def test_failing_runs_are_rows_with_their_reason(tmp_path, capsys):
     """A radius the schema refuses (exit 1), one whose start crosses a joint limit (exit 2);
     then a run killed at its timeout. The batch goes on and writes its table; a second batch

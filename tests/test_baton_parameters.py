@@ -31,6 +31,9 @@ from hyperjump.planner.verify import violations
 from tests.paper import RTOL, paper_contacts
 from tests.paths import BATON
 
+#: The slow tier (a property test: a plan of one and two half turns per example).
+pytestmark = pytest.mark.slow
+
 PI = math.pi
 LABELS = ["a", "b", "c", "d", "e", "f", "a'"]
 

@@ -22,6 +22,7 @@ from hyperjump.planner.plan import PlanStatus
 from tests.paths import BATON, PLANAR, TASKS
 
 
+@pytest.mark.slow
 def test_selfcheck_through_main(capsys):
     assert cli.main(["selfcheck"]) == 0
     out = capsys.readouterr().out
@@ -34,6 +35,7 @@ def test_unknown_command_is_bad_input(capsys):
     assert "invalid choice" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_selfcheck_as_a_subprocess():
     result = subprocess.run(
         [sys.executable, "-m", "hyperjump", "selfcheck"],
@@ -69,6 +71,7 @@ def test_check_bundled_tasks(task, capsys):
     assert out.strip().endswith("ok")
 
 
+@pytest.mark.slow
 def test_check_with_an_override_changes_the_margins(capsys):
     """f1_z = r_o + r_f at (a): its margin to the +0.1 m limit is 0.1 - (r_o + r_f)."""
     assert cli.main(["check", str(BATON), "--set", "r_o=0.013"]) == 0
@@ -140,6 +143,7 @@ def test_missing_task_file_is_bad_input(tmp_path, capsys):
     assert "cannot read the task file" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_check_as_a_subprocess():
     result = subprocess.run(
         [sys.executable, "-m", "hyperjump", "check", str(BATON), "--set", "r_o=0.013"],
@@ -190,6 +194,7 @@ def fake_search(monkeypatch, baton_plan):
     return calls
 
 
+@pytest.mark.slow
 def test_plan_writes_every_output(fake_search, baton_plan, tmp_path, capsys):
     out, fig, info = tmp_path / "p.csv", tmp_path / "p.png", tmp_path / "p.json"
     page = tmp_path / "p.html"
@@ -334,6 +339,7 @@ def test_plan_with_the_real_search_stops_at_its_time_limit(segment_clock, tmp_pa
 # ---------------------------------------------------------------- plot
 
 
+@pytest.mark.slow
 def test_plot_a_written_plan(baton_plan, tmp_path, capsys):
     csv = tmp_path / "baton.csv"
     write_csv(baton_plan, csv)
@@ -359,6 +365,7 @@ def test_plot_bad_inputs(baton_plan, tmp_path, capsys):
 # ---------------------------------------------------------------- view
 
 
+@pytest.mark.slow
 def test_view_a_written_plan(baton_plan, tmp_path, capsys):
     csv = tmp_path / "baton.csv"
     write_csv(baton_plan, csv)

@@ -27,6 +27,7 @@ def _cli_plan(tmp_path, name, *extra):
     return out.read_bytes(), json.loads(summary.read_text())
 
 
+@pytest.mark.slow
 def test_plan_twice_in_one_process_gives_the_same_plan():
     """Two plans of the baton with other plans (another task, another seed) between them."""
     problem = problems.load(BATON)
@@ -36,6 +37,7 @@ def test_plan_twice_in_one_process_gives_the_same_plan():
     assert csv_text(plan(problem, seed=3)) == first
 
 
+@pytest.mark.slow
 def test_two_processes_and_two_time_limits_give_the_same_bytes(tmp_path):
     """Fresh processes, one with a 30 s and one with a 3000 s safety net: identical CSVs."""
     short, _ = _cli_plan(tmp_path, "short", "--seed", "5", "--time-limit", "30")
@@ -44,11 +46,14 @@ def test_two_processes_and_two_time_limits_give_the_same_bytes(tmp_path):
     assert info["outcome"] == "planned"
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2, 7])
+@pytest.mark.parametrize(
+    "seed", [0, *(pytest.param(seed, marks=pytest.mark.slow) for seed in (1, 2, 7))]
+)
 def test_five_half_turns_give_the_papers_gait_for_every_seed(seed):
     """N = 5: 30 segments, 15 jumps releasing f3, f1, f2 in turn, exactly 5π (the paper's gait
     did not come out for every seed before: a jump that is always possible was missed). The
-    search's gait only: not smoothed (``test_search`` smooths five half turns)."""
+    search's gait only: not smoothed (``test_search`` smooths five half turns). Seed 0 is in
+    the fast tier, the others in the slow one."""
     result = plan(problems.load(BATON, {"half_turns": "5"}), seed=seed, smooth=False)
     assert result.status.value == "planned", result.reason
     assert (len(result.segments), result.n_jumps) == (30, 15)

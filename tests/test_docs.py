@@ -4,9 +4,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
+@pytest.mark.slow
 def test_the_task_file_reference_is_generated_from_the_current_schema():
     script = ROOT / "scripts" / "task_file_reference.py"
     result = subprocess.run(
@@ -85,6 +88,7 @@ def test_the_tutorial_shows_its_final_file_whole_and_every_step_is_a_piece_of_it
         assert block in final or block in urdf_task, block
 
 
+@pytest.mark.slow
 def test_the_tutorial_task_checks_and_plans(tmp_path, capsys):
     from hyperjump import cli, problems
 
@@ -103,6 +107,7 @@ def test_the_tutorial_task_checks_and_plans(tmp_path, capsys):
     assert out.stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_the_tutorial_urdf_task_checks():
     from hyperjump import cli
 

@@ -6,6 +6,9 @@ from pathlib import Path
 
 import pytest
 
+#: The slow tier (every test runs an example script: whole plans, a sweep).
+pytestmark = pytest.mark.slow
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 

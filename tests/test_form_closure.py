@@ -221,6 +221,7 @@ def test_doubling_edges_never_loses_closure():
             assert fine.is_closure or not coarse.is_closure
 
 
+@pytest.mark.slow
 def test_three_routes_agree_on_random_grasps():
     rng = np.random.default_rng(2024)
     n_closure = 0
@@ -239,6 +240,7 @@ def test_three_routes_agree_on_random_grasps():
     assert 20 < n_closure < 180  # both outcomes are exercised
 
 
+@pytest.mark.slow
 def test_a_bound_above_a_value_decides_as_the_exact_margin_does():
     """``above``: the search may stop at a subset's margin, a lower bound of the exact one
     that exceeds ``above``; otherwise the margin is the exact one. Either way the decision
@@ -401,6 +403,7 @@ def random_wrench_sets(seed: int, count: int):
         )
 
 
+@pytest.mark.slow
 def test_compiled_search_gives_the_full_hulls_margin_on_random_grasps():
     """Where it answers, the compiled search's ε is the full qhull hull's to 1e-12 and its
     "separated" is the hull's; it leaves only affinely flat sets to the Python search."""

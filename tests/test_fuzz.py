@@ -40,6 +40,9 @@ from hypothesis import strategies as st
 from hyperjump import cli
 from tests.paths import TASKS
 
+#: The slow tier (property tests: many task files and command lines, each one planned or checked).
+pytestmark = pytest.mark.slow
+
 #: An example running this long (s) is a hang.
 HANG_S = 60
 

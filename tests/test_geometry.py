@@ -249,6 +249,7 @@ def test_vectorised_segment_distances_equal_the_scalar_ones():
     np.testing.assert_allclose(segment_distances(p0, p1, q0, q1), expected, atol=1e-14)
 
 
+@pytest.mark.slow
 def test_solidity_of_round_shapes_equals_fcls():
     """Two routes to the solidity margin of random scenes of spheres and capsules, one pair
     allowed to touch: the vectorised pass and FCL's broad phase. (Where several pairs

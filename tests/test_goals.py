@@ -57,6 +57,7 @@ def _ball(tmp_path, goal, name="ball.yaml"):
 # ---------------------------------------------------------------- rotations about the object
 
 
+@pytest.mark.slow
 def test_a_ball_above_the_palm_turns_about_a_horizontal_axis_through_its_centre(tmp_path):
     """The axis defaults to one through the object-frame origin (the ball's centre, 5 cm above
     the palm): the centre stays put while the ball turns (before, the axis went through the
@@ -71,6 +72,7 @@ def test_a_ball_above_the_palm_turns_about_a_horizontal_axis_through_its_centre(
     assert result.object_angle == pytest.approx(0.3, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_a_rotation_about_a_given_centre_moves_the_origin_on_its_circle(tmp_path):
     """A centre off the object: the origin moves on the circle about the axis through it."""
     centre = [0.0, 0.0, "H - 0.004"]  # 4 mm below the ball's centre
@@ -89,6 +91,7 @@ def test_a_rotation_about_a_given_centre_moves_the_origin_on_its_circle(tmp_path
 # ---------------------------------------------------------------- orient, pose, waypoints
 
 
+@pytest.mark.slow
 def test_orient_reaches_the_orientation_along_the_geodesic_with_jumps(tmp_path):
     """A turn of 1 rad about the vertical given as a target orientation: the ball's fingers
     reach their limits on the way, so the plan needs jumps; the centre does not move."""
@@ -100,6 +103,7 @@ def test_orient_reaches_the_orientation_along_the_geodesic_with_jumps(tmp_path):
     assert max(np.abs(s.T_PO[:, :3, 3] - centre).max() for s in result.segments) < 1e-9
 
 
+@pytest.mark.slow
 def test_pose_moves_the_centre_on_the_straight_line_while_it_turns(tmp_path):
     """Up by 5 mm and a turn of 0.6 rad: the origin on the straight line, the orientation on
     the geodesic, each at most at its rate (one reaches it)."""
@@ -119,6 +123,7 @@ def test_pose_moves_the_centre_on_the_straight_line_while_it_turns(tmp_path):
     assert speed.max() <= 0.01 * (1 + 1e-6)
 
 
+@pytest.mark.slow
 def test_waypoints_are_passed_in_order(tmp_path):
     s1, s2 = math.sin(0.2), math.sin(0.4)
     poses = [
@@ -141,6 +146,7 @@ def test_waypoints_are_passed_in_order(tmp_path):
     assert max(pose_error(targets[1], ends[1])) < 1e-9
 
 
+@pytest.mark.slow
 def test_the_planar_sphere_of_example_3_is_lifted_by_half(tmp_path):
     """The bundled Example 3 (rolling soft fingers): the pose goal plans (it was refused)."""
     problem = problems.load(BATON.parent / "planar_sphere.yaml")
@@ -153,6 +159,7 @@ def test_the_planar_sphere_of_example_3_is_lifted_by_half(tmp_path):
 # ---------------------------------------------------------------- obstacles
 
 
+@pytest.mark.slow
 def test_the_object_is_carried_around_an_obstacle():
     """The baton with rolling contacts carried past a bar: the straight path collides, the
     planned one goes round it (OMPL), every sample clear of the bar."""
@@ -172,6 +179,7 @@ def test_the_object_is_carried_around_an_obstacle():
 # ---------------------------------------------------------------- joint velocity limits
 
 
+@pytest.mark.slow
 def test_a_fast_goal_is_slowed_to_the_joint_velocity_limits(tmp_path):
     """The baton at 30 rad/s with joints limited to 0.1 m/s: the object is slowed (the path is
     the same), every sample is within the limits, and the theta columns, differentiated, are
@@ -229,6 +237,7 @@ def test_release_order_follows_the_limits_finger_by_index():
     assert str(joint) == "joint:f10_x"
 
 
+@pytest.mark.slow
 def test_after_a_joint_limit_that_joints_finger_is_released(tmp_path):
     """The baton's f2, renamed f10 (f1 is a prefix of it), with its x joint stopped short: the
     first segment ends at joint:f10_x and f10 is the finger that jumps."""
@@ -256,6 +265,7 @@ def test_after_a_joint_limit_that_joints_finger_is_released(tmp_path):
 # ---------------------------------------------------------------- progress
 
 
+@pytest.mark.slow
 def test_a_search_without_progress_ends_infeasible_naming_the_limit(monkeypatch):
     """A re-engagement that never helps (the finger lands where it was) and none at all where
     f3's patch ends the baton's first segment: the search backs off, jumps, and reaches the
@@ -281,6 +291,7 @@ def test_a_search_without_progress_ends_infeasible_naming_the_limit(monkeypatch)
 # ---------------------------------------------------------------- other hands and objects
 
 
+@pytest.mark.slow
 def test_a_four_finger_hand_turns_a_ball_by_gaiting():
     """Four fingers 90° apart (``tests/tasks/four_finger_ball.yaml``): a sixth of a turn about
     the vertical, one finger jumping while three hold."""
@@ -291,6 +302,7 @@ def test_a_four_finger_hand_turns_a_ball_by_gaiting():
     assert len({s.released for s in result.segments if s.released}) >= 2
 
 
+@pytest.mark.slow
 def test_the_three_finger_hand_turns_an_oblate_spheroid_by_gaiting():
     """An oblate spheroid (``tests/tasks/three_finger_spheroid.yaml``: c = 0.7 a, collision from
     its own surface mesh; two fingers' grasps given as object points): two curvatures at each

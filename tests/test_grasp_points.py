@@ -83,6 +83,7 @@ def test_u_o_gives_the_same_grasp_as_the_point(tmp_path, ball):
     np.testing.assert_allclose(problem.q0, ball.q0, rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_points_on_a_triaxial_ellipsoid(tmp_path):
     """The ball replaced by an ellipsoid (a > b > c, lines-of-curvature coordinates), its
     long axis vertical; each finger touches the horizontal section at its own azimuth."""
@@ -113,6 +114,7 @@ def test_points_on_a_triaxial_ellipsoid(tmp_path):
     assert not body.shapes[0].is_mesh
 
 
+@pytest.mark.slow
 def test_an_unreachable_point_names_the_finger_and_the_distance(tmp_path, capsys, ball):
     """f2 asked to touch the top of the ball: out of its reach by about 3 cm."""
     points = _points(ball)

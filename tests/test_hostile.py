@@ -351,6 +351,7 @@ def _maps_mention(pid: int, name: str) -> bool:
         return False
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc")
 def test_ctrl_c_during_start_up_is_exit_130_without_a_traceback(tmp_path):
     """Sent while the libraries load (numpy's extension is mapped, trimesh not yet done): the
@@ -374,6 +375,7 @@ def test_ctrl_c_during_start_up_is_exit_130_without_a_traceback(tmp_path):
 # ---------------------------------------------------------------- hangs and memory
 
 
+@pytest.mark.slow
 def test_check_returns_when_link_capsules_overlap(tmp_path, capsys):
     """gap: 0 in the ball's hand makes a finger's link capsules overlap at the joints (the
     signed distance of overlapping capsules used to loop). A link and its parent touch by
@@ -427,6 +429,7 @@ def test_a_billion_laughs_document_is_refused_before_it_is_built(tmp_path, capsy
     assert peak < 50e6  # it was 1.8 GB
 
 
+@pytest.mark.slow
 def test_a_device_or_a_fifo_as_the_task_is_bad_input(tmp_path, capsys):
     err = _run(["check", "/dev/zero"], capsys, 1)
     assert "/dev/zero: cannot read the task file: not a regular file (a device)" in err
@@ -595,6 +598,7 @@ def _after_the_first_segment(process) -> str:
     return line
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("sent", "code", "word"),
     [

@@ -142,6 +142,7 @@ _SCRIPT = textwrap.dedent(
 )
 
 
+@pytest.mark.slow
 def test_sampling_is_deterministic_per_seed():
     """The same seed gives the same samples in fresh processes, another seed others."""
 

@@ -62,6 +62,7 @@ def wheel(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_the_wheel_installs_hyperjump_and_nothing_else(wheel):
     names = zipfile.ZipFile(wheel).namelist()
     version = metadata.version("hyperjump")
@@ -86,6 +87,7 @@ def test_the_wheel_installs_hyperjump_and_nothing_else(wheel):
     assert b"hyperjump = hyperjump.cli:main" in entry_points
 
 
+@pytest.mark.slow
 def test_the_installed_wheel_imports_and_plans_from_its_own_files(wheel, tmp_path):
     """The wheel's own imports and data work outside the repository: ``import hyperjump``
     comes from the unpacked wheel, and its bundled tasks (the baton; the URDF hand with its
@@ -124,6 +126,7 @@ def test_version_is_the_distributions():
     assert done.stdout.strip() == f"hyperjump {metadata.version('hyperjump')}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "code"),
     [
@@ -144,6 +147,7 @@ def test_python_m_hyperjump_is_the_hyperjump_command(args, code):
     assert by_module.stderr == by_script.stderr
 
 
+@pytest.mark.slow
 def test_python_m_hyperjump_plan_writes_what_hyperjump_plan_writes(tmp_path):
     script = shutil.which("hyperjump", path=str(Path(sys.executable).parent))
     if script is None:

@@ -11,6 +11,8 @@ import subprocess
 import sys
 import termios
 
+import pytest
+
 from hyperjump.planner.progress import ProgressMessage
 from tests.paths import BATON
 
@@ -49,6 +51,7 @@ def _plan_stderr(tmp_path, terminal: bool, *extra: str) -> str:
     return b"".join(chunks).decode(errors="replace")
 
 
+@pytest.mark.slow
 def test_a_terminal_shows_a_bar_with_segments_and_jumps(tmp_path):
     err = _plan_stderr(tmp_path, terminal=True)
     assert "100%|" in err
@@ -58,6 +61,7 @@ def test_a_terminal_shows_a_bar_with_segments_and_jumps(tmp_path):
     assert err.count("smoothed, at rest at both ends") == 3
 
 
+@pytest.mark.slow
 def test_without_a_terminal_each_segment_is_a_line(tmp_path):
     err = _plan_stderr(tmp_path, terminal=False)
     lines = [line for line in err.splitlines() if line.startswith("hyperjump: segment")]
@@ -66,6 +70,7 @@ def test_without_a_terminal_each_segment_is_a_line(tmp_path):
     assert "%|" not in err
 
 
+@pytest.mark.slow
 def test_quiet_prints_nothing(tmp_path):
     assert _plan_stderr(tmp_path, False, "--quiet") == ""
 

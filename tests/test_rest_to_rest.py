@@ -61,9 +61,19 @@ def bar():
     return problem, plan(problem)
 
 
-@pytest.fixture(params=["baton", "ball", "baton_bar"])
-def default_plan(request, baton_problem, baton_plan, ball, bar):
-    return {"baton": (baton_problem, baton_plan), "ball": ball, "baton_bar": bar}[request.param]
+@pytest.fixture(
+    params=[
+        "baton",
+        pytest.param("ball", marks=pytest.mark.slow),
+        pytest.param("baton_bar", marks=pytest.mark.slow),
+    ]
+)
+def default_plan(request):
+    """(problem, plan) of one task as planned by default; only that task's plan is made (the
+    ball and the bar plan anew, in the slow tier)."""
+    if request.param == "baton":
+        return request.getfixturevalue("baton_problem"), request.getfixturevalue("baton_plan")
+    return request.getfixturevalue({"ball": "ball", "baton_bar": "bar"}[request.param])
 
 
 def on_grid(segment, step=GRID):
@@ -104,6 +114,7 @@ def test_joint_rates_are_zero_and_continuous_at_every_boundary(default_plan):
         np.testing.assert_array_equal(a.theta_dot[-1], b.theta_dot[0])
 
 
+@pytest.mark.slow
 def test_limits_closure_and_eq45_on_a_1ms_grid(default_plan):
     problem, result = default_plan
     system = problem.system
@@ -207,6 +218,7 @@ def test_a_segment_that_cannot_be_smoothed_makes_the_plan_infeasible(baton_probl
     assert violations(tight, kept) == []  # the raw segments are what they always were
 
 
+@pytest.mark.slow
 def test_smooth_fallback_on_the_command_line(tmp_path, capsys):
     task = variant(BATON, tmp_path, lambda d: d["planner"].update(smooth_max_stretch=1))
     assert cli.main(["plan", str(task), "--quiet"]) == 2
@@ -278,6 +290,7 @@ def test_a_time_law_is_consistent_in_time():
 # ---------------------------------------------------------------- --sample-rate
 
 
+@pytest.mark.slow
 def test_sample_rate_500_gives_uniform_times_and_the_trajectorys_values(
     baton_problem, baton_plan, tmp_path
 ):
@@ -376,12 +389,14 @@ def check_written(problem, result, path, rate):
     assert min(float(s.min_margin.min()) for s in back.segments) >= -1e-9
 
 
+@pytest.mark.slow
 def test_the_written_plans_keep_the_limits_and_are_continuous(request, default_plan, tmp_path):
     problem, result = default_plan
     rate = WRITTEN_RATE[request.node.callspec.params["default_plan"]]
     check_written(problem, result, tmp_path / "plan.csv", rate)
 
 
+@pytest.mark.slow
 def test_the_raw_plan_written_at_1khz_jumps_in_its_joint_rates(baton_problem, baton_raw, tmp_path):
     """The same check of continuity fails on the unsmoothed plan (``--no-smooth``; its first
     segment and jump): its joint rates jump at the mode switch (by about 0.01 m/s, the rolling
@@ -392,6 +407,7 @@ def test_the_raw_plan_written_at_1khz_jumps_in_its_joint_rates(baton_problem, ba
     assert rate_jumps(baton_problem, back) > 1 + 1e-2
 
 
+@pytest.mark.slow
 def test_the_task_of_our_own_is_smoothed_by_default(bar):
     """The baton around the bar (``bar``; checked with the default plans above): smoothed by
     default, every one of its velocity segments from rest to rest."""

@@ -79,6 +79,7 @@ def test_bad_shapes_are_value_errors():
         se3.hodge([1.0, np.nan, 0.0])
 
 
+@pytest.mark.slow
 def test_a_rotation_through_its_quaternion_comes_back_within_the_round_trip_bound():
     """``QUATERNION_ROUND_TRIP_TOL`` holds for 20 000 random rotations and for turns about
     the axes (the baton's): what the plan CSV's and the view's round trips rely on."""

@@ -24,10 +24,12 @@ PI = math.pi
 SECOND = {"r_o": 0.013, "r_f": 0.0061, "h": 0.05, "omega": 2.3}
 
 
-@pytest.fixture(scope="module", params=["paper", "second"])
-def half_turn(request, baton_plan):
+@pytest.fixture(scope="module", params=["paper", pytest.param("second", marks=pytest.mark.slow)])
+def half_turn(request):
+    """The paper's half turn (the session's ``baton_plan``); the second parameter set plans
+    anew, in the slow tier."""
     if request.param == "paper":
-        return problems.load(BATON), baton_plan
+        return problems.load(BATON), request.getfixturevalue("baton_plan")
     problem = problems.load(BATON, overrides=SECOND)
     return problem, plan(problem)
 
@@ -123,6 +125,7 @@ def test_no_finger_can_be_released_is_infeasible_with_the_reason(tmp_path):
     assert "the object turned by 1.0472" in result.reason
 
 
+@pytest.mark.slow
 def test_five_half_turns_in_a_fresh_process(tmp_path):
     """N = 5 (the CLI in its own process, as users run it): 3N segments and 3N jumps, the
     object turned by exactly 5π, every limit respected."""
@@ -155,6 +158,7 @@ def test_five_half_turns_in_a_fresh_process(tmp_path):
     assert info["max_closure_residual"] < 1e-9
 
 
+@pytest.mark.slow
 def test_a_turn_about_palm_z_is_planned_by_spinning_the_contacts(tmp_path):
     """About palm z the cylindrical fingertips cannot roll the baton round: after the first
     segment (the upper fingertips meet) f2 re-engages where the contacts spin about their
@@ -171,6 +175,7 @@ def test_a_turn_about_palm_z_is_planned_by_spinning_the_contacts(tmp_path):
     assert violations(problem, result) == []
 
 
+@pytest.mark.slow
 def test_a_goal_beyond_the_fingers_reach_is_infeasible_with_the_reason(tmp_path):
     """The baton carried 0.5 m along its axis, its fingers' joints reaching ±0.1 m: the plan
     ends infeasible, says why for every finger and how far the object got."""
@@ -190,6 +195,7 @@ def test_a_goal_beyond_the_fingers_reach_is_infeasible_with_the_reason(tmp_path)
     assert result.min_margin()[0] >= -1e-12
 
 
+@pytest.mark.slow
 def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypatch):
     """If the jump at the end of a segment fails, the planner ends the segment earlier and
     jumps there (the issue's back-off); the plan still turns the baton by exactly π."""
@@ -250,6 +256,7 @@ def test_a_jump_whose_holding_finger_has_no_room_is_given_up_at_once(baton_probl
     np.testing.assert_allclose(found.q, baton_plan.segments[1].q[-1], atol=1e-12)
 
 
+@pytest.mark.slow
 def test_the_full_search_of_a_hopeless_jump_finds_nothing(baton_problem, baton_plan, monkeypatch):
     """The shortcut's claim, checked the long way: with ``hopeless`` ignored, every valid seed
     and sample of f1's re-engagement at b is verified (and refined) and rejected."""

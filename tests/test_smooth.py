@@ -135,6 +135,7 @@ def test_hermite_cost_is_the_integral_of_the_squared_acceleration():
     np.testing.assert_allclose(value[[0, -1]], [q0, q1], atol=1e-15)
 
 
+@pytest.mark.slow
 def test_with_the_rate_fixed_the_smoothed_segment_is_the_exact_one(phase):
     """Object pose and twist prescribed at every node (constant rate): nothing is left free,
     and from a perturbed guess the nodes come out as eqs. 60-68 within 1e-8."""
@@ -156,6 +157,7 @@ def test_with_the_rate_fixed_the_smoothed_segment_is_the_exact_one(phase):
     assert result.max_eq45_residual < 1e-9
 
 
+@pytest.mark.slow
 def test_with_the_rate_free_the_segment_is_smoother_and_reaches_b(phase):
     """Start (a), end (b), duration π/(3 ω0): a lower ∫‖θ̈‖² than the constant rate."""
     smoother = smoother_for(phase.system, N_NODES, end=EndMode.CONFIGURATION)
@@ -196,6 +198,7 @@ def test_a_perturbed_guess_converges_back(phase):
     np.testing.assert_allclose(result.q, reference.q, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_an_end_beyond_the_fingertip_patch_is_infeasible(phase):
     """Turning by π/3 + 0.2 would take fingertip 3 past its patch edge v = π r_f / 2
     (eq. 62): with the patch bounded, IPOPT reports the problem infeasible."""
@@ -231,6 +234,7 @@ def test_a_start_that_does_not_close_is_an_input_error(phase):
         smoother.solve(phase.times, guess)
 
 
+@pytest.mark.slow
 def test_a_free_duration_stays_in_its_bounds_and_trades_time_for_smoothness(phase):
     """Free T in [T/2, 2T]: without a time cost the optimum is T_max (∫‖θ̈‖² ∝ T^-3, so the
     cost is 1/8 of the fixed-T optimum); a time cost shortens it."""
@@ -253,6 +257,7 @@ def test_a_free_duration_stays_in_its_bounds_and_trades_time_for_smoothness(phas
         smoother.solve(phase.times, phase.q)
 
 
+@pytest.mark.slow
 def test_the_nlp_is_built_once_and_a_warm_start_converges_at_once(phase):
     a = smoother_for(phase.system, N_NODES, end=EndMode.CONFIGURATION)
     assert smoother_for(phase.system, N_NODES, end="configuration") is a
@@ -263,6 +268,7 @@ def test_the_nlp_is_built_once_and_a_warm_start_converges_at_once(phase):
     np.testing.assert_allclose(again.q, first.q, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_joint_velocity_and_acceleration_limits_hold_on_the_whole_interpolant(phase):
     """Bounds below the constant-rate peaks (eqs. 66-68), the ends at rest, the duration free:
     the limits hold on the fine grid of the interpolant, not only on the nodes (Bernstein
@@ -292,6 +298,7 @@ def test_joint_velocity_and_acceleration_limits_hold_on_the_whole_interpolant(ph
     assert np.abs(result.theta_ddot).max() <= 5 * peak / phase.T * (1 + 1e-9)
 
 
+@pytest.mark.slow
 def test_a_solver_failure_is_reported_with_the_last_iterate_not_the_guess(phase):
     rng = np.random.default_rng(5)
     guess = phase.q.copy()

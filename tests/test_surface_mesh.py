@@ -55,6 +55,7 @@ def test_vertices_lie_on_the_surface():
     np.testing.assert_allclose((np.hypot(x, y) - R) ** 2 + z**2, r**2, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_distance_to_a_generated_ellipsoid_within_the_sagitta():
     """A probe sphere off each axis of the triaxial ellipsoid: the convex mesh's distance
     (exact for fcl.Convex) is the true gap plus at most the mesh's shortfall."""

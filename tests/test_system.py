@@ -132,6 +132,7 @@ def test_eq39_negative_control_printed_diagonal_blocks_fail(random_system):
     assert np.abs(printed - J_c[0:6, 6:12]).max() > 0.1
 
 
+@pytest.mark.slow
 def test_rank_test_for_the_random_system(random_system):
     system, q = random_system
     result = system.kinematic_determination(q)
@@ -139,6 +140,7 @@ def test_rank_test_for_the_random_system(random_system):
     assert result.rank_closure == 12
 
 
+@pytest.mark.slow
 def test_compiled_closure_equals_casadi(random_system):
     system, q = random_system
     compiled = system.closure_compiled

@@ -35,6 +35,7 @@ def test_the_task_checks(capsys):
     assert "18 of 18" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_the_ball_turns_by_the_goal_with_jumps(short_turn):
     """The plan as it is (seed 0): velocity control turns the ball until f3's pip joint
     reaches its limit; f3, the finger of that limit, is released first (``jumps.release_order``
@@ -61,6 +62,7 @@ def test_the_ball_turns_by_the_goal_with_jumps(short_turn):
     assert result.object_angle == pytest.approx(0.15 * 2 * math.pi, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_every_limit_and_residual_along_the_plan(short_turn):
     _, result = short_turn
     low, where = result.min_margin()

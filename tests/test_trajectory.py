@@ -246,6 +246,7 @@ def test_summary_of_an_empty_infeasible_plan_is_valid_json(tmp_path):
 # ---------------------------------------------------------------- plot
 
 
+@pytest.mark.slow
 def test_plot_writes_a_png_atomically(baton_plan, baton_problem, tmp_path, monkeypatch):
     from hyperjump.planner.app import plot
 
@@ -274,6 +275,7 @@ def _long_plan(plan, repeats):
     return dataclasses.replace(plan, segments=tuple(segments))
 
 
+@pytest.mark.slow
 def test_the_strip_of_a_long_plan_samples_its_segments_in_rows(baton_plan, baton_problem):
     """42 segments: 24 snapshots (the first and the end among them) in 3 rows of 8, each
     nearly as large as in the baton's strip of 7 in one row, lettered as in Fig. 9."""

@@ -114,6 +114,7 @@ def _assert_same_states(x: np.ndarray, y: np.ndarray, periods: np.ndarray) -> No
     assert np.abs(d).max() <= 1e-9, np.abs(d).max()
 
 
+@pytest.mark.slow
 def test_the_same_plan():
     """Both tasks plan 54° of the turn (two jumps) to the same segments: the same velocity
     segments, the same releases and re-engagements, to 1e-9 (a periodic coordinate, the

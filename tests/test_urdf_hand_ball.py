@@ -26,6 +26,9 @@ from hyperjump.planner.registry import plan
 from hyperjump.planner.verify import violations
 from tests.paths import TASKS
 
+#: The slow tier (the URDF hand: its plan, kernels and checks take seconds each).
+pytestmark = pytest.mark.slow
+
 TASK = TASKS / "urdf_hand_ball.yaml"
 HANDS = TASKS / "hands"
 FINGERS = ("index", "middle", "ring", "thumb")

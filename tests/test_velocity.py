@@ -463,6 +463,7 @@ def test_the_one_call_route_is_the_svd_route_on_the_baton(baton, phase):
     assert certified.achievable
 
 
+@pytest.mark.slow
 def test_the_one_call_route_is_the_minimum_norm_solution_for_wide_jacobians(random_system):
     """6R fingers: J~_eri is 6 x 9; the kernel's Q R^-T v is the minimum-norm solution."""
     system, q = random_system
@@ -573,6 +574,7 @@ def test_object_velocity_q_dot_against_finite_differences_baton(baton, phase):
     _check_object_velocity_by_fd(baton.system, q, baton.twist)
 
 
+@pytest.mark.slow
 def test_contact_velocity_q_dot_against_finite_differences_random_system(random_system):
     system, q = random_system
     rng = np.random.default_rng(8)
@@ -609,6 +611,7 @@ def test_goal_angle_and_time_end_the_motion(baton):
     assert traj.t_end == short
 
 
+@pytest.mark.slow
 def test_a_time_varying_twist(baton):
     """twist(t, q): the rate doubles halfway; the rotation angle integrates it."""
     T0 = baton.system.object_pose(baton.q_a)

@@ -137,7 +137,13 @@ def test_drawn_poses_are_the_tasks_kinematics(baton_plan, baton_problem):
 
 @pytest.mark.parametrize(
     "task",
-    ["baton", "baton_adhesive", "planar_sphere", "three_finger_ball", "urdf_hand_ball"],
+    [
+        "baton",
+        "baton_adhesive",
+        "planar_sphere",
+        "three_finger_ball",
+        pytest.param("urdf_hand_ball", marks=pytest.mark.slow),
+    ],
     ids=str,
 )
 def test_every_shape_of_every_task_is_drawn(task):

@@ -37,10 +37,13 @@ FLOAT32_POSE_TOL = 1e-6
 #: the baton turns by tens of degrees between the two times.
 MIN_CHANGED_SHARE = 0.005
 
-pytestmark = pytest.mark.skipif(
-    not Path(CHROMIUM).exists(),
-    reason="Debian's chromium is not installed (.ci/run installs it with apt-get)",
-)
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(
+        not Path(CHROMIUM).exists(),
+        reason="Debian's chromium is not installed (.ci/run installs it with apt-get)",
+    ),
+]
 
 
 def _pixels(png: bytes) -> np.ndarray:

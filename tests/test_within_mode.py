@@ -19,6 +19,7 @@ def carried():
     return problem, plan(problem)
 
 
+@pytest.mark.slow
 def test_the_baton_reaches_the_goal_pose(carried):
     problem, result = carried
     assert result.status is PlanStatus.PLANNED, result.reason
@@ -27,6 +28,7 @@ def test_the_baton_reaches_the_goal_pose(carried):
     assert np.abs(error).max() < 1e-9
 
 
+@pytest.mark.slow
 def test_the_contacts_do_not_move_and_the_chain_stays_closed(carried):
     problem, result = carried
     (segment,) = result.segments
@@ -40,6 +42,7 @@ def test_the_contacts_do_not_move_and_the_chain_stays_closed(carried):
     assert result.min_margin()[0] >= -1e-12
 
 
+@pytest.mark.slow
 def test_the_straight_path_would_hit_the_bar_and_the_plan_goes_around(carried):
     problem, result = carried
     (segment,) = result.segments
