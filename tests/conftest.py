@@ -28,23 +28,26 @@ def baton_plan(baton_problem):
 @dataclasses.dataclass
 class SegmentClock:
     """A search clock that counts work, not seconds: it reads ``now`` (s), which only the
-    gaiting search's velocity segments advance, by ``step`` (s) each. ``reengagements``
-    counts the re-engagement searches (``jumps.reengage``) the plan started."""
+    gaiting search's velocity segments advance, by ``step`` (s) each, and the re-engagement
+    searches (``jumps.reengage``), by ``reengagement_step`` (s) each as it starts.
+    ``reengagements`` counts the re-engagement searches the plan started."""
 
     step: float
+    reengagement_step: float = 0.0
     now: float = 0.0
     reengagements: int = 0
 
 
 @pytest.fixture
-def segment_clock(monkeypatch) -> Callable[[float], SegmentClock]:
-    """Install a ``SegmentClock`` of the given step (s per velocity segment) as the search
-    clock (``planner.stopwatch.search_clock``, as the gaiting search and the jumps read it),
-    so that a test of the time limit does not depend on how fast the machine plans."""
+def segment_clock(monkeypatch) -> Callable[..., SegmentClock]:
+    """Install a ``SegmentClock`` of the given steps (s per velocity segment, s per
+    re-engagement search) as the search clock (``planner.stopwatch.search_clock``, as the
+    gaiting search and the jumps read it), so that a test of the time limit does not depend
+    on how fast the machine plans."""
     from hyperjump.planner.search import gaiting, jumps
 
-    def install(step: float) -> SegmentClock:
-        clock = SegmentClock(step)
+    def install(step: float, reengagement_step: float = 0.0) -> SegmentClock:
+        clock = SegmentClock(step, reengagement_step)
         velocity_segment, reengage = gaiting._Search.velocity_segment, jumps.reengage
 
         def timed_segment(self, *args, **kwargs):
@@ -54,6 +57,7 @@ def segment_clock(monkeypatch) -> Callable[[float], SegmentClock]:
 
         def counted_reengage(*args, **kwargs):
             clock.reengagements += 1
+            clock.now += clock.reengagement_step
             return reengage(*args, **kwargs)
 
         monkeypatch.setattr(gaiting, "search_clock", lambda: clock.now)

@@ -235,6 +235,36 @@ def test_the_time_limit_is_honoured(segment_clock):
     assert result.object_angle == pytest.approx(-PI, abs=1e-9)  # three segments of π/3
 
 
+def test_the_time_limit_ends_a_jump_under_way(segment_clock, monkeypatch):
+    """The limit inside a jump: the clock passes it as the first re-engagement search starts
+    (mocked: that search takes 100 s of a 60 s limit). No sampling round is drawn, the
+    transit's OMPL search ends at once without a path (its termination condition reads the
+    clock), no other finger is tried, and the plan ends after the first segment."""
+    from hyperjump.planner.search import jumps
+
+    draw, transit = jumps._Reengagement.draw, jumps.transit
+    draws, transits = [], []
+
+    def counted_draw(self, *args):
+        draws.append(args)
+        return draw(self, *args)
+
+    def recorded_transit(*args):
+        transits.append(transit(*args))
+        return transits[-1]
+
+    monkeypatch.setattr(jumps._Reengagement, "draw", counted_draw)
+    monkeypatch.setattr(jumps, "transit", recorded_transit)
+    clock = segment_clock(0.0, reengagement_step=100.0)
+    result = plan(problems.load(BATON), time_limit=60)
+    assert result.status is PlanStatus.INFEASIBLE
+    assert result.reason.startswith("time limit reached during a jump;"), result.reason
+    assert [s.kind for s in result.segments] == [SegmentKind.VELOCITY]
+    assert clock.reengagements == 1
+    assert draws == []
+    assert transits == [None]
+
+
 def test_a_jump_whose_holding_finger_has_no_room_is_given_up_at_once(baton_problem, baton_plan):
     """At b, f3's patch ends the first segment. Releasing f1 there leaves f3 holding at its
     limit: every candidate's next segment would end at once, so the search gives up before
