@@ -225,10 +225,11 @@ def test_resuming_after_a_kill_runs_only_what_is_missing(tmp_path, single_runs, 
 
 
 @pytest.mark.slow
-def test_failing_runs_are_rows_with_their_reason(tmp_path, capsys):
+def test_failing_runs_are_rows_with_their_reason(tmp_path, capsys, monkeypatch):
     """A radius the schema refuses (exit 1), one whose start crosses a joint limit (exit 2);
-    then a run killed at its timeout. The batch goes on and writes its table; a second batch
-    runs the failed ones again."""
+    then runs killed at their timeout (their plan processes stand-ins that never end, so the
+    timeout is reached however fast the machine plans). The batch goes on and writes its
+    table; a second batch runs the failed ones again."""
     sweep = tmp_path / "sweep.yaml"
     data = {"tasks": [str(BATON)], "grid": {"r_o": ["-0.01", "0.2"]}, "seeds": [3]}
     sweep.write_text(yaml.safe_dump(data))
@@ -251,11 +252,14 @@ def test_failing_runs_are_rows_with_their_reason(tmp_path, capsys):
     assert _batch(sweep, "--out", out) == 0
     assert "2 runs: 0 done before, 2 run" in capsys.readouterr().out
 
-    # 10 ms: less than any interpreter takes to start and import the planner
-    assert _batch(sweep, "--out", tmp_path / "timeout", "--timeout", "0.01") == 0
+    never_ends = tmp_path / "never_ends"
+    never_ends.write_text("#!/bin/sh\nexec sleep 600\n")
+    never_ends.chmod(0o755)
+    monkeypatch.setattr(sys, "executable", str(never_ends))  # the interpreter of plan processes
+    assert _batch(sweep, "--out", tmp_path / "timeout", "--timeout", "0.5") == 0
     rows = _table(tmp_path / "timeout")
     assert [r["outcome"] for r in rows] == ["timeout", "timeout"]
-    assert rows[0]["reason"] == "not done within the timeout of 0.01 s"
+    assert rows[0]["reason"] == "not done within the timeout of 0.5 s"
     assert rows[0]["exit_code"] is None
 
 
