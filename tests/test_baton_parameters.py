@@ -28,8 +28,11 @@ from hyperjump import problems
 from hyperjump.planner.plan import PlanStatus, SegmentKind
 from hyperjump.planner.registry import plan
 from hyperjump.planner.verify import violations
+from tests.paper import RTOL, paper_contacts
 from tests.paths import BATON
-from tests.test_search import RTOL, paper_contacts
+
+#: The slow tier (a property test: a plan of one and two half turns per example).
+pytestmark = pytest.mark.slow
 
 PI = math.pi
 LABELS = ["a", "b", "c", "d", "e", "f", "a'"]

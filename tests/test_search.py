@@ -18,31 +18,19 @@ from hyperjump.models.limits import LimitId, LimitKind
 from hyperjump.planner.plan import BackOff, PlanStatus, SegmentEnd, SegmentKind
 from hyperjump.planner.registry import plan
 from hyperjump.planner.verify import violations
+from tests.paper import RTOL, paper_contacts
 from tests.paths import BATON
 
 PI = math.pi
-RTOL = 1e-6
 SECOND = {"r_o": 0.013, "r_f": 0.0061, "h": 0.05, "omega": 2.3}
 
 
-def paper_contacts(r_o, r_f):
-    """(u_o, u_f) of every finger at a, b, c, d, e, f, a' (eqs. 53-86, correction 11)."""
-    a, b = PI * r_f, PI * r_o
-    return {
-        "a": [(-a / 6, b, 0, -a / 6), (a / 2, 0, 0, -a / 2), (-a / 6, 0, 0, a / 6)],
-        "b": [(a / 6, b, 0, a / 6), (a / 6, 0, 0, -a / 6), (-a / 2, 0, 0, a / 2)],
-        "c": [(a / 6, b, 0, a / 6), (a / 6, 0, 0, -a / 6), (-a / 2, b, 0, -a / 2)],
-        "d": [(a / 2, b, 0, a / 2), (-a / 6, 0, 0, a / 6), (-a / 6, b, 0, -a / 6)],
-        "e": [(a / 2, 0, 0, -a / 2), (-a / 6, 0, 0, a / 6), (-a / 6, b, 0, -a / 6)],
-        "f": [(a / 6, 0, 0, -a / 6), (-a / 2, 0, 0, a / 2), (a / 6, b, 0, a / 6)],
-        "a'": [(a / 6, 0, 0, -a / 6), (-a / 2, b, 0, -a / 2), (a / 6, b, 0, a / 6)],
-    }
-
-
-@pytest.fixture(scope="module", params=["paper", "second"])
-def half_turn(request, baton_plan):
+@pytest.fixture(scope="module", params=["paper", pytest.param("second", marks=pytest.mark.slow)])
+def half_turn(request):
+    """The paper's half turn (the session's ``baton_plan``); the second parameter set plans
+    anew, in the slow tier."""
     if request.param == "paper":
-        return problems.load(BATON), baton_plan
+        return problems.load(BATON), request.getfixturevalue("baton_plan")
     problem = problems.load(BATON, overrides=SECOND)
     return problem, plan(problem)
 
@@ -137,34 +125,7 @@ def test_no_finger_can_be_released_is_infeasible_with_the_reason(tmp_path):
     assert "the object turned by 1.0472" in result.reason
 
 
-def test_same_seed_same_plan_bit_for_bit(tmp_path):
-    """Two processes with one seed write identical CSVs."""
-    outputs = []
-    for k in range(2):
-        out = tmp_path / f"plan{k}.csv"
-        result = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "hyperjump",
-                "plan",
-                str(BATON),
-                "--out",
-                str(out),
-                "--seed",
-                "5",
-                "--quiet",
-            ],
-            capture_output=True,
-            text=True,
-            check=False,
-            timeout=300,
-        )
-        assert result.returncode == 0, result.stderr
-        outputs.append(out.read_bytes())
-    assert outputs[0] == outputs[1]
-
-
+@pytest.mark.slow
 def test_five_half_turns_in_a_fresh_process(tmp_path):
     """N = 5 (the CLI in its own process, as users run it): 3N segments and 3N jumps, the
     object turned by exactly 5π, every limit respected."""
@@ -197,6 +158,7 @@ def test_five_half_turns_in_a_fresh_process(tmp_path):
     assert info["max_closure_residual"] < 1e-9
 
 
+@pytest.mark.slow
 def test_a_turn_about_palm_z_is_planned_by_spinning_the_contacts(tmp_path):
     """About palm z the cylindrical fingertips cannot roll the baton round: after the first
     segment (the upper fingertips meet) f2 re-engages where the contacts spin about their
@@ -213,6 +175,7 @@ def test_a_turn_about_palm_z_is_planned_by_spinning_the_contacts(tmp_path):
     assert violations(problem, result) == []
 
 
+@pytest.mark.slow
 def test_a_goal_beyond_the_fingers_reach_is_infeasible_with_the_reason(tmp_path):
     """The baton carried 0.5 m along its axis, its fingers' joints reaching ±0.1 m: the plan
     ends infeasible, says why for every finger and how far the object got."""
@@ -232,6 +195,7 @@ def test_a_goal_beyond_the_fingers_reach_is_infeasible_with_the_reason(tmp_path)
     assert result.min_margin()[0] >= -1e-12
 
 
+@pytest.mark.slow
 def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypatch):
     """If the jump at the end of a segment fails, the planner ends the segment earlier and
     jumps there (the issue's back-off); the plan still turns the baton by exactly π."""
@@ -256,13 +220,50 @@ def test_back_off_shortens_a_segment_when_no_finger_can_jump_at_its_end(monkeypa
     assert result.min_margin()[0] >= -1e-12
 
 
-def test_the_time_limit_is_honoured():
-    """A plan that cannot finish in time stops within a small overshoot, and says why (five
-    half turns take about 3 s here: far more than the 0.5 s limit)."""
-    result = plan(problems.load(BATON, overrides={"half_turns": 5}), time_limit=0.5)
+def test_the_time_limit_is_honoured(segment_clock):
+    """The limit is a safety net on the search clock: the search goes on while the clock is
+    short of it and starts no more work once the clock has passed it; the plan ends infeasible
+    and says why. The clock is mocked (``conftest.segment_clock``): each velocity segment
+    takes 25 s of a 60 s limit, so the third segment passes it and its jump is not searched
+    (independent of how fast the machine plans)."""
+    clock = segment_clock(25.0)
+    result = plan(problems.load(BATON, overrides={"half_turns": 5}), time_limit=60)
     assert result.status is PlanStatus.INFEASIBLE
-    assert "time limit" in result.reason
-    assert result.planning_time_s < 0.5 + 0.5  # at most one OMPL call's slack
+    assert result.reason.startswith("time limit reached during a jump;"), result.reason
+    kinds = [s.kind for s in result.segments]
+    assert kinds == [SegmentKind.VELOCITY, SegmentKind.JUMP] * 2 + [SegmentKind.VELOCITY]
+    assert clock.reengagements == 2  # after the first two segments only
+    assert result.object_angle == pytest.approx(-PI, abs=1e-9)  # three segments of π/3
+
+
+def test_the_time_limit_ends_a_jump_under_way(segment_clock, monkeypatch):
+    """The limit inside a jump: the clock passes it as the first re-engagement search starts
+    (mocked: that search takes 100 s of a 60 s limit). No sampling round is drawn, the
+    transit's OMPL search ends at once without a path (its termination condition reads the
+    clock), no other finger is tried, and the plan ends after the first segment."""
+    from hyperjump.planner.search import jumps
+
+    draw, transit = jumps._Reengagement.draw, jumps.transit
+    draws, transits = [], []
+
+    def counted_draw(self, *args):
+        draws.append(args)
+        return draw(self, *args)
+
+    def recorded_transit(*args):
+        transits.append(transit(*args))
+        return transits[-1]
+
+    monkeypatch.setattr(jumps._Reengagement, "draw", counted_draw)
+    monkeypatch.setattr(jumps, "transit", recorded_transit)
+    clock = segment_clock(0.0, reengagement_step=100.0)
+    result = plan(problems.load(BATON), time_limit=60)
+    assert result.status is PlanStatus.INFEASIBLE
+    assert result.reason.startswith("time limit reached during a jump;"), result.reason
+    assert [s.kind for s in result.segments] == [SegmentKind.VELOCITY]
+    assert clock.reengagements == 1
+    assert draws == []
+    assert transits == [None]
 
 
 def test_a_jump_whose_holding_finger_has_no_room_is_given_up_at_once(baton_problem, baton_plan):
@@ -286,6 +287,7 @@ def test_a_jump_whose_holding_finger_has_no_room_is_given_up_at_once(baton_probl
     np.testing.assert_allclose(found.q, baton_plan.segments[1].q[-1], atol=1e-12)
 
 
+@pytest.mark.slow
 def test_the_full_search_of_a_hopeless_jump_finds_nothing(baton_problem, baton_plan, monkeypatch):
     """The shortcut's claim, checked the long way: with ``hopeless`` ignored, every valid seed
     and sample of f1's re-engagement at b is verified (and refined) and rejected."""

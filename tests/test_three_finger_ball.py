@@ -1,11 +1,13 @@
 """A Stanford/JPL-style hand (three fingers of three revolute joints, hemispherical tips)
 turns a ball about the vertical: the planner on a task unlike the baton.
 
-The full turn (``problems/three_finger_ball.yaml`` as written, 2π) plans in ~7 minutes (41
-segments, 40 jumps; ``benchmarks/bench_plan.py`` style numbers are in the issue note); the
-test plans 54° of it (``turns=0.15``): the first segment ends at f3's pip joint limit, then
-jumps of f3 and f2 (in that order, each released because its own joint limit ended the
-segment before) let the turn go on.
+The full turn (``problems/three_finger_ball.yaml`` as written, 2π, seed 0) is 75 segments: 38
+velocity segments, each ended by a pip joint's limit (the last by the goal), and 37 jumps, the
+fingers released mostly in the order f3, f2, f1; it plans in under a minute (its time is in
+BENCHMARKS.md, from ``benchmarks/bench_plan.py``). The test plans 54° of it
+(``turns=0.15``): the first segment ends at f3's pip joint limit, then jumps of f3 and f2 (in
+that order, each released because its own joint limit ended the segment before) let the turn
+go on.
 """
 
 import math
@@ -33,6 +35,7 @@ def test_the_task_checks(capsys):
     assert "18 of 18" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_the_ball_turns_by_the_goal_with_jumps(short_turn):
     """The plan as it is (seed 0): velocity control turns the ball until f3's pip joint
     reaches its limit; f3, the finger of that limit, is released first (``jumps.release_order``
@@ -58,6 +61,7 @@ def test_the_ball_turns_by_the_goal_with_jumps(short_turn):
     assert result.object_angle == pytest.approx(0.15 * 2 * math.pi, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_every_limit_and_residual_along_the_plan(short_turn):
     _, result = short_turn
     low, where = result.min_margin()
