@@ -25,13 +25,10 @@ from hyperjump.models.examples import (
 )
 from hyperjump.models.motion import rotation_twist
 from hyperjump.models.tolerances import INTEGRATION_ATOL, INTEGRATION_RTOL
-from hyperjump.planner.control.velocity import (
-    INTEGRATION_METHOD,
-    integrate,
-    object_velocity_control,
-    patch_limits,
-    velocity_kinematics,
-)
+from hyperjump.planner.control.events import patch_limits
+from hyperjump.planner.control.follow import INTEGRATION_METHOD, integrate
+from hyperjump.planner.control.kinematics import velocity_kinematics
+from hyperjump.planner.control.rates import object_velocity_control
 
 
 def bench(params, runs: int, calls: int) -> None:

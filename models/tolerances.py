@@ -92,8 +92,8 @@ CONTACT_RESIDUAL_RTOL = 1e-9
 #: Absolute floor of the two residual tests above, for zero wanted velocities (m/s or rad/s).
 VELOCITY_ATOL = 1e-15
 
-#: Object-velocity control takes its one-call route (``planner.control.velocity``: QR of J~_eri^T in
-#: compiled code) where ||R||_F ||R^{-1}||_F, an upper bound of J~_eri's condition number, is at
+#: Object-velocity control takes its one-call route (``planner.control.kinematics``: QR of J~_eri^T
+#: in compiled code) where ||R||_F ||R^{-1}||_F, an upper bound of J~_eri's condition number, is at
 #: most this for every finger; elsewhere the SVD route decides the rank and solves by least
 #: squares. Below it the two routes agree to ~1e-14 relative (dimensionless).
 RATES_CONDITION_MAX = 1e3
@@ -197,7 +197,7 @@ TIME_LAW_LIMIT_MARGIN = 1e-3
 
 #: A sample respects a joint acceleration limit when |θ̈_j| is at most the limit times
 #: (1 + this) (dimensionless): a velocity segment's accelerations come from differences along
-#: its path (``planner.control.velocity.DensePath``), with a relative error far below this.
+#: its path (``planner.control.dense_path.DensePath``), with a relative error far below this.
 ACCELERATION_LIMIT_RTOL = 1e-6
 
 #: Two sample instants of a timed piece (``planner.timing.rest_to_rest.rest_to_rest``) closer than
@@ -232,7 +232,7 @@ BOUNDED_START_RTOL = 1e-9
 REACH_BOX_RTOL = 1e-12
 
 #: Gauss-Newton steps that project a drifted sample of velocity control back onto the
-#: closure manifold (``planner.control.velocity.project_to_closure``) at most (count); it stops
+#: closure manifold (``planner.control.kinematics.project_to_closure``) at most (count); it stops
 #: earlier when the residual is below ``PROJECTION_TOL``.
 CLOSURE_PROJECTION_ITERATIONS = 20
 
@@ -247,7 +247,7 @@ OMPL_STATE_PROJECTION_ITERATIONS = 50
 OMPL_SAMPLE_PROJECTION_ITERATIONS = 12
 
 #: Velocity control's samples whose closure residual (largest entry, m or rad) exceeds this
-#: are projected back onto the closure manifold (``planner.control.velocity``).
+#: are projected back onto the closure manifold (``planner.control.follow``).
 DRIFT_TOL = CLOSURE_TOL
 
 #: A limit event of velocity control fires where the margin reaches minus this (its unit),
@@ -256,7 +256,7 @@ DRIFT_TOL = CLOSURE_TOL
 EVENT_SLACK = 1e-13
 
 #: A limit on its boundary at the start is crossed at once when its margin falls by more than
-#: this times the probe's length (``planner.control.velocity.START_PROBE``) over the probe: a rate
+#: this times the probe's length (``planner.control.follow.START_PROBE``) over the probe: a rate
 #: of 1e-9 of the motion, far above rounding (its unit per m or rad).
 START_DESCENT_RTOL = 1e-9
 

@@ -138,7 +138,7 @@ def parse_event(
 
 class SegmentPath(Protocol):
     """The geometric path of a velocity segment between its samples (a velocity-control path:
-    ``planner.control.velocity.DensePath``; a sampled one:
+    ``planner.control.dense_path.DensePath``; a sampled one:
     ``planner.timing.interpolant.SplinePath``).
 
     The path's parameter s runs from ``knots[0] = 0`` at the segment's first sample to

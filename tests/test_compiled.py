@@ -115,18 +115,20 @@ def test_structure_digest_tells_arrays_apart_to_the_last_bit():
 
 
 def test_the_kernel_key_follows_the_code_that_builds_the_kernel_recursively():
-    # velocity control's kernels are built in planner.control.velocity: its key covers that
+    # velocity control's kernels are built in planner.control.kinematics: its key covers that
     # module, what it imports (models.system) and what those import (models.chain, which
-    # velocity does not import itself), and none of the application (a help text of the
+    # kinematics does not import itself), and none of the application (a help text of the
     # command line recompiles nothing)
-    closure = dict(compiled._import_closure("hyperjump.planner.control.velocity"))
+    closure = dict(compiled._import_closure("hyperjump.planner.control.kinematics"))
     assert {
-        "hyperjump.planner.control.velocity",
+        "hyperjump.planner.control.kinematics",
         "hyperjump.models.system",
         "hyperjump.models.chain",
         "hyperjump.models.se3",
     } <= set(closure)
     assert not [name for name in closure if name.startswith("hyperjump.planner.app")]
+    # nor the integration that calls the kernels: a change there recompiles nothing
+    assert "hyperjump.planner.control.follow" not in closure
     assert closure["hyperjump.models.chain"].name == "chain.py"
     # a system's own kernels (built in models.system) depend on no planner module
     assert not [
@@ -136,9 +138,9 @@ def test_the_kernel_key_follows_the_code_that_builds_the_kernel_recursively():
     # models.geometry (read through ``from hyperjump.models import geometry``) is a module
     assert "hyperjump.models.geometry" in dict(compiled._import_closure("hyperjump.problems.urdf"))
     # two modules, two versions; the same module, one
-    velocity = compiled._code_version("hyperjump.planner.control.velocity")
+    velocity = compiled._code_version("hyperjump.planner.control.kinematics")
     assert velocity != compiled._code_version("hyperjump.models.system")
-    assert velocity == compiled._code_version("hyperjump.planner.control.velocity")
+    assert velocity == compiled._code_version("hyperjump.planner.control.kinematics")
 
 
 def test_a_change_in_the_closure_changes_the_version(tmp_path, monkeypatch):

@@ -34,16 +34,11 @@ from hyperjump.models.tolerances import (
     PROJECTION_TOL,
     RATES_CONDITION_MAX,
 )
-from hyperjump.planner.control import velocity
-from hyperjump.planner.control.velocity import (
-    Limit,
-    Status,
-    contact_velocity_control,
-    integrate,
-    object_velocity_control,
-    patch_limits,
-    project_to_closure,
-)
+from hyperjump.planner.control import kinematics, rates
+from hyperjump.planner.control.events import Limit, Status, patch_limits
+from hyperjump.planner.control.follow import integrate
+from hyperjump.planner.control.kinematics import project_to_closure
+from hyperjump.planner.control.rates import contact_velocity_control, object_velocity_control
 from tests.systems import helicoid, random_closed_system
 
 #: Central differences: step along q(s) = q + s d with d = q̇/|q̇|_inf (units of q: m or rad)
@@ -439,11 +434,10 @@ def test_a_finger_without_its_y_joint_cannot_follow_a_translation_along_palm_y(b
 
 
 def _routes(system, q, v):
-    """Object-velocity control at q by the one-call kernel's route (``_control``) and by the
-    SVD route (``object_velocity_control``)."""
-    return velocity._control(velocity.velocity_kinematics(system), q, v), object_velocity_control(
-        system, q, v
-    )
+    """Object-velocity control at q by the one-call kernel's route (``integrator_rates``) and by
+    the SVD route (``object_velocity_control``)."""
+    certified = rates.integrator_rates(kinematics.velocity_kinematics(system), q, v)
+    return certified, object_velocity_control(system, q, v)
 
 
 @pytest.mark.parametrize("phase", list(PHASES))
@@ -452,7 +446,7 @@ def test_the_one_call_route_is_the_svd_route_on_the_baton(baton, phase):
     angle, start, psis, _, _, _ = PHASES[phase]
     q = baton.configuration(angle, start, psis)
     certified, exact = _routes(baton.system, q, baton.twist)
-    assert isinstance(certified, velocity.CertifiedRates)
+    assert isinstance(certified, rates.CertifiedRates)
     assert exact.ranks == (6, 6, 6)
     assert exact.columns == (6, 6, 6)
     scale = np.abs(exact.q_dot).max()
@@ -471,7 +465,7 @@ def test_the_one_call_route_is_the_minimum_norm_solution_for_wide_jacobians(rand
     for _ in range(5):
         v = rng.normal(size=6) * np.r_[0.05, 0.05, 0.05, 0.5, 0.5, 0.5]
         certified, exact = _routes(system, q, v)
-        assert isinstance(certified, velocity.CertifiedRates)
+        assert isinstance(certified, rates.CertifiedRates)
         scale = np.abs(exact.q_dot).max()
         np.testing.assert_allclose(certified.q_dot, exact.q_dot, rtol=0, atol=1e-13 * scale)
         assert certified.residual <= 1e-13 * np.abs(v).max()
@@ -483,10 +477,10 @@ def test_the_svd_route_decides_where_a_jacobian_is_not_rank_6(baton):
     with 5 columns (no y joint) never takes the kernel's route."""
     system = baton_system(baton.r_o, baton.r_f, baton.h, ContactType.SOFT_FINGER)
     q = baton_configuration_a(system, baton.r_o, baton.r_f)
-    _, _, bounds = velocity.velocity_kinematics(system).rates(q, baton.twist)
+    _, _, bounds = kinematics.velocity_kinematics(system).rates(q, baton.twist)
     assert not np.any(bounds <= RATES_CONDITION_MAX)
     routed, exact = _routes(system, q, baton.twist)
-    assert isinstance(routed, velocity.ObjectVelocityResult)
+    assert isinstance(routed, rates.ObjectVelocityResult)
     assert routed.ranks == exact.ranks == (5, 5, 5)
     np.testing.assert_array_equal(routed.q_dot, exact.q_dot)
     full = baton_finger(1, baton.r_f)
@@ -497,10 +491,10 @@ def test_the_svd_route_decides_where_a_jacobian_is_not_rank_6(baton):
         [baton.q_a[baton.system.theta_slice(0)], baton.q_a[baton.system.theta_slice(1)][[0, 2]]],
         [baton.q_a[baton.system.phi_slice(i)] for i in range(2)],
     )
-    _, _, bounds = velocity.velocity_kinematics(narrow).rates(x, baton.twist)
+    _, _, bounds = kinematics.velocity_kinematics(narrow).rates(x, baton.twist)
     assert bounds[0] <= RATES_CONDITION_MAX
     assert bounds[1] == math.inf
-    assert isinstance(_routes(narrow, x, baton.twist)[0], velocity.ObjectVelocityResult)
+    assert isinstance(_routes(narrow, x, baton.twist)[0], rates.ObjectVelocityResult)
 
 
 # ---------------------------------------------------------------- finite differences

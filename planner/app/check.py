@@ -70,7 +70,7 @@ def check(problem: Problem, planner: str | None = None) -> CheckReport:
     hyperjump.planner.registry.UnknownPlanner
         When ``planner`` (or the task's ``planner.name``) names no planner.
     """
-    from hyperjump.planner.control.velocity import object_velocity_control
+    from hyperjump.planner.control.rates import object_velocity_control
     from hyperjump.planner.registry import choose
 
     system, q0 = problem.system, np.asarray(problem.q0)

@@ -5,7 +5,7 @@ hyperspace jumps.
 (``problems.goals``; around the task's obstacles when the straight motion collides,
 ``planner.search.object_path``), then alternates:
 
-* a **velocity segment** (``planner.control.velocity.follow``): all fingers in contact, the object
+* a **velocity segment** (``planner.control.follow.follow``): all fingers in contact, the object
   moved along the path, time-scaled so that no joint exceeds its velocity limit, until the end
   of the current piece of the path (a waypoint, the goal) or the first generalized-joint-limit
   event (contact patches, joint limits, form closure, solidity);
@@ -44,14 +44,8 @@ from hyperjump.models.tolerances import (
     PROGRESS_TOL,
     START_MARGIN_TOL,
 )
-from hyperjump.planner.control.velocity import (
-    Limit,
-    SampleDensity,
-    Status,
-    follow,
-    margin_limits,
-    patch_limits,
-)
+from hyperjump.planner.control.events import Limit, Status, margin_limits, patch_limits
+from hyperjump.planner.control.follow import SampleDensity, follow
 from hyperjump.planner.errors import Infeasible
 from hyperjump.planner.plan import BackOff, Plan, PlanStatus, Segment, SegmentEnd, SegmentKind
 from hyperjump.planner.progress import ProgressMessage

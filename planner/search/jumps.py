@@ -75,7 +75,8 @@ from hyperjump.models.tolerances import (
     ROOM_TIE_RTOL,
     START_MARGIN_TOL,
 )
-from hyperjump.planner.control.velocity import Limit, Status, follow, margin_limits
+from hyperjump.planner.control.events import Limit, Status, margin_limits
+from hyperjump.planner.control.follow import follow
 from hyperjump.planner.search.manifold import (
     BatchKernel,
     KernelConstraint,
