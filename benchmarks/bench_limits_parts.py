@@ -13,7 +13,7 @@ import numpy as np
 
 from hyperjump.models import form_closure
 from hyperjump.models.contact_types import ContactType
-from hyperjump.models.form_closure import force_closure, lp_closure, primitive_wrenches
+from hyperjump.models.form_closure import WrenchModel, force_closure, lp_closure, primitive_wrenches
 from hyperjump.models.geometry import Capsule, CollisionScene
 
 N_CALLS = 1000
@@ -58,23 +58,21 @@ def main() -> None:
     types = [ContactType.POINT_WITH_FRICTION] * 3
     rows = []
     for n_edges in (4, 8):
-        kw = {"n_edges": n_edges, "characteristic_length": R_O}
-        first = force_closure(T, types, 0.5, **kw)
-        W = primitive_wrenches(T, types, 0.5, **kw)
+        model = WrenchModel.of(types, 0.5, n_edges=n_edges, characteristic_length=R_O)
+        first = force_closure(T, model)
+        W = primitive_wrenches(T, model)
         rows += [
             (
                 f"primitive_wrenches, n_edges={n_edges}",
-                median_us(lambda kw=kw: primitive_wrenches(T, types, 0.5, **kw)),
+                median_us(lambda model=model: primitive_wrenches(T, model)),
             ),
             (
                 f"force_closure support, n_edges={n_edges}",
-                median_us(lambda kw=kw: force_closure(T, types, 0.5, **kw)),
+                median_us(lambda model=model: force_closure(T, model)),
             ),
             (
                 f"force_closure support warm, n_edges={n_edges}",
-                median_us(
-                    lambda kw=kw, h=first.support: force_closure(T, types, 0.5, hint=h, **kw)
-                ),
+                median_us(lambda model=model, h=first.support: force_closure(T, model, hint=h)),
             ),
             (
                 f"support search over qhull subset hulls (no compiler), n_edges={n_edges}",
@@ -83,7 +81,7 @@ def main() -> None:
             (
                 f"force_closure full hull, n_edges={n_edges}",
                 median_us(
-                    lambda kw=kw: force_closure(T, types, 0.5, method="hull", **kw), n=N_CALLS // 4
+                    lambda model=model: force_closure(T, model, method="hull"), n=N_CALLS // 4
                 ),
             ),
             (

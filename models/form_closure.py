@@ -219,9 +219,9 @@ def _hat(p: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True, eq=False)
 class WrenchModel:
     """The friction model of a grasp's contacts, checked once: contact frames -> primitive
-    wrenches (``wrenches``), for callers that ask often (``models.limits.LimitEvaluator``).
+    wrenches (``wrenches``; :func:`primitive_wrenches` and :func:`force_closure` take it).
 
-    Build it with :meth:`of` (the parameters of :func:`primitive_wrenches`).
+    Build it with :meth:`of`: the friction parameters, their defaults and their checks.
 
     Attributes
     ----------
@@ -245,8 +245,38 @@ class WrenchModel:
         characteristic_length: float | None = None,
         bending_length: ArrayLike | None = None,
     ) -> WrenchModel:
-        """The model of m = len(contact_types) contacts (shapes and units as
-        :func:`primitive_wrenches`); raises ValueError on a bad value."""
+        """The friction model of m = len(contact_types) contacts.
+
+        Parameters
+        ----------
+        contact_types : sequence of ContactType, length m
+        mu : float or array_like, shape (m,)
+            Coulomb friction coefficients (dimensionless, ≥ 0).
+        torsional_mu : float or array_like, shape (m,)
+            Torsional friction length γ (m, ≥ 0): |τ_n| ≤ γ f_n. Used by SOFT_FINGER and
+            RIGID_CONFORMING.
+        n_edges : int
+            Edges of the pyramid inscribed in each Coulomb cone (≥ 3). Its vertices lie on the
+            cone, so the linearised set is inside the true one and a "closure" answer is never
+            wrong. Pyramids nest when n_edges doubles (4 ⊂ 8 ⊂ 16), not in general.
+        characteristic_length : float, optional
+            L (m, > 0) dividing the torques. Default: the largest distance of a contact point
+            from the object origin (Ferrari-Canny's choice). The closure decision does not
+            depend on L; the margin does, so pass a fixed L (e.g. the object size) along a
+            trajectory.
+        bending_length : float or array_like, shape (m,), optional
+            Bound b (m, ≥ 0) on the bending moments of RIGID_CONFORMING: |τ_x|, |τ_y| ≤ b f_n.
+            Default: ``torsional_mu``. A conforming patch can only bend as far as its centre of
+            pressure stays inside the patch, so b is the patch half-width a; for uniform
+            pressure on a disc γ = (2/3) μ a, so γ ≤ a whenever μ ≤ 1.5 and the default is
+            conservative.
+
+        Raises
+        ------
+        ValueError
+            On a value that is not a ContactType, a coefficient of the wrong shape, not finite
+            or negative, n_edges < 3 or L ≤ 0.
+        """
         types = list(contact_types)
         if not types or not all(isinstance(t, ContactType) for t in types):
             raise ValueError(f"expected ContactType values, got {types!r}")
@@ -279,8 +309,25 @@ class WrenchModel:
         return len(self.generators)
 
     def wrenches(self, T: np.ndarray) -> np.ndarray:
-        """The primitive wrenches (6, k) of contact frames T (m, 4, 4) (``primitive_wrenches``;
-        T is trusted: checked by the caller or built by a kernel)."""
+        """The primitive wrenches of contact frames T (m, 4, 4), which are trusted: checked by
+        the caller (:func:`primitive_wrenches`) or built by a kernel.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6, k)
+            Columns [f; τ/L] in the object frame, about the object origin, for unit normal
+            force (N). Per contact, with n = n_edges (n = 1 when μ = 0):
+
+            * FREE: the normal force -z only (1 column);
+            * POINT_WITH_FRICTION: the n pyramid edges -z + μ (cos α_j x + sin α_j y);
+            * SOFT_FINGER: each edge combined with a moment ±γ about z (2n columns), i.e. the
+              decoupled model |f_t| ≤ μ f_n and |τ_n| ≤ γ f_n (Murray, Li and Sastry §5.2),
+              linearised by the product of the inscribed polygon and the torsion interval;
+            * RIGID_CONFORMING: each edge with moments (±b, ±b, ±γ) about (x, y, z)
+              (8n columns);
+            * ADHESIVE: bilateral, any wrench: ±e_k on the 6 axes of the scaled wrench space,
+              magnitude 1 N (12 columns), independent of where the contact is.
+        """
         if T.shape != (self.m, 4, 4):
             raise ValueError(f"expected T_contacts of shape ({self.m}, 4, 4), got {T.shape}")
         L = self.characteristic_length
@@ -328,15 +375,7 @@ def _placed(local: np.ndarray, R: np.ndarray, p: np.ndarray, L: float) -> np.nda
     return np.concatenate([f, tau / L], axis=-2)
 
 
-def primitive_wrenches(
-    T_contacts: ArrayLike,
-    contact_types: Sequence[ContactType],
-    mu: ArrayLike,
-    torsional_mu: ArrayLike = 0.0,
-    n_edges: int = 8,
-    characteristic_length: float | None = None,
-    bending_length: ArrayLike | None = None,
-) -> np.ndarray:
+def primitive_wrenches(T_contacts: ArrayLike, model: WrenchModel) -> np.ndarray:
     """Primitive contact wrenches on the object, torques scaled by 1/L.
 
     Parameters
@@ -344,52 +383,20 @@ def primitive_wrenches(
     T_contacts : array_like, shape (m, 4, 4)
         Contact frames C_co_i in the object body frame (origin at the contact point in m, z the
         outward normal of the object).
-    contact_types : sequence of ContactType, length m
-    mu : float or array_like, shape (m,)
-        Coulomb friction coefficients (dimensionless, ≥ 0).
-    torsional_mu : float or array_like, shape (m,)
-        Torsional friction length γ (m, ≥ 0): |τ_n| ≤ γ f_n. Used by SOFT_FINGER and
-        RIGID_CONFORMING.
-    n_edges : int
-        Edges of the pyramid inscribed in each Coulomb cone (≥ 3). Its vertices lie on the
-        cone, so the linearised set is inside the true one and a "closure" answer is never
-        wrong. Pyramids nest when n_edges doubles (4 ⊂ 8 ⊂ 16), not in general.
-    characteristic_length : float, optional
-        L (m, > 0) dividing the torques. Default: the largest distance of a contact point from
-        the object origin (Ferrari-Canny's choice). The closure decision does not depend on L;
-        the margin does, so pass a fixed L (e.g. the object size) along a trajectory.
-    bending_length : float or array_like, shape (m,), optional
-        Bound b (m, ≥ 0) on the bending moments of RIGID_CONFORMING: |τ_x|, |τ_y| ≤ b f_n.
-        Default: ``torsional_mu``. A conforming patch can only bend as far as its centre of
-        pressure stays inside the patch, so b is the patch half-width a; for uniform pressure
-        on a disc γ = (2/3) μ a, so γ ≤ a whenever μ ≤ 1.5 and the default is conservative.
+    model
+        The friction model of the m contacts (:meth:`WrenchModel.of`).
 
     Returns
     -------
     numpy.ndarray, shape (6, k)
-        Columns [f; τ/L] in the object frame, about the object origin, for unit normal force
-        (N). Per contact, with n = n_edges (n = 1 when μ = 0):
-
-        * FREE: the normal force -z only (1 column);
-        * POINT_WITH_FRICTION: the n pyramid edges -z + μ (cos α_j x + sin α_j y);
-        * SOFT_FINGER: each edge combined with a moment ±γ about z (2n columns), i.e. the
-          decoupled model |f_t| ≤ μ f_n and |τ_n| ≤ γ f_n (Murray, Li and Sastry §5.2),
-          linearised by the product of the inscribed polygon and the torsion interval;
-        * RIGID_CONFORMING: each edge with moments (±b, ±b, ±γ) about (x, y, z) (8n columns);
-        * ADHESIVE: bilateral, any wrench: ±e_k on the 6 axes of the scaled wrench space,
-          magnitude 1 N (12 columns), independent of where the contact is.
+        :meth:`WrenchModel.wrenches` of the checked frames.
 
     Raises
     ------
     ValueError
-        On a bad shape, a non-finite or negative coefficient, n_edges < 3 or L ≤ 0.
+        On frames that ``check_contact_frames`` rejects or not the model's m.
     """
-    T = check_contact_frames(T_contacts)
-    types = list(contact_types)
-    if len(types) != T.shape[0]:
-        raise ValueError(f"expected {T.shape[0]} ContactType values, got {types!r}")
-    model = WrenchModel.of(types, mu, torsional_mu, n_edges, characteristic_length, bending_length)
-    return model.wrenches(T)
+    return model.wrenches(check_contact_frames(T_contacts))
 
 
 def _check_wrenches(W: ArrayLike) -> np.ndarray:
@@ -756,20 +763,16 @@ def wrench_closure(
 
 def force_closure(
     T_contacts: ArrayLike,
-    contact_types: Sequence[ContactType],
-    mu: ArrayLike,
-    torsional_mu: ArrayLike = 0.0,
-    n_edges: int = 8,
-    characteristic_length: float | None = None,
-    bending_length: ArrayLike | None = None,
+    model: WrenchModel,
     method: Literal["support", "hull"] = "support",
     hint: Sequence[int] | None = None,
     above: float = math.inf,
 ) -> ForceClosureResult:
     """Frictional form closure of a grasp with its signed margin.
 
-    Parameters are those of :func:`primitive_wrenches` (shapes (m, 4, 4) and (m,), units m and
-    N) plus ``method``, ``hint`` and ``above`` of :func:`wrench_closure`.
+    Parameters are those of :func:`primitive_wrenches` (frames (m, 4, 4) in m, the friction
+    model of :meth:`WrenchModel.of`) plus ``method``, ``hint`` and ``above`` of
+    :func:`wrench_closure`.
 
     Returns
     -------
@@ -777,13 +780,5 @@ def force_closure(
         ``is_closure``, ``margin`` (ε > 0 inside, minus the distance outside, in
         ``MARGIN_UNIT``), ``rank``, ``n_wrenches`` and ``method``.
     """
-    W = primitive_wrenches(
-        T_contacts,
-        contact_types,
-        mu,
-        torsional_mu,
-        n_edges=n_edges,
-        characteristic_length=characteristic_length,
-        bending_length=bending_length,
-    )
+    W = primitive_wrenches(T_contacts, model)
     return wrench_closure(W, method=method, hint=hint, above=above)

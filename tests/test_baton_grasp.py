@@ -20,7 +20,7 @@ from hyperjump.models.examples import (
     baton_configuration_a,
     baton_system,
 )
-from hyperjump.models.form_closure import force_closure
+from hyperjump.models.form_closure import WrenchModel, force_closure
 
 #: Coulomb friction and torsional friction (m) assumed for the baton's contacts.
 MU = 0.5
@@ -100,9 +100,7 @@ def test_three_point_contacts_are_force_closure_at_a_and_b(baton):
     for q in (q_a, q_b):
         result = force_closure(
             object_contact_frames(system, q, [0, 1, 2]),
-            [ContactType.POINT_WITH_FRICTION] * 3,
-            MU,
-            characteristic_length=r_o,
+            WrenchModel.of([ContactType.POINT_WITH_FRICTION] * 3, MU, characteristic_length=r_o),
         )
         assert result.is_closure, result
 
@@ -120,10 +118,11 @@ def test_two_soft_fingers_hold_the_baton_during_each_jump(baton, build, holding)
     q = build(system, q_a, r_o, system.fingers[0].tip.radius)
     frames = object_contact_frames(system, q, holding)
     soft = force_closure(
-        frames, [ContactType.SOFT_FINGER] * 2, MU, TORSIONAL_MU, characteristic_length=r_o
+        frames,
+        WrenchModel.of([ContactType.SOFT_FINGER] * 2, MU, TORSIONAL_MU, characteristic_length=r_o),
     )
     point = force_closure(
-        frames, [ContactType.POINT_WITH_FRICTION] * 2, MU, characteristic_length=r_o
+        frames, WrenchModel.of([ContactType.POINT_WITH_FRICTION] * 2, MU, characteristic_length=r_o)
     )
     assert soft.is_closure
     assert not point.is_closure

@@ -69,25 +69,31 @@ ANTIPODAL = np.array([sphere_frame([1.0, 0, 0]), sphere_frame([-1.0, 0, 0])])
 
 
 def test_antipodal_point_contacts_are_not_closure():
-    res = force_closure(ANTIPODAL, [PWF, PWF], 0.5, characteristic_length=RADIUS)
+    res = force_closure(ANTIPODAL, WrenchModel.of([PWF, PWF], 0.5, characteristic_length=RADIUS))
     assert not res.is_closure
     assert res.rank == 5  # the torque about the line through the contacts is free
     assert res.margin <= MARGIN_TOL
 
 
 def test_antipodal_soft_fingers_are_closure():
-    res = force_closure(ANTIPODAL, [SOFT, SOFT], 0.5, 0.002, characteristic_length=RADIUS)
+    res = force_closure(
+        ANTIPODAL, WrenchModel.of([SOFT, SOFT], 0.5, 0.002, characteristic_length=RADIUS)
+    )
     assert res.is_closure
     assert res.margin > 1e-3
 
 
 def test_soft_fingers_without_torsion_are_not_closure():
-    res = force_closure(ANTIPODAL, [SOFT, SOFT], 0.5, 0.0, characteristic_length=RADIUS)
+    res = force_closure(
+        ANTIPODAL, WrenchModel.of([SOFT, SOFT], 0.5, 0.0, characteristic_length=RADIUS)
+    )
     assert not res.is_closure
 
 
 def test_three_contacts_120_degrees_are_closure():
-    res = force_closure(great_circle(3), [PWF] * 3, 0.5, characteristic_length=RADIUS)
+    res = force_closure(
+        great_circle(3), WrenchModel.of([PWF] * 3, 0.5, characteristic_length=RADIUS)
+    )
     assert res.is_closure
     assert res.rank == 6
 
@@ -97,33 +103,39 @@ def test_frictionless_hemisphere_is_not_closure():
     dirs = rng.normal(size=(5, 3))
     dirs[:, 2] = np.abs(dirs[:, 2]) + 0.1  # all on the open upper hemisphere
     T = np.array([sphere_frame(d) for d in dirs])
-    res = force_closure(T, [PWF] * 5, 0.0, characteristic_length=RADIUS)
+    res = force_closure(T, WrenchModel.of([PWF] * 5, 0.0, characteristic_length=RADIUS))
     assert not res.is_closure
     assert res.margin < -1e-3  # every push has a downward component: the origin is outside
 
 
 def test_single_adhesive_contact_is_closure_with_cross_polytope_margin():
-    res = force_closure(ANTIPODAL[:1], [ContactType.ADHESIVE], 0.0, characteristic_length=RADIUS)
+    res = force_closure(
+        ANTIPODAL[:1], WrenchModel.of([ContactType.ADHESIVE], 0.0, characteristic_length=RADIUS)
+    )
     assert res.is_closure
     assert res.margin == pytest.approx(1 / np.sqrt(6), abs=1e-12)
 
 
 def test_single_point_contact_margin_is_minus_one():
     # All primitives share the unit normal force and are symmetric about it: distance 1 N/N.
-    res = force_closure(ANTIPODAL[:1], [PWF], 0.5, characteristic_length=RADIUS)
+    res = force_closure(ANTIPODAL[:1], WrenchModel.of([PWF], 0.5, characteristic_length=RADIUS))
     assert not res.is_closure
     assert res.margin == pytest.approx(-1.0, abs=1e-12)
 
 
 def test_frictionless_contact_gives_the_normal_only():
-    W = primitive_wrenches(ANTIPODAL[:1], [ContactType.FREE], 0.7, characteristic_length=RADIUS)
+    W = primitive_wrenches(
+        ANTIPODAL[:1], WrenchModel.of([ContactType.FREE], 0.7, characteristic_length=RADIUS)
+    )
     np.testing.assert_allclose(W, [[-1], [0], [0], [0], [0], [0]], atol=1e-15)
 
 
 def test_primitive_counts_and_unit_normal_force():
     T = great_circle(4)
     types = [PWF, SOFT, ContactType.RIGID_CONFORMING, ContactType.ADHESIVE]
-    W = primitive_wrenches(T, types, 0.4, 0.001, n_edges=6, characteristic_length=RADIUS)
+    W = primitive_wrenches(
+        T, WrenchModel.of(types, 0.4, 0.001, n_edges=6, characteristic_length=RADIUS)
+    )
     assert W.shape == (6, 6 + 12 + 48 + 12)
     counts = [6, 12, 48]
     normals = np.repeat(T[:3, :3, 2], counts, axis=0)  # outward normals, one row per column
@@ -150,7 +162,9 @@ def test_one_friction_model_for_all_contacts_gives_each_contacts_own_wrenches():
         for i, t in enumerate(types)
     ]
     np.testing.assert_allclose(mixed.wrenches(T), np.hstack(parts), rtol=0, atol=1e-15)
-    W = primitive_wrenches(T, types, 0.6, 0.002, n_edges=5, characteristic_length=RADIUS)
+    W = primitive_wrenches(
+        T, WrenchModel.of(types, 0.6, 0.002, n_edges=5, characteristic_length=RADIUS)
+    )
     np.testing.assert_array_equal(W, mixed.wrenches(T))
     with pytest.raises(ValueError, match=r"T_contacts of shape \(4, 4, 4\)"):
         mixed.wrenches(T[:3])
@@ -168,11 +182,14 @@ def test_margin_is_invariant_to_contact_order():
     T = random_grasp(rng, 4)
     types = [PWF, SOFT, PWF, SOFT]
     mus = np.array([0.3, 0.5, 0.7, 0.4])
-    ref = force_closure(T, types, mus, 0.001, characteristic_length=RADIUS)
+    ref = force_closure(T, WrenchModel.of(types, mus, 0.001, characteristic_length=RADIUS))
     for _ in range(5):
         perm = rng.permutation(4)
         res = force_closure(
-            T[perm], [types[i] for i in perm], mus[perm], 0.001, characteristic_length=RADIUS
+            T[perm],
+            WrenchModel.of(
+                [types[i] for i in perm], mus[perm], 0.001, characteristic_length=RADIUS
+            ),
         )
         assert res.margin == pytest.approx(ref.margin, abs=1e-12)
         assert res.is_closure == ref.is_closure
@@ -182,17 +199,19 @@ def test_margin_is_invariant_to_rotation_about_the_object_origin():
     rng = np.random.default_rng(12)
     for m in (2, 3, 4):
         T = random_grasp(rng, m)
-        ref = force_closure(T, [PWF] * m, 0.5, characteristic_length=RADIUS)
+        ref = force_closure(T, WrenchModel.of([PWF] * m, 0.5, characteristic_length=RADIUS))
         G = np.eye(4)
         G[:3, :3] = random_rotation(rng)
-        res = force_closure(G @ T, [PWF] * m, 0.5, characteristic_length=RADIUS)
+        res = force_closure(G @ T, WrenchModel.of([PWF] * m, 0.5, characteristic_length=RADIUS))
         assert res.margin == pytest.approx(ref.margin, abs=1e-10)
 
 
 def test_margin_grows_with_friction():
     for T in (great_circle(3), ANTIPODAL, great_circle(3)[:2]):
         margins = [
-            force_closure(T, [PWF] * len(T), mu, characteristic_length=RADIUS).margin
+            force_closure(
+                T, WrenchModel.of([PWF] * len(T), mu, characteristic_length=RADIUS)
+            ).margin
             for mu in (0.0, 0.1, 0.3, 0.5, 0.8, 1.2)
         ]
         assert np.all(np.diff(margins) >= -1e-12), margins
@@ -200,7 +219,9 @@ def test_margin_grows_with_friction():
 
 def test_margin_crosses_zero_for_three_contacts_when_friction_vanishes():
     margins = [
-        force_closure(great_circle(3), [PWF] * 3, mu, characteristic_length=RADIUS).margin
+        force_closure(
+            great_circle(3), WrenchModel.of([PWF] * 3, mu, characteristic_length=RADIUS)
+        ).margin
         for mu in (0.0, 0.05, 0.5)
     ]
     assert margins[0] <= 0.0 < margins[1] < margins[2]
@@ -213,7 +234,7 @@ def test_doubling_edges_never_loses_closure():
         T = random_grasp(rng, m)
         mu = float(rng.uniform(0.1, 1.0))
         results = [
-            force_closure(T, [PWF] * m, mu, n_edges=n, characteristic_length=RADIUS)
+            force_closure(T, WrenchModel.of([PWF] * m, mu, n_edges=n, characteristic_length=RADIUS))
             for n in (4, 8, 16)
         ]
         for coarse, fine in itertools.pairwise(results):
@@ -229,7 +250,10 @@ def test_three_routes_agree_on_random_grasps():
         T = random_grasp(rng, m)
         types = list(rng.choice([PWF, SOFT], size=m))
         W = primitive_wrenches(
-            T, types, float(rng.uniform(0.05, 0.8)), 0.002, n_edges=4, characteristic_length=RADIUS
+            T,
+            WrenchModel.of(
+                types, float(rng.uniform(0.05, 0.8)), 0.002, n_edges=4, characteristic_length=RADIUS
+            ),
         )
         support = wrench_closure(W, method="support")
         hull = wrench_closure(W, method="hull")
@@ -250,7 +274,10 @@ def test_a_bound_above_a_value_decides_as_the_exact_margin_does():
         T = random_grasp(rng, m)
         types = list(rng.choice([PWF, SOFT], size=m))
         W = primitive_wrenches(
-            T, types, float(rng.uniform(0.05, 0.8)), 0.002, n_edges=8, characteristic_length=RADIUS
+            T,
+            WrenchModel.of(
+                types, float(rng.uniform(0.05, 0.8)), 0.002, n_edges=8, characteristic_length=RADIUS
+            ),
         )
         exact = wrench_closure(W)
         above = exact.margin + float(rng.uniform(-0.1, 0.05))
@@ -277,8 +304,10 @@ def test_min_norm_point_against_projection_on_a_segment():
 
 def test_warm_start_gives_the_same_margin():
     T = great_circle(3)
-    first = force_closure(T, [PWF] * 3, 0.5, characteristic_length=RADIUS)
-    again = force_closure(T, [PWF] * 3, 0.5, characteristic_length=RADIUS, hint=first.support)
+    first = force_closure(T, WrenchModel.of([PWF] * 3, 0.5, characteristic_length=RADIUS))
+    again = force_closure(
+        T, WrenchModel.of([PWF] * 3, 0.5, characteristic_length=RADIUS), hint=first.support
+    )
     assert again.margin == pytest.approx(first.margin, abs=1e-12)
 
 
@@ -288,32 +317,37 @@ def test_warm_start_gives_the_same_margin():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"T_contacts": np.eye(4)[None, :3]}, "shape"),
         ({"mu": -0.1}, "mu"),
         ({"mu": [0.5, 0.5]}, "mu"),
         ({"torsional_mu": np.nan}, "torsional_mu"),
+        ({"bending_length": -0.001}, "bending_length"),
         ({"n_edges": 2}, "n_edges"),
         ({"characteristic_length": 0.0}, "characteristic_length"),
         ({"contact_types": ["point"] * 3}, "ContactType"),
     ],
 )
-def test_bad_input_raises(kwargs, message):
-    args = {
-        "T_contacts": great_circle(3),
-        "contact_types": [PWF] * 3,
-        "mu": 0.5,
-        "characteristic_length": RADIUS,
-    }
+def test_bad_friction_raises(kwargs, message):
+    args = {"contact_types": [PWF] * 3, "mu": 0.5, "characteristic_length": RADIUS}
     args.update(kwargs)
     with pytest.raises(ValueError, match=message):
-        force_closure(**args)
+        WrenchModel.of(**args)
+
+
+@pytest.mark.parametrize(
+    ("T", "message"),
+    [(np.eye(4)[None, :3], "shape"), (great_circle(2), r"T_contacts of shape \(3, 4, 4\)")],
+    ids=["not 4x4", "2 frames for 3 contacts"],
+)
+def test_bad_frames_raise(T, message):
+    with pytest.raises(ValueError, match=message):
+        force_closure(T, WrenchModel.of([PWF] * 3, 0.5, characteristic_length=RADIUS))
 
 
 def test_non_rotation_frame_raises():
     T = great_circle(3)
     T[1, :3, :3] *= 2.0
     with pytest.raises(ValueError, match="rotation"):
-        force_closure(T, [PWF] * 3, 0.5, characteristic_length=RADIUS)
+        force_closure(T, WrenchModel.of([PWF] * 3, 0.5, characteristic_length=RADIUS))
 
 
 # --- the baton (paper §3.5, corrections of section D) ----------------------------------
@@ -349,7 +383,9 @@ def test_baton_frames_match_the_palm_reconstruction():
 
 @pytest.mark.parametrize("t_omega", np.linspace(0.0, np.pi / 3, 7))
 def test_baton_three_point_contacts_are_closure_along_phase_a_to_b(t_omega):
-    res = force_closure(baton_frames(t_omega), [PWF] * 3, 0.5, characteristic_length=R_O)
+    res = force_closure(
+        baton_frames(t_omega), WrenchModel.of([PWF] * 3, 0.5, characteristic_length=R_O)
+    )
     assert res.is_closure
     assert res.margin > 0.05
 
@@ -359,9 +395,9 @@ def test_baton_two_soft_fingers_at_b_are_closure():
     # pi r_f / 6 on opposite sides (v = pi r_o and v = 0): diametrically opposite.
     T = baton_frames(np.pi / 3)[:2]
     np.testing.assert_allclose(T[0, :3, 3], -T[1, :3, 3] + [0, 0, 2 * np.pi * R_F / 6], atol=1e-15)
-    soft = force_closure(T, [SOFT, SOFT], 0.5, 0.001, characteristic_length=R_O)
+    soft = force_closure(T, WrenchModel.of([SOFT, SOFT], 0.5, 0.001, characteristic_length=R_O))
     assert soft.is_closure
-    point = force_closure(T, [PWF, PWF], 0.5, characteristic_length=R_O)
+    point = force_closure(T, WrenchModel.of([PWF, PWF], 0.5, characteristic_length=R_O))
     assert not point.is_closure
     assert point.rank == 5
 
@@ -370,7 +406,9 @@ def test_baton_loses_closure_when_contact_1_leaves_the_span_of_2_and_3():
     # Continuing past b, the bottom contact moves outside the axial interval of the top ones;
     # with mu = 0.5 closure is lost within a further -pi/3 (paper: "soon").
     margins = [
-        force_closure(baton_frames(x), [PWF] * 3, 0.5, characteristic_length=R_O).margin
+        force_closure(
+            baton_frames(x), WrenchModel.of([PWF] * 3, 0.5, characteristic_length=R_O)
+        ).margin
         for x in np.linspace(np.pi / 3, 2 * np.pi / 3, 31)
     ]
     assert margins[0] > 0.0 > margins[-1]
@@ -393,11 +431,13 @@ def random_wrench_sets(seed: int, count: int):
         types = list(rng.choice([PWF, SOFT], size=m))
         yield primitive_wrenches(
             random_grasp(rng, m),
-            types,
-            float(rng.uniform(0.05, 1.0)),
-            0.002,
-            n_edges=int(rng.choice([4, 8, 16] if m <= 3 else [4, 8])),
-            characteristic_length=RADIUS,
+            WrenchModel.of(
+                types,
+                float(rng.uniform(0.05, 1.0)),
+                0.002,
+                n_edges=int(rng.choice([4, 8, 16] if m <= 3 else [4, 8])),
+                characteristic_length=RADIUS,
+            ),
         )
 
 
@@ -460,7 +500,9 @@ def test_qhull_decides_where_the_compiled_search_has_a_doubt(monkeypatch):
 
 
 def test_without_a_compiler_the_qhull_search_decides(monkeypatch, tmp_path, caplog):
-    W = primitive_wrenches(great_circle(3), [PWF] * 3, 0.5, characteristic_length=RADIUS)
+    W = primitive_wrenches(
+        great_circle(3), WrenchModel.of([PWF] * 3, 0.5, characteristic_length=RADIUS)
+    )
     exact = wrench_closure(W, method="hull")
     monkeypatch.setenv("HYPERJUMP_CACHE", str(tmp_path))
     monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))

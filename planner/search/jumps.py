@@ -51,7 +51,7 @@ from hyperjump.models import se3
 from hyperjump.models.chain import JointType
 from hyperjump.models.contact import contact_equations, contact_guess
 from hyperjump.models.contact_types import virtual_joint_basis
-from hyperjump.models.form_closure import force_closure
+from hyperjump.models.form_closure import WrenchModel, force_closure
 from hyperjump.models.limits import LimitEvaluator, LimitId, LimitKind, joint_margins, patch_margins
 from hyperjump.models.motion import ObjectPath
 from hyperjump.models.system import GraspedSystem
@@ -180,10 +180,12 @@ def holding_check(problem: Problem, q: np.ndarray, release: int) -> Holding:
     frames = np.array([system.object_surface.gauss_frame(q[system.phi_slice(i)][:2]) for i in keep])
     closure = force_closure(
         frames,
-        held.contact_types,
-        problem.mu,
-        problem.torsional_mu,
-        characteristic_length=problem.characteristic_length,
+        WrenchModel.of(
+            held.contact_types,
+            problem.mu,
+            problem.torsional_mu,
+            characteristic_length=problem.characteristic_length,
+        ),
     )
     names = ", ".join(system.fingers[i].name for i in keep)
     if not rank.determined:
