@@ -127,8 +127,8 @@ POSE_SOLVE_MIN_STEP = 1e-4
 #: horizon counts as not moving in the refinement (dimensionless).
 RATE_FLOOR_RTOL = 1e-9
 
-#: IPOPT's tolerances in the re-engagement refinement (``planner.search.jumps``): the optimality
-#: tolerance (the objectives are scaled to order one, dimensionless) and the constraint
+#: IPOPT's tolerances in the re-engagement refinement (``planner.search.jumps.reengagement``): the
+#: optimality tolerance (the objectives are scaled to order one, dimensionless) and the constraint
 #: violation (m and rad: the closure of the released finger onto the held object).
 REFINE_IPOPT_TOL = 1e-12
 REFINE_CONSTR_VIOL_TOL = 1e-13
@@ -137,9 +137,9 @@ REFINE_CONSTR_VIOL_TOL = 1e-13
 #: rate relative to it stays finite.
 EXTENT_FLOOR = 1e-12
 
-#: An opposite re-engagement seed (``planner.search.jumps``) is used when the fingertip pose it asks
-#: for is reached by inverse kinematics within this, and is left out when its joints are within
-#: this of an earlier seed's (m, rad).
+#: An opposite re-engagement seed (``planner.search.jumps.reengagement``) is used when the fingertip
+#: pose it asks for is reached by inverse kinematics within this, and is left out when its joints
+#: are within this of an earlier seed's (m, rad).
 OPPOSITE_SEED_TOL = 1e-6
 
 #: A lifted fingertip (a jump's lift-off and approach) is where it should be within this
@@ -260,8 +260,8 @@ EVENT_SLACK = 1e-13
 #: of 1e-9 of the motion, far above rounding (its unit per m or rad).
 START_DESCENT_RTOL = 1e-9
 
-#: ODE tolerances of the re-engagement look-ahead (``planner.search.jumps``; ``solve_ivp`` rtol,
-#: dimensionless, and atol, m or rad): it ranks candidates, it is not a plan.
+#: ODE tolerances of the re-engagement look-ahead (``planner.search.jumps.lookahead``; ``solve_ivp``
+#: rtol, dimensionless, and atol, m or rad): it ranks candidates, it is not a plan.
 LOOKAHEAD_RTOL = 1e-8
 LOOKAHEAD_ATOL = 1e-11
 

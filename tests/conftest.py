@@ -29,7 +29,8 @@ def baton_plan(baton_problem):
 class SegmentClock:
     """A search clock that counts work, not seconds: it reads ``now`` (s), which only the
     gaiting search's velocity segments advance, by ``step`` (s) each, and the re-engagement
-    searches (``jumps.reengage``), by ``reengagement_step`` (s) each as it starts.
+    searches (``planner.search.jumps.reengagement.reengage``), by ``reengagement_step`` (s)
+    each as it starts.
     ``reengagements`` counts the re-engagement searches the plan started."""
 
     step: float
@@ -44,11 +45,12 @@ def segment_clock(monkeypatch) -> Callable[..., SegmentClock]:
     re-engagement search) as the search clock (``planner.stopwatch.search_clock``, as the
     gaiting search and the jumps read it), so that a test of the time limit does not depend
     on how fast the machine plans."""
-    from hyperjump.planner.search import gaiting, jumps
+    from hyperjump.planner.search import gaiting
+    from hyperjump.planner.search.jumps import reengagement, transit
 
     def install(step: float, reengagement_step: float = 0.0) -> SegmentClock:
         clock = SegmentClock(step, reengagement_step)
-        velocity_segment, reengage = gaiting._Search.velocity_segment, jumps.reengage
+        velocity_segment, reengage = gaiting._Search.velocity_segment, gaiting.reengage
 
         def timed_segment(self, *args, **kwargs):
             segment = velocity_segment(self, *args, **kwargs)
@@ -61,9 +63,10 @@ def segment_clock(monkeypatch) -> Callable[..., SegmentClock]:
             return reengage(*args, **kwargs)
 
         monkeypatch.setattr(gaiting, "search_clock", lambda: clock.now)
-        monkeypatch.setattr(jumps, "search_clock", lambda: clock.now)
+        monkeypatch.setattr(reengagement, "search_clock", lambda: clock.now)
+        monkeypatch.setattr(transit, "search_clock", lambda: clock.now)
         monkeypatch.setattr(gaiting._Search, "velocity_segment", timed_segment)
-        monkeypatch.setattr(jumps, "reengage", counted_reengage)
+        monkeypatch.setattr(gaiting, "reengage", counted_reengage)
         return clock
 
     return install

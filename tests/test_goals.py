@@ -18,7 +18,8 @@ from hyperjump.models.limits import LimitId, LimitKind
 from hyperjump.models.motion import ObjectPath, pose_error, rotation_piece
 from hyperjump.planner.plan import PlanStatus, SegmentEnd, SegmentKind
 from hyperjump.planner.registry import plan
-from hyperjump.planner.search import jumps
+from hyperjump.planner.search import gaiting
+from hyperjump.planner.search.jumps.release import release_order
 from hyperjump.planner.verify import violations
 from tests.paths import BALL, BATON, TEST_TASKS, variant
 
@@ -276,11 +277,11 @@ def test_a_fast_goal_is_slowed_to_the_joint_velocity_limits(tmp_path):
 def test_release_order_follows_the_limits_finger_by_index():
     """A joint's limit names its finger by index: the finger named f10 is not f1."""
     joint = LimitId(LimitKind.JOINT, "f10_x", (1,))
-    assert jumps.release_order(joint, 3) == [1, 0, 2]
+    assert release_order(joint, 3) == [1, 0, 2]
     pair = LimitId(LimitKind.SOLIDITY, "f3-f10", (1, 2))
-    assert jumps.release_order(pair, 3) == [1, 2, 0]
+    assert release_order(pair, 3) == [1, 2, 0]
     closure = LimitId(LimitKind.FORM_CLOSURE, "f1+f10+f3", (0, 1, 2))
-    assert jumps.release_order(closure, 3) == [0, 1, 2]
+    assert release_order(closure, 3) == [0, 1, 2]
     assert str(joint) == "joint:f10_x"
 
 
@@ -318,7 +319,7 @@ def test_a_search_without_progress_ends_infeasible_naming_the_limit(monkeypatch)
     f3's patch ends the baton's first segment: the search backs off, jumps, and reaches the
     same limit at the same progress again; after max_stalls such cycles it stops, naming the
     limit, long before its time limit (before, it went on until the time limit)."""
-    original = jumps.reengage
+    original = gaiting.reengage
     end = math.pi / 3  # where f3's patch ends the first segment
 
     def reengage(problem, q, release, motion, *args, **kwargs):
@@ -327,7 +328,7 @@ def test_a_search_without_progress_ends_infeasible_naming_the_limit(monkeypatch)
         found = original(problem, q, release, motion, *args, **kwargs)
         return None if found is None else dataclasses.replace(found, q=q.copy())
 
-    monkeypatch.setattr(jumps, "reengage", reengage)
+    monkeypatch.setattr(gaiting, "reengage", reengage)
     problem = problems.load(BATON)
     result = plan(problem)
     assert result.status is PlanStatus.INFEASIBLE

@@ -241,9 +241,10 @@ def test_the_time_limit_ends_a_jump_under_way(segment_clock, monkeypatch):
     (mocked: that search takes 100 s of a 60 s limit). No sampling round is drawn, the
     transit's OMPL search ends at once without a path (its termination condition reads the
     clock), no other finger is tried, and the plan ends after the first segment."""
-    from hyperjump.planner.search import jumps
+    from hyperjump.planner.search import gaiting
+    from hyperjump.planner.search.jumps import reengagement
 
-    draw, transit = jumps._Reengagement.draw, jumps.transit
+    draw, transit = reengagement._Reengagement.draw, gaiting.transit
     draws, transits = [], []
 
     def counted_draw(self, *args):
@@ -254,8 +255,8 @@ def test_the_time_limit_ends_a_jump_under_way(segment_clock, monkeypatch):
         transits.append(transit(*args))
         return transits[-1]
 
-    monkeypatch.setattr(jumps._Reengagement, "draw", counted_draw)
-    monkeypatch.setattr(jumps, "transit", recorded_transit)
+    monkeypatch.setattr(reengagement._Reengagement, "draw", counted_draw)
+    monkeypatch.setattr(gaiting, "transit", recorded_transit)
     clock = segment_clock(0.0, reengagement_step=100.0)
     result = plan(problems.load(BATON), time_limit=60)
     assert result.status is PlanStatus.INFEASIBLE
@@ -271,18 +272,19 @@ def test_a_jump_whose_holding_finger_has_no_room_is_given_up_at_once(baton_probl
     limit: every candidate's next segment would end at once, so the search gives up before
     any seed or sample (``hopeless``); the full search, run anyway, finds nothing either.
     Releasing f3 itself finds the paper's re-engagement."""
-    from hyperjump.planner.search import jumps
+    from hyperjump.planner.search.jumps import reengagement
+    from hyperjump.planner.search.jumps.lookahead import Motion
 
     first = baton_plan.segments[0]
     q_b, s_b = first.q[-1], float(first.progress[-1])
     path = baton_problem.goal.path(baton_problem.T_PO0, baton_problem.length_scale)
-    motion = jumps.Motion(path, s_b)
+    motion = Motion(path, s_b)
     evaluator = baton_problem.limit_evaluator()
-    search = jumps._Reengagement(baton_problem, q_b, 0, motion, PI, evaluator)
+    search = reengagement._Reengagement(baton_problem, q_b, 0, motion, PI, evaluator)
     assert search.hopeless
-    assert jumps.reengage(baton_problem, q_b, 0, motion, PI, evaluator) is None
-    assert not jumps._Reengagement(baton_problem, q_b, 2, motion, PI, evaluator).hopeless
-    found = jumps.reengage(baton_problem, q_b, 2, motion, PI, evaluator)
+    assert reengagement.reengage(baton_problem, q_b, 0, motion, PI, evaluator) is None
+    assert not reengagement._Reengagement(baton_problem, q_b, 2, motion, PI, evaluator).hopeless
+    found = reengagement.reengage(baton_problem, q_b, 2, motion, PI, evaluator)
     assert found is not None
     np.testing.assert_allclose(found.q, baton_plan.segments[1].q[-1], atol=1e-12)
 
@@ -291,25 +293,26 @@ def test_a_jump_whose_holding_finger_has_no_room_is_given_up_at_once(baton_probl
 def test_the_full_search_of_a_hopeless_jump_finds_nothing(baton_problem, baton_plan, monkeypatch):
     """The shortcut's claim, checked the long way: with ``hopeless`` ignored, every valid seed
     and sample of f1's re-engagement at b is verified (and refined) and rejected."""
-    from hyperjump.planner.search import jumps
+    from hyperjump.planner.search.jumps import reengagement
+    from hyperjump.planner.search.jumps.lookahead import Motion
     from hyperjump.planner.search.manifold import seed_ompl
 
     first = baton_plan.segments[0]
     q_b, s_b = first.q[-1], float(first.progress[-1])
     path = baton_problem.goal.path(baton_problem.T_PO0, baton_problem.length_scale)
-    motion = jumps.Motion(path, s_b)
+    motion = Motion(path, s_b)
     verified = []
-    original = jumps._Reengagement.verify
+    original = reengagement._Reengagement.verify
 
     def verify(self, q_new, refined):
         result = original(self, q_new, refined)
         verified.append(result)
         return result
 
-    monkeypatch.setattr(jumps._Reengagement, "hopeless", property(lambda self: False))
-    monkeypatch.setattr(jumps._Reengagement, "verify", verify)
+    monkeypatch.setattr(reengagement._Reengagement, "hopeless", property(lambda self: False))
+    monkeypatch.setattr(reengagement._Reengagement, "verify", verify)
     seed_ompl(0)
     evaluator = baton_problem.limit_evaluator()
-    assert jumps.reengage(baton_problem, q_b, 0, motion, PI, evaluator) is None
+    assert reengagement.reengage(baton_problem, q_b, 0, motion, PI, evaluator) is None
     assert len(verified) > 10
     assert not any(verified)

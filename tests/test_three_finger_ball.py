@@ -38,7 +38,7 @@ def test_the_task_checks(capsys):
 @pytest.mark.slow
 def test_the_ball_turns_by_the_goal_with_jumps(short_turn):
     """The plan as it is (seed 0): velocity control turns the ball until f3's pip joint
-    reaches its limit; f3, the finger of that limit, is released first (``jumps.release_order``
+    reaches its limit; f3, the finger of that limit, is released first (``release_order``
     tries the fingers of the limit that ended the segment before the others) and re-engaged;
     the turn goes on until f2's pip joint reaches its limit, f2 is released the same way, and
     the last segment reaches the goal. Each jump lifts only the released finger."""

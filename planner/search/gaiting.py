@@ -49,7 +49,10 @@ from hyperjump.planner.control.follow import SampleDensity, follow
 from hyperjump.planner.errors import Infeasible
 from hyperjump.planner.plan import BackOff, Plan, PlanStatus, Segment, SegmentEnd, SegmentKind
 from hyperjump.planner.progress import ProgressMessage
-from hyperjump.planner.search import jumps
+from hyperjump.planner.search.jumps.lookahead import Motion
+from hyperjump.planner.search.jumps.reengagement import reengage
+from hyperjump.planner.search.jumps.release import holding_check, release_order
+from hyperjump.planner.search.jumps.transit import Transit, transit
 from hyperjump.planner.search.manifold import seed_ompl
 from hyperjump.planner.segments import SegmentBuilder
 from hyperjump.planner.stopwatch import Stopwatch, measure, search_clock
@@ -387,12 +390,12 @@ class _Search:
         # ready to continue (the paper's a'), and its last jumps are chosen as the others are
         periodic = problem.goal.periodic
         horizon = math.pi if periodic else min(remaining, math.pi)
-        motion = jumps.Motion(self.path, s)
+        motion = Motion(self.path, s)
         reasons = []
         T_PO = system.extended_compiled(q)[0][:, :4]
         if event is None:  # the goal and a limit met: the tightest limit says who jumps
             event = self._tightest_own(q)
-        order = jumps.release_order(event, system.m)
+        order = release_order(event, system.m)
         if self.stall.count:  # the last cycles made no progress: try the others first
             order = [i for i in order if i not in self.stall.released] + [
                 i for i in order if i in self.stall.released
@@ -402,16 +405,16 @@ class _Search:
                 raise Infeasible("time limit reached during a jump")
             name = system.fingers[release].name
             with measure("release"):
-                holding = jumps.holding_check(problem, q, release)
+                holding = holding_check(problem, q, release)
             if not holding.ok:
                 reasons.append(f"{name}: {holding.reason}")
                 continue
-            found = jumps.reengage(problem, q, release, motion, horizon, self.limits, self.deadline)
+            found = reengage(problem, q, release, motion, horizon, self.limits, self.deadline)
             if found is None:
                 reasons.append(f"{name}: no valid re-engagement")
                 continue
             with measure("transit"):
-                path = jumps.transit(problem, q, found.q, release, T_PO, self.deadline)
+                path = transit(problem, q, found.q, release, T_PO, self.deadline)
             if path is None:
                 reasons.append(f"{name}: no collision-free transit")
                 continue
@@ -428,7 +431,7 @@ class _Search:
         self,
         q: np.ndarray,
         q_new: np.ndarray,
-        path: jumps.Transit,
+        path: Transit,
         release: int,
         t0: float,
         T_PO: np.ndarray,

@@ -1,69 +1,26 @@
-"""Hyperspace jumps (paper §3.4): which finger lets go, where it re-engages, how it gets there.
-
-A jump releases one finger while the others hold the object still with their holding
-contact type (the baton's soft fingers, §3.5), then re-engages it elsewhere:
-
-1. **Release** (``holding_check``): the remaining fingers must immobilise the object: the
-   eq. 45 rank test with the contact-maintenance rows (v_z = 0) and frictional form closure
-   of their holding contacts.
-2. **Re-engagement** (``reengage``): candidates are valid states of the released finger's
-   closed chain onto the held object (``GraspedSystem.pose_residual``), sampled with OMPL
-   (``planner.search.manifold``) under every limit of the new grasp, in four stages:
-
-   * *draw*: OMPL samples of the manifold (and deterministic seeds: the fingertip opposite
-     its present contact);
-   * *rank*: every sample by a cheap estimate, the released finger's own room along the
-     motion at its present rates, then its travel;
-   * *verify*: the best few by looking ahead with velocity control along the goal's path:
-     the progress each finger may make before one of its limits is crossed. Candidates are
-     ranked by those rooms, smallest first (the room for the next segment, then for the ones
-     after: a lexicographic max-min), then by the fingertip's travel;
-   * *refine*: locally, so that the answer does not depend on sampling luck: the coordinate
-     that limits the released finger is moved to the far edge of its patch and the travel is
-     minimised on the manifold (IPOPT).
-
-   A candidate is *unbeatable* when each holding finger keeps the room of its run to its own
-   first limit and the released finger's rooms reach the horizon: only a shorter travel could
-   beat it, so it is not refined, and a seed that is unbeatable ends the search before any
-   sampling (the baton's jumps take no random draw).
-3. **Transit** (``transit``): the free finger leaves along the contact normal, travels in
-   joint space with OMPL (RRTConnect) kept clear of the object and the other fingers by FCL,
-   and approaches along the new contact normal.
-
-Rooms and horizons are in units of the goal's progress (``models.motion``: radians for a
-rotation), not time: the path is the same at any speed.
-"""
+"""Re-engagement (paper §3.4): where the released finger touches again, by deterministic seeds,
+then candidates drawn on the closure manifold, ranked, verified by the look-ahead and refined."""
 
 from __future__ import annotations
 
 import dataclasses
 import logging
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache, cached_property, cmp_to_key
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import least_squares
 
 from hyperjump.models import se3
-from hyperjump.models.chain import JointType
 from hyperjump.models.contact import contact_equations, contact_guess
 from hyperjump.models.contact_types import virtual_joint_basis
-from hyperjump.models.form_closure import WrenchModel, force_closure
-from hyperjump.models.limits import LimitEvaluator, LimitId, LimitKind, joint_margins, patch_margins
-from hyperjump.models.motion import ObjectPath
+from hyperjump.models.limits import LimitEvaluator
 from hyperjump.models.system import GraspedSystem
 from hyperjump.models.tolerances import (
-    BOUNDED_START_RTOL,
     CLOSURE_TOL,
-    CROSSING_TOL,
     EXTENT_FLOOR,
-    LIFT_TOL,
-    LOOKAHEAD_ATOL,
-    LOOKAHEAD_RTOL,
-    LSQ_TOL,
     OPPOSITE_SEED_TOL,
     POSE_SOLVE_ITERATIONS,
     POSE_SOLVE_TOL,
@@ -75,14 +32,12 @@ from hyperjump.models.tolerances import (
     ROOM_TIE_RTOL,
     START_MARGIN_TOL,
 )
-from hyperjump.planner.control.events import Limit, Status, margin_limits
-from hyperjump.planner.control.follow import follow
+from hyperjump.planner.search.jumps.lookahead import Motion, finger_limits, lookahead, run_to_limit
+from hyperjump.planner.search.jumps.release import holding_check
 from hyperjump.planner.search.manifold import (
     BatchKernel,
     KernelConstraint,
-    box_space,
     plan_generator,
-    rrt_connect,
     sample_manifold,
     sample_projected,
 )
@@ -91,56 +46,12 @@ from hyperjump.problems import Problem
 
 log = logging.getLogger(__name__)
 
-#: How far the free fingertip retreats along the contact normal before it travels, and
-#: stands off before it approaches (m).
-LIFT_DISTANCE = 2e-3
 #: A re-engagement must let the next segment run for at least this fraction of the horizon.
 MIN_ROOM = 1e-3
 #: Refinements a round may try for each candidate it must verify (count).
 REFINEMENTS_PER_VERIFIED = 4
 #: How far (m or rad) from where they are the released finger's joints are sampled.
 REACH = 0.5
-#: Distance checks OMPL may make for one transit (count).
-TRANSIT_CHECKS = 20_000
-#: A checked point of a transit keeps this much more (m) than the clearance from
-#: every other body; between checks the clearance itself holds (``_ConservativeMotion``).
-TRANSIT_MARGIN = 1e-4
-
-
-@dataclass(frozen=True)
-class Motion:
-    """The object motion a jump prepares for: the goal's path from progress ``s`` on.
-
-    Attributes
-    ----------
-    path
-        The goal's path (``models.motion.ObjectPath``).
-    s
-        The progress where the jump happens.
-    """
-
-    path: ObjectPath
-    s: float
-
-    @property
-    def twist(self) -> np.ndarray:
-        """The body twist per unit of progress at the jump, (6,)."""
-        return self.path.body_twist(self.s)
-
-    def twist_ahead(self, s: float, q: np.ndarray) -> np.ndarray:
-        """The body twist per unit of progress ``s`` after the jump, (6,) (past the path's end:
-        its last twist, as if the motion went on)."""
-        return self.path.body_twist(min(self.s + s, self.path.length))
-
-
-@dataclass(frozen=True)
-class Holding:
-    """Whether the fingers that stay can hold the object while one finger jumps."""
-
-    ok: bool
-    reason: str
-    rank: int
-    closure_margin: float
 
 
 @dataclass(frozen=True)
@@ -167,261 +78,6 @@ class Reengagement:
     candidates: int
     attempts: int
     refined: bool
-
-
-def holding_check(problem: Problem, q: np.ndarray, release: int) -> Holding:
-    """Can every finger but ``release`` hold the object with its holding contact type?"""
-    system = problem.system
-    keep = [i for i in range(system.m) if i != release]
-    if not keep:
-        return Holding(False, "no finger would be left to hold the object", 0, -math.inf)
-    held = problem.holding_subsystem(keep)
-    q_held = system.restrict(q, keep)
-    rank = held.kinematic_determination(q_held)
-    frames = np.array([system.object_surface.gauss_frame(q[system.phi_slice(i)][:2]) for i in keep])
-    closure = force_closure(
-        frames,
-        WrenchModel.of(
-            held.contact_types,
-            problem.mu,
-            problem.torsional_mu,
-            characteristic_length=problem.characteristic_length,
-        ),
-    )
-    names = ", ".join(system.fingers[i].name for i in keep)
-    if not rank.determined:
-        reason = (
-            f"fingers {names} leave {rank.deficiency} contact-velocity direction(s) free "
-            f"(eq. 45 rank {rank.rank} of {rank.n_contact_velocities})"
-        )
-        return Holding(False, reason, rank.rank, closure.margin)
-    if not closure.is_closure:
-        reason = f"fingers {names} are not in form closure (margin {closure.margin:.3g})"
-        return Holding(False, reason, rank.rank, closure.margin)
-    return Holding(True, "", rank.rank, closure.margin)
-
-
-@dataclass(frozen=True)
-class _Run:
-    """Velocity control of some fingers run ahead along the motion (``_run``).
-
-    Attributes
-    ----------
-    fingers
-        The fingers (indices in the whole system) of the run.
-    s : (k,)
-        Progress at the samples.
-    x : (k, n)
-        The fingers' [θ; φ] at the samples (their subsystem's layout).
-    rooms, limiting
-        Per finger of the run: the progress before one of its limits is crossed (the run's
-        end when none is), and that limit (None).
-    end
-        Where the run ends (the horizon, or a singularity).
-    singular
-        True when it ended because velocity control turned singular.
-    """
-
-    fingers: tuple[int, ...]
-    s: np.ndarray
-    x: np.ndarray
-    rooms: tuple[float, ...]
-    limiting: tuple[LimitId | None, ...]
-    end: float
-    singular: bool
-
-    def at(self, s: float) -> np.ndarray:
-        """The fingers' [θ; φ] at the last sample at or before progress s."""
-        k = max(int(np.searchsorted(self.s, s, side="right")) - 1, 0)
-        return self.x[k]
-
-
-def _grid(problem: Problem, horizon: float) -> np.ndarray:
-    """The look-ahead's samples of progress, the same for every run (so that runs of different
-    fingers can be put together sample by sample), ``lookahead_samples`` of them."""
-    return np.linspace(0.0, horizon, problem.settings.lookahead_samples)
-
-
-def _run(
-    problem: Problem, fingers: tuple[int, ...], x0: np.ndarray, motion: Motion, horizon: float
-) -> _Run | None:
-    """Run velocity control of the subsystem of ``fingers`` from x0 for ``horizon`` without
-    stopping at limits, and find where each finger's limits (joints, contact patches) are
-    crossed. Each finger's motion under object-velocity control depends only on the object's
-    twist and its own contact (eq. 50, finger by finger), so the fingers can be run in groups.
-    None when the motion cannot be followed from x0."""
-    sub = problem.system.subsystem(fingers)
-    traj = follow(
-        sub,
-        x0,
-        motion.twist_ahead,
-        horizon,
-        samples=_grid(problem, horizon),
-        rtol=LOOKAHEAD_RTOL,
-        atol=LOOKAHEAD_ATOL,
-    )
-    end = float(traj.s[-1])
-    if traj.status in (Status.SOLVER_FAILED, Status.LIMIT_AT_START) or end <= 0:
-        return None
-    rooms = dict.fromkeys(fingers, end)
-    limiting: dict[int, LimitId | None] = dict.fromkeys(fingers)
-    previous = None
-    for k, (s, xk) in enumerate(zip(traj.s, traj.q, strict=True)):
-        margins = joint_margins(sub, xk, fingers)
-        margins += patch_margins(sub, xk, problem.fingertip_patches, problem.object_patch, fingers)
-        if previous is not None:
-            for m, before in zip(margins, previous, strict=True):
-                if m.value < -CROSSING_TOL and before >= -CROSSING_TOL:
-                    s0 = traj.s[k - 1]
-                    crossing = s0 + (s - s0) * before / (before - m.value)
-                    finger = m.limit.finger
-                    if crossing < rooms[finger]:
-                        rooms[finger], limiting[finger] = crossing, m.limit
-        previous = [m.value for m in margins]
-    return _Run(
-        fingers,
-        traj.s,
-        traj.q,
-        tuple(rooms[i] for i in fingers),
-        tuple(limiting[i] for i in fingers),
-        end,
-        traj.status is Status.NOT_ACHIEVABLE,
-    )
-
-
-def _finger_limits(problem: Problem, finger: int) -> list[Limit]:
-    """One finger's own limits (joints with a finite range, contact patches) as margins of its
-    single-finger subsystem's [θ; φ], named by their ``LimitId`` in the whole system."""
-    sub = problem.system.subsystem((finger,))
-    index = (finger,)
-    patches, object_patch = problem.fingertip_patches, problem.object_patch
-    return margin_limits(
-        sub,
-        lambda x: [
-            *joint_margins(sub, x, index),
-            *patch_margins(sub, x, patches, object_patch, index),
-        ],
-    )
-
-
-def _run_to_limit(
-    problem: Problem,
-    finger: int,
-    x0: np.ndarray,
-    motion: Motion,
-    horizon: float,
-    limits: Sequence[Limit],
-) -> _Run | None:
-    """Velocity control of one finger from x0 (its [θ; φ]) until the first of its ``limits``
-    (``_finger_limits``), located exactly by an event, or the horizon: its room. None when the
-    motion cannot be followed from x0."""
-    sub = problem.system.subsystem((finger,))
-    traj = follow(
-        sub,
-        x0,
-        motion.twist_ahead,
-        horizon,
-        limits=limits,
-        samples=_grid(problem, horizon),
-        rtol=LOOKAHEAD_RTOL,
-        atol=LOOKAHEAD_ATOL,
-    )
-    if traj.status in (Status.SOLVER_FAILED, Status.LIMIT_AT_START):
-        return None
-    end = float(traj.s[-1])
-    stopped = traj.status is Status.LIMIT
-    return _Run(
-        (finger,),
-        traj.s,
-        traj.q,
-        (end,),
-        (traj.event_limit if stopped else None,),
-        horizon if stopped else end,
-        traj.status is Status.NOT_ACHIEVABLE,
-    )
-
-
-@dataclass(frozen=True)
-class Lookahead:
-    """Velocity control run ahead from a candidate configuration.
-
-    Attributes
-    ----------
-    rooms : tuple of float
-        Per finger, the progress before one of its limits (joints, contact patches) is
-        crossed, capped at the horizon (and at a singularity of any finger).
-    q_end : (n_q,)
-        The configuration when the first finger's room runs out (the next segment's end).
-    limiting
-        Per finger, what ends its room (a ``LimitId``, or None at the end of the look-ahead).
-    """
-
-    rooms: tuple[float, ...]
-    q_end: np.ndarray
-    limiting: tuple[LimitId | None, ...] = ()
-
-
-def lookahead(
-    problem: Problem,
-    q: np.ndarray,
-    motion: Motion,
-    horizon: float,
-    runs: Sequence[_Run | None] | None = None,
-    coupled: Callable[[np.ndarray, float], float] | None = None,
-) -> Lookahead | None:
-    """Run velocity control from q along the motion for ``horizon`` (progress) without stopping
-    at limits, and find where each finger's limits are crossed. None when the motion cannot be
-    followed from q, or velocity control turns singular before the first limit (a singularity
-    after it only ends the look-ahead: a revolute finger's elbow straightens long after its
-    limits).
-
-    ``runs``: the look-ahead in groups of fingers (``_run``), when some are known already (a
-    jump's holding fingers are the same for every candidate); default one run of every finger.
-    ``coupled``: a margin of the whole grasp ((q, above) -> m or N/N, exact where at most
-    ``above``, else a bound above it; form closure, solidity) checked at the samples up to the
-    first finger's room: where it is crossed, every room ends there.
-    A ranking estimate: looser ODE tolerances (``LOOKAHEAD_RTOL``) than a planned segment."""
-    system = problem.system
-    if runs is None:
-        every = tuple(range(system.m))
-        runs = [_run(problem, every, np.asarray(q, dtype=float), motion, horizon)]
-    if any(run is None for run in runs):
-        return None
-    end = min(run.end for run in runs)
-    rooms = [end] * system.m
-    limiting: list[LimitId | None] = [None] * system.m
-    for run in runs:
-        for i, room, limit in zip(run.fingers, run.rooms, run.limiting, strict=True):
-            if room < rooms[i]:
-                rooms[i], limiting[i] = room, limit
-    first = min(rooms)
-    if any(run.singular and run.end <= end for run in runs) and first >= end:
-        return None  # velocity control turns singular before any limit ends the next segment
-
-    def assembled(s: float) -> np.ndarray:
-        out = np.array(q, dtype=float)
-        for run in runs:
-            x, start = run.at(s), 0
-            for i in run.fingers:
-                width = system.finger_slice(i).stop - system.finger_slice(i).start
-                out[system.finger_slice(i)] = x[start : start + width]
-                start += width
-        return out
-
-    if coupled is not None:  # limits of the whole grasp (form closure, solidity) on the way
-        s_before: float | None = None
-        for s in _grid(problem, horizon):
-            if s > first:
-                break
-            value = coupled(assembled(s), -CROSSING_TOL)  # exact only where it is crossed
-            if value < -CROSSING_TOL and s_before is not None:
-                before = coupled(assembled(s_before), math.inf)
-                crossing = s_before + (s - s_before) * before / (before - value)
-                rooms = [min(r, crossing) for r in rooms]
-                first = crossing
-                break
-            s_before = s
-    return Lookahead(tuple(rooms), assembled(first), tuple(limiting))
 
 
 #: The deterministic re-engagements (``_opposite_seeds``): the fingertip's position turned
@@ -729,18 +385,18 @@ class _Reengagement:
         self.p_before = self.chain.forward(q[system.theta_slice(release)])[:3, 3]
         self.twist = motion.twist
         keep = tuple(i for i in range(system.m) if i != release)
-        self.own_limits = _finger_limits(problem, release)
+        self.own_limits = finger_limits(problem, release)
         #: the holding fingers' look-ahead, each finger to its first limit: the same for every
         #: candidate
         with measure("lookahead"):
             self.others = [
-                _run_to_limit(
+                run_to_limit(
                     problem,
                     i,
                     q[system.finger_slice(i)],
                     motion,
                     horizon,
-                    _finger_limits(problem, i),
+                    finger_limits(problem, i),
                 )
                 for i in keep
             ]
@@ -853,7 +509,7 @@ class _Reengagement:
         when the next segment would hardly move or end where no finger can be released."""
         problem = self.problem
         x = q_new[self.slice]
-        own = _run_to_limit(problem, self.release, x, self.motion, self.horizon, self.own_limits)
+        own = run_to_limit(problem, self.release, x, self.motion, self.horizon, self.own_limits)
         runs = [*self.others, own]
         ahead = lookahead(problem, q_new, self.motion, self.horizon, runs, self.coupled)
         if ahead is None:
@@ -1035,207 +691,3 @@ def reengage(
     return Reengagement(
         best.q, best.rooms, search.travel(best.q[search.slice]), drawn, attempts, best.refined
     )
-
-
-# ---------------------------------------------------------------- transit
-
-
-@dataclass(frozen=True)
-class Transit:
-    """A jump's path of the free finger's joints.
-
-    Attributes
-    ----------
-    path : (k, n_i)
-        Corners in joint space: the contact, the lifted point, OMPL's path, the point before
-        the approach, the new contact; straight in joint space between them.
-    lift, approach
-        The indices of the lifted point and of the point the approach starts from: between
-        them the fingertip keeps the clearance from the object; before and after it leaves or
-        nears its contact.
-    """
-
-    path: np.ndarray
-    lift: int
-    approach: int
-
-
-def _finger_bodies(problem: Problem, finger: int) -> list[str]:
-    return [b.name for b in problem.bodies if b.finger == finger]
-
-
-def _lifted(problem: Problem, q: np.ndarray, finger: int, T_PO: np.ndarray) -> np.ndarray | None:
-    """Joint values with the fingertip moved by ``LIFT_DISTANCE`` along the object's outward
-    normal at the finger's contact (away from the object): the whole pose for a finger of six
-    joints or more, else the fingertip's position alone (``Chain.inverse_position``; a finger
-    with fewer joints cannot keep its orientation), within the joint limits (when those steps
-    leave them, the position alone by bounded least squares); None when it is not reachable."""
-    system = problem.system
-    chain = system.fingers[finger].chain
-    theta = q[system.theta_slice(finger)]
-    u_o = q[system.phi_slice(finger)][:2]
-    normal = T_PO[:3, :3] @ np.asarray(system.object_surface.gauss_frame(u_o))[:3, 2]
-    T = chain.forward_compiled(theta)[0].copy()
-    T[:3, 3] += LIFT_DISTANCE * normal
-    if chain.n_joints >= 6:
-        lifted, error = chain.inverse_kinematics(T, theta)
-    else:  # a finger with fewer joints cannot keep its orientation: the position alone
-        lifted, error = chain.inverse_position(T[:3, 3], theta, LIFT_TOL)
-    lower, upper = chain.lower, chain.upper
-    if error <= LIFT_TOL and np.all(lifted >= lower) and np.all(lifted <= upper):
-        return lifted
-    # a finger at a joint limit is lifted past it by the steps above: the position within the
-    # limits instead (a redundant finger has room to spare)
-    target = T[:3, 3]
-
-    def point_jacobian(x: np.ndarray) -> np.ndarray:
-        T_k, J_k = chain.forward_compiled(x)
-        return T_k[:3, :3] @ np.asarray(J_k).reshape(6, -1)[:3]  # palm-frame point velocity
-
-    span = np.where(np.isfinite(upper - lower), upper - lower, 1.0)
-    start = np.clip(theta, lower + BOUNDED_START_RTOL * span, upper - BOUNDED_START_RTOL * span)
-    fit = least_squares(
-        lambda x: chain.forward_compiled(x)[0][:3, 3] - target,
-        start,
-        jac=point_jacobian,
-        bounds=(lower, upper),
-        xtol=LSQ_TOL,
-        ftol=LSQ_TOL,
-        gtol=LSQ_TOL,
-    )
-    return fit.x if np.abs(fit.fun).max() < LIFT_TOL else None
-
-
-def _displacement_bounds(problem: Problem, finger: int) -> np.ndarray:
-    """Per joint of the finger, a bound (m per m or rad) on how far any point of the finger's
-    collision bodies moves when that joint moves by a unit: 1 for a prismatic joint, for a
-    revolute one the reach beyond it (the joint origins after it, the end frame and the
-    bodies' shapes), whatever the configuration."""
-    chain = problem.system.fingers[finger].chain
-    reach = max(
-        (s.reach for b in problem.bodies if b.finger == finger for s in b.shapes), default=0.0
-    )
-    offsets = [float(np.linalg.norm(j.origin[:3, 3])) for j in chain.joints]
-    offsets.append(float(np.linalg.norm(chain.end[:3, 3])))
-    weights = []
-    for j, joint in enumerate(chain.joints):
-        if joint.kind is JointType.PRISMATIC:
-            weights.append(1.0)
-        else:
-            weights.append(sum(offsets[j + 1 :]) + reach)
-    return np.array(weights)
-
-
-class _ConservativeMotion:
-    """A straight motion in joint space is valid when every point of it keeps the finger's
-    clearance: from each checked point it advances by the gap there divided by the most any
-    point of the finger moves per unit of the motion (``_displacement_bounds``), so nothing
-    between checks can come closer than the clearance (conservative advancement); each
-    checked point must keep ``TRANSIT_MARGIN`` more, which bounds the number of checks."""
-
-    def __init__(self, gap, weights: np.ndarray, checks: list[int]) -> None:
-        self._gap, self._weights, self._checks = gap, weights, checks
-
-    def clear(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """The straight motion from a to b in joint space keeps the clearance."""
-        length = float(self._weights @ np.abs(b - a))  # the most a point moves (m)
-        tau = 0.0
-        while True:
-            self._checks[0] += 1
-            g = self._gap(a + tau * (b - a))
-            if g < TRANSIT_MARGIN:
-                return False
-            if tau >= 1.0 or length == 0.0:
-                return True
-            tau = min(1.0, tau + g / length)
-
-
-def _shortcut(states: list[np.ndarray], clear) -> list[np.ndarray]:
-    """A shorter path through the same states: from each kept state, straight on to the
-    farthest later one that ``clear(a, b)`` allows (the next one always was). Deterministic,
-    and a few motion checks per state where OMPL's simplifier made thousands."""
-    out, i = [states[0]], 0
-    while i < len(states) - 1:
-        j = len(states) - 1
-        while j > i + 1 and not clear(states[i], states[j]):
-            j -= 1
-        out.append(states[j])
-        i = j
-    return out
-
-
-def transit(
-    problem: Problem,
-    q_from: np.ndarray,
-    q_to: np.ndarray,
-    finger: int,
-    T_PO: np.ndarray,
-    deadline: float = math.inf,
-) -> Transit | None:
-    """The free finger's joint-space path from q_from to q_to (``Transit``), or None.
-
-    Lift along the old contact normal, OMPL RRTConnect keeping the clearance from every other
-    body (``Problem.solidity``), approach along the new normal. The object is held at T_PO;
-    ``deadline`` is on the search clock (``planner.stopwatch.search_clock``).
-    """
-    system = problem.system
-    chain = system.fingers[finger].chain
-    n = chain.n_joints
-    theta_a, theta_b = q_from[system.theta_slice(finger)], q_to[system.theta_slice(finger)]
-    lift_a, lift_b = _lifted(problem, q_from, finger, T_PO), _lifted(problem, q_to, finger, T_PO)
-    if lift_a is None or lift_b is None:
-        log.debug("transit of %s: cannot lift along the normal", system.fingers[finger].name)
-        return None
-    mine = _finger_bodies(problem, finger)
-    q_work = q_from.copy()
-
-    def gap(theta: np.ndarray) -> float:
-        """The solidity margin (m) of the free finger's bodies, the fingertip kept clear of
-        the object too."""
-        q_work[system.theta_slice(finger)] = theta
-        return problem.solidity(q_work, T_PO, transit=finger, bodies=mine).value
-
-    def clear(theta: np.ndarray) -> bool:
-        return gap(theta) >= TRANSIT_MARGIN
-
-    for name, theta in (("lift", lift_a), ("approach", lift_b)):
-        if not clear(theta):
-            log.debug("transit of %s: the %s point is not clear", chain, name)
-            return None
-    lower = np.maximum(chain.lower, np.minimum(lift_a, lift_b) - 0.1)
-    upper = np.minimum(chain.upper, np.maximum(lift_a, lift_b) + 0.1)
-    checks = [0]
-
-    def valid(theta: np.ndarray) -> bool:
-        checks[0] += 1
-        return clear(theta)
-
-    def place(state, theta: np.ndarray) -> None:
-        for j in range(n):
-            state[j] = float(theta[j])
-
-    motion = _ConservativeMotion(gap, _displacement_bounds(problem, finger), checks)
-    states = rrt_connect(
-        box_space(lower, upper),
-        lambda state: np.array([state[j] for j in range(n)]),
-        valid,
-        place,
-        lift_a,
-        lift_b,
-        lambda: checks[0] >= TRANSIT_CHECKS or search_clock() > deadline,
-        motion=motion.clear,
-    )
-    if states is None:
-        return None
-    middle = np.array(_shortcut(states, motion.clear))
-    # middle runs from lift_a to lift_b: the lift and the approach are its first and last pieces
-    return Transit(np.vstack([theta_a, middle, theta_b]), 1, len(middle))
-
-
-def release_order(event: LimitId | None, m: int) -> list[int]:
-    """Fingers to try releasing: the fingers of the limit that ended the segment first (a
-    joint's or patch's finger, a solidity pair's fingers), then the rest in order."""
-    first = [] if event is None else [i for i in event.fingers if 0 <= i < m]
-    if event is not None and event.kind is LimitKind.FORM_CLOSURE:
-        first = []  # every finger takes part in the contact set: no preference
-    return [*first, *(i for i in range(m) if i not in first)]
