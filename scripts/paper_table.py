@@ -2,7 +2,7 @@
 docs/corrections.md) next to the values this code computes.
 
 The computed values come from a plan's CSV: by default the planner's own half turn
-(``planner.search.plan`` on ``problems/baton.yaml``), written with
+(``planner.registry.plan`` on ``problems/baton.yaml``), written with
 ``planner.app.plan_files.write_csv`` and read back, so that the table tests the file users get.
 ``--csv PLAN.csv`` reads a plan written by ``hyperjump plan`` instead.
 
