@@ -36,7 +36,7 @@ _PUBLIC: dict[str, tuple[str, str]] = {
     "load": ("hyperjump.problems.load", "load"),
     "Problem": ("hyperjump.problems.problem", "Problem"),
     "TaskFileError": ("hyperjump.problems.errors", "TaskFileError"),
-    "check": ("hyperjump.planner.app.check", "check"),
+    "check": ("hyperjump.planner.app.task_check", "check"),
     "plan": ("hyperjump.planner.registry", "plan"),
     "PLANNERS": ("hyperjump.planner.registry", "PLANNERS"),
     "Planner": ("hyperjump.planner.registry", "Planner"),

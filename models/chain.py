@@ -20,11 +20,11 @@ import casadi as ca
 import numpy as np
 
 from hyperjump.models import se3
-from hyperjump.models.checks import check_transform, check_unit_vector
 from hyperjump.models.compiled import CompiledFunction, compile_cached, structure_digest
 from hyperjump.models.pose_solve import solve_pose
 from hyperjump.models.symbolic import as_column, numeric_or_symbolic
 from hyperjump.models.tolerances import POSE_SOLVE_ITERATIONS, POSE_SOLVE_TOL
+from hyperjump.models.validation import check_transform, check_unit_vector
 
 
 class JointType(enum.Enum):

@@ -62,7 +62,6 @@ from numpy.typing import ArrayLike
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
-from hyperjump.models.checks import numerical_rank
 from hyperjump.models.compiled import compile_source
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.tolerances import (
@@ -78,6 +77,7 @@ from hyperjump.models.tolerances import (
     WOLFE_WEIGHT_TOL,
 )
 from hyperjump.models.tolerances import FORCE_CLOSURE_TOL as MARGIN_TOL
+from hyperjump.models.validation import numerical_rank
 
 logger = logging.getLogger(__name__)
 

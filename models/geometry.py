@@ -37,10 +37,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hyperjump.models.bounds import MAX_LENGTH, MAX_POSE_DISTANCE, MIN_LENGTH
-from hyperjump.models.checks import check_transform
 from hyperjump.models.signals import deferred_signals
 from hyperjump.models.tolerances import CLEARANCE as DEFAULT_CLEARANCE
 from hyperjump.models.tolerances import PENETRATION_TOL as DEFAULT_PENETRATION_TOL
+from hyperjump.models.validation import check_transform
 
 if TYPE_CHECKING:  # trimesh takes about a second to import: only a mesh needs it
     import trimesh

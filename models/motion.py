@@ -36,8 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hyperjump.models import se3
-from hyperjump.models.checks import check_transform, check_unit_vector
 from hyperjump.models.tolerances import PATH_JOIN_TOL
+from hyperjump.models.validation import check_transform, check_unit_vector
 
 
 def rotation_twist(

@@ -27,12 +27,12 @@ import scipy.linalg
 
 from hyperjump.models import se3
 from hyperjump.models.chain import Chain
-from hyperjump.models.checks import numerical_rank
 from hyperjump.models.compiled import CompiledFunction, compile_cached, structure_digest
 from hyperjump.models.contact import contact_kinematics
 from hyperjump.models.contact_types import ContactType, constraint_rows, virtual_joint_basis
 from hyperjump.models.surface import ParametricSurface
 from hyperjump.models.symbolic import as_column, as_matrix, numeric_or_symbolic
+from hyperjump.models.validation import numerical_rank
 
 #: Floor of 1 + trace(R) in the rotation residual (dimensionless): it keeps the residual finite
 #: at a half-turn error, where its magnitude is 2 whatever the floor.

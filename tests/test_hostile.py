@@ -398,7 +398,7 @@ def test_check_returns_when_the_batons_capsule_swallows_the_fingertips(tmp_path,
 def test_form_closure_returns_for_a_huge_friction():
     """mu = 1e10 never returned (the minor cycle of Wolfe's algorithm looped on rounding);
     the task file bounds mu now, and the model ends anyway, with a finite margin."""
-    from hyperjump.planner.app.check import check
+    from hyperjump.planner.app.task_check import check
 
     baton = load(BATON)
     report = check(dataclasses.replace(baton, mu=1e10), None)

@@ -434,7 +434,7 @@ def _selfcheck(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from hyperjump.planner.app.check import check
+    from hyperjump.planner.app.task_check import check
 
     problem = _load(args.task, args.overrides)
     report = check(problem, _planner_name(args, problem))
