@@ -34,6 +34,7 @@ def _version() -> str:
 
 
 def parser() -> argparse.ArgumentParser:
+    """The parser of the command line and of every command."""
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument(
         "--debug",
@@ -72,9 +73,30 @@ def parser() -> argparse.ArgumentParser:
     check.add_argument("task", metavar="TASK.yaml")
     check.add_argument("--planner", metavar="NAME", help="check against this planner")
 
-    plan = commands.add_parser(
-        "plan", parents=[common, overrides], help="plan a task and write the trajectory"
+    _plan_parser(commands, [common, overrides])
+
+    plot = commands.add_parser(
+        "plot", parents=[common, overrides], help="draw the figures of a written plan"
     )
+    plot.add_argument("plan_csv", metavar="PLAN.csv")
+    plot.add_argument("--out", metavar="FIG.png", help="default: PLAN.png beside the CSV")
+    plot.add_argument("--task", metavar="TASK.yaml", help="the task, for shapes and units")
+
+    view = commands.add_parser(
+        "view",
+        parents=[common, overrides],
+        help="write a written plan's interactive 3-D view: one HTML file that plays offline",
+    )
+    view.add_argument("plan_csv", metavar="PLAN.csv")
+    view.add_argument("--task", metavar="TASK.yaml", required=True, help="the plan's task")
+    view.add_argument("--html", metavar="PLAN.html", help="default: PLAN.html beside the CSV")
+    _batch_parser(commands, common)
+    return parser
+
+
+def _plan_parser(commands: Any, parents: list[argparse.ArgumentParser]) -> None:
+    """The ``plan`` command's arguments."""
+    plan = commands.add_parser("plan", parents=parents, help="plan a task and write the trajectory")
     plan.add_argument("task", metavar="TASK.yaml")
     plan.add_argument("--out", metavar="PLAN.csv", help="write the trajectory as CSV")
     plan.add_argument("--seed", type=_seed, help="planner seed (default: the task's)")
@@ -118,24 +140,6 @@ def parser() -> argparse.ArgumentParser:
         help="write --out at this uniform rate (the trajectory's own values between the "
         "samples; needs --out)",
     )
-
-    plot = commands.add_parser(
-        "plot", parents=[common, overrides], help="draw the figures of a written plan"
-    )
-    plot.add_argument("plan_csv", metavar="PLAN.csv")
-    plot.add_argument("--out", metavar="FIG.png", help="default: PLAN.png beside the CSV")
-    plot.add_argument("--task", metavar="TASK.yaml", help="the task, for shapes and units")
-
-    view = commands.add_parser(
-        "view",
-        parents=[common, overrides],
-        help="write a written plan's interactive 3-D view: one HTML file that plays offline",
-    )
-    view.add_argument("plan_csv", metavar="PLAN.csv")
-    view.add_argument("--task", metavar="TASK.yaml", required=True, help="the plan's task")
-    view.add_argument("--html", metavar="PLAN.html", help="default: PLAN.html beside the CSV")
-    _batch_parser(commands, common)
-    return parser
 
 
 def _positive(text: str) -> float:
