@@ -79,3 +79,8 @@ def test_a_planner_is_passed_as_an_object_as_well_as_by_name():
     result = hj.plan(problem, planner=refusing)
     assert refusing.calls == []
     assert result.reason == "planner stand_in: not this task"
+    # hj.check takes the same objects: it names the planner that would run, or why none can
+    assert hj.check(problem, planner=stand_in).planner == "stand_in"
+    report = hj.check(problem, planner=refusing)
+    assert not report.ok
+    assert "planner stand_in: not this task" in report.failures

@@ -12,12 +12,16 @@ checks ok. Whether the whole goal is reachable is the planner's answer, not the 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hyperjump.models.limits import LimitKind
 from hyperjump.models.tolerances import CLOSURE_TOL, FORCE_CLOSURE_TOL, START_MARGIN_TOL
 from hyperjump.problems import Problem
+
+if TYPE_CHECKING:
+    from hyperjump.planner.registry import Planner
 
 
 @dataclass(frozen=True)
@@ -57,13 +61,14 @@ class CheckReport:
         return [line.failure for line in self.lines if not line.ok]
 
 
-def check(problem: Problem, planner: str | None = None) -> CheckReport:
+def check(problem: Problem, planner: str | Planner | None = None) -> CheckReport:
     """Check ``problem`` at its initial grasp and its goal (see the module docstring).
 
     Parameters
     ----------
     planner
-        A planner's name to check against (default: the task's, else the first that applies).
+        The planner to check against, by name or as a ``registry.Planner`` object, as
+        ``registry.plan`` takes it (default: the task's, else the first that applies).
 
     Raises
     ------
