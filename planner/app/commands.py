@@ -251,7 +251,8 @@ def _check(args: argparse.Namespace) -> int:
     print("  generalized joint limits (signed margins, > 0 inside):")
     for item in report.limits:
         line(f"  {item.label}", item.value, item.ok)
-    print(f"  tightest: {report.tightest}")
+    tight = report.tightest
+    print(f"  tightest: {tight.limit} = {tight.value:.3g} {tight.unit}")
     print("  the goal:")
     for item in report.goal:
         line(f"  {item.label}", item.value, item.ok)

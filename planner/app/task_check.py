@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hyperjump.models.limits import LimitKind
+from hyperjump.models.limits import LimitKind, Margin
 from hyperjump.models.tolerances import CLOSURE_TOL, FORCE_CLOSURE_TOL, START_MARGIN_TOL
 from hyperjump.problems import Problem
 
@@ -42,7 +42,7 @@ class CheckReport:
     grasp: tuple[CheckLine, ...]
     limits: tuple[CheckLine, ...]
     goal: tuple[CheckLine, ...]
-    tightest: str
+    tightest: Margin
     planner: str | None
 
     @property
@@ -121,7 +121,6 @@ def check(problem: Problem, planner: str | Planner | None = None) -> CheckReport
                 f"{m.limit} is crossed (margin {m.value:.3g} {m.unit})",
             )
         )
-    tight = report.tightest
     chosen, why = choose(problem, planner)
     goal = problem.goal
     goals = [
@@ -150,6 +149,6 @@ def check(problem: Problem, planner: str | Planner | None = None) -> CheckReport
         tuple(lines),
         tuple(limits),
         tuple(goals),
-        f"{tight.limit} = {tight.value:.3g} {tight.unit}",
+        report.tightest,
         chosen.name if chosen else None,
     )
