@@ -9,7 +9,8 @@ acceptance. "OMPL projected, inside" keeps only states strictly inside the box
 kind of draws (uniform in the box, Newton projection) batched in numpy: what re-engagement
 uses for ``space: projected``.
 
-Run: ``PYTHONPATH=. python benchmarks/bench_manifold.py`` (it reuses the test's case).
+Run: ``PYTHONPATH=. python benchmarks/bench_manifold.py`` (it reuses the tests' case,
+``tests/paper.py``).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from hyperjump.planner.search.manifold import (
     sample_projected,
     seed_ompl,
 )
-from tests.test_manifold import _batch, _constraint, reengagement_case
+from tests.paper import reengagement_batch, reengagement_case, reengagement_constraint
 
 SAMPLES = 20
 REPEATS = 5
@@ -57,17 +58,23 @@ def main() -> None:
         _measure(
             f"OMPL {space}",
             lambda _, space=space: sample_manifold(
-                _constraint(case), *box, anchors=[case["x_b"]], space=space, max_attempts=ATTEMPTS
+                reengagement_constraint(case),
+                *box,
+                anchors=[case["x_b"]],
+                space=space,
+                max_attempts=ATTEMPTS,
             ),
         )
     _measure(
         "OMPL projected, inside",
-        lambda _: sample_manifold(_constraint(case), *box, max_attempts=ATTEMPTS, interior=True),
+        lambda _: sample_manifold(
+            reengagement_constraint(case), *box, max_attempts=ATTEMPTS, interior=True
+        ),
     )
     _measure(
         "batched, inside",
         lambda repeat: sample_projected(
-            _batch(case), *box, np.random.default_rng(repeat), max_attempts=ATTEMPTS
+            reengagement_batch(case), *box, np.random.default_rng(repeat), max_attempts=ATTEMPTS
         ),
     )
 

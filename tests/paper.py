@@ -15,7 +15,7 @@ from hyperjump.models.contact import contact_transform
 from hyperjump.models.examples import BATON_DEFAULT, PI, baton_configuration_a, baton_system
 from hyperjump.models.limits import LimitEvaluator
 from hyperjump.models.system import GraspedSystem
-from hyperjump.planner.search.manifold import KernelConstraint
+from hyperjump.planner.search.manifold import BatchKernel, KernelConstraint
 
 #: Contact coordinates of a plan agree with the paper's to this, relative to r_f (the issue's
 #: bound; the plans are at ~1e-10).
@@ -132,3 +132,8 @@ def reengagement_case() -> dict:
 def reengagement_constraint(case: dict) -> KernelConstraint:
     """OMPL's constraint of ``reengagement_case``: finger 3's pose residual (6 of 8 numbers)."""
     return KernelConstraint(case["finger3"].pose_compiled, 8, 6, [case["T_PO"].ravel(order="F")])
+
+
+def reengagement_batch(case: dict) -> BatchKernel:
+    """The batched kernel of ``reengagement_case``'s pose residual (``sample_projected``'s)."""
+    return BatchKernel(case["finger3"].pose_batch_compiled, 8, 6, [case["T_PO"].ravel(order="F")])

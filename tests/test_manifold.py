@@ -17,7 +17,6 @@ import pytest
 from hyperjump.models.examples import BATON_DEFAULT, PI
 from hyperjump.planner.search.manifold import (
     SPACES,
-    BatchKernel,
     box_space,
     project_batch,
     rrt_connect,
@@ -25,7 +24,12 @@ from hyperjump.planner.search.manifold import (
     sample_projected,
     seed_ompl,
 )
-from tests.paper import configuration_from_paper, reengagement_case, reengagement_constraint
+from tests.paper import (
+    configuration_from_paper,
+    reengagement_batch,
+    reengagement_case,
+    reengagement_constraint,
+)
 
 #: Central-difference step (m or rad) and the tolerance it supports for the pose Jacobian.
 FD_STEP = 1e-7
@@ -169,10 +173,6 @@ def test_sampling_is_deterministic_per_seed():
 # ---------------------------------------------------------------- the batched projected sampler
 
 
-def _batch(case):
-    return BatchKernel(case["finger3"].pose_batch_compiled, 8, 6, [case["T_PO"].ravel(order="F")])
-
-
 def _ambient(case, k, seed=0):
     lower, upper = case["lower"], case["upper"]
     return lower + (upper - lower) * np.random.default_rng(seed).random((k, 8))
@@ -183,7 +183,7 @@ def test_the_batch_kernel_is_the_pose_kernel_at_every_row(reengagement):
     and ``pose_compiled`` row by row."""
     case = reengagement
     X = _ambient(case, 100)
-    F, J = _batch(case)(X)
+    F, J = reengagement_batch(case)(X)
     T_vec = case["T_PO"].ravel(order="F")
     for x, f, j in zip(X, F, J, strict=True):
         r, dr = case["finger3"].pose_compiled(x, T_vec)
@@ -202,7 +202,7 @@ def test_a_batched_newton_step_is_ompls(reengagement):
 
     case = reengagement
     X = _ambient(case, 60, seed=3)
-    stepped, _ = project_batch(_batch(case), X, PROJECTION_TOL, 1)
+    stepped, _ = project_batch(reengagement_batch(case), X, PROJECTION_TOL, 1)
     constraint = reengagement_constraint(case)
     constraint.setTolerance(PROJECTION_TOL)
     constraint.setMaxIterations(1)
@@ -222,7 +222,13 @@ def test_batched_samples_are_on_the_manifold_inside_and_valid(reengagement):
     def draw():
         rng = np.random.default_rng(1)
         return sample_projected(
-            _batch(case), case["lower"], case["upper"], case["valid"], 5, rng, max_attempts=2000
+            reengagement_batch(case),
+            case["lower"],
+            case["upper"],
+            case["valid"],
+            5,
+            rng,
+            max_attempts=2000,
         )
 
     result = draw()
@@ -240,7 +246,7 @@ def test_batched_samples_are_on_the_manifold_inside_and_valid(reengagement):
 def test_the_batched_sampler_stops_at_its_budget(reengagement):
     case = reengagement
     result = sample_projected(
-        _batch(case),
+        reengagement_batch(case),
         case["lower"],
         case["upper"],
         lambda x: False,
