@@ -1,5 +1,7 @@
 """The layers run one way (docs/design.md, "Layers"): every import of every module of the
-package, at module level or inside a function, is checked against the layer table."""
+package, at module level or inside a function, is checked against the layer table; and no
+modules import each other, through any chain of imports (a cycle hides which one builds on
+the other)."""
 
 from __future__ import annotations
 
@@ -111,4 +113,90 @@ def test_the_check_finds_an_import_against_the_layers(tmp_path, monkeypatch):
         "planner/search/bad.py:1 (planner) imports hyperjump.planner.app (app)",
         "planner/search/bad.py:2 (planner) imports matplotlib.pyplot, which belongs to a layer "
         "above",
+    ]
+
+
+def module_imports(path: Path, modules: set[str]) -> set[str]:
+    """The modules of ``modules`` that the file imports (``from a import b`` is a.b when that is
+    a module), less its own packages, which always load before it."""
+    name = module_name(path)
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            targets = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*anchor, base] if base else anchor)
+            subs = [f"{base}.{alias.name}" for alias in node.names]
+            subs = [sub for sub in subs if sub in modules]
+            targets = subs if len(subs) == len(node.names) else [base, *subs]
+        else:
+            continue
+        for target in targets:
+            while target and target not in modules:
+                target = target.rpartition(".")[0]
+            if target and target != name and not name.startswith(target + "."):
+                found.add(target)
+    return found
+
+
+def import_cycles(files: list[Path]) -> list[list[str]]:
+    """Every set of modules that import each other through a chain of imports (the strongly
+    connected components of more than one module, Tarjan), sorted."""
+    names = {module_name(path): path for path in files}
+    graph = {name: module_imports(path, set(names)) for name, path in names.items()}
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                cycles.append(sorted(component))
+
+    for name in sorted(graph):
+        if name not in index:
+            visit(name)
+    return sorted(cycles)
+
+
+def test_no_modules_import_each_other():
+    assert import_cycles(package_files()) == []
+
+
+def test_the_cycle_check_finds_modules_that_import_each_other(tmp_path, monkeypatch):
+    # a -> b -> c -> a (c's import inside a function) is one cycle; d imports its own package
+    # and a, which is no cycle
+    import tests.test_layers as layers
+
+    search = tmp_path / "planner" / "search"
+    search.mkdir(parents=True)
+    (tmp_path / "planner" / "__init__.py").write_text("from hyperjump.planner.search import d\n")
+    (search / "__init__.py").write_text("")
+    (search / "a.py").write_text("from hyperjump.planner.search import b\n")
+    (search / "b.py").write_text("from .c import f\n")
+    (search / "c.py").write_text("def f():\n    from hyperjump.planner.search.a import x\n")
+    (search / "d.py").write_text("import hyperjump.planner\nfrom . import a\n")
+    monkeypatch.setattr(layers, "ROOT", tmp_path)
+    files = sorted((tmp_path / "planner").rglob("*.py"))
+    assert layers.import_cycles(files) == [
+        ["hyperjump.planner.search.a", "hyperjump.planner.search.b", "hyperjump.planner.search.c"]
     ]
