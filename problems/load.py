@@ -20,7 +20,6 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import ValidationError
 
 from hyperjump.models.display import printable, shown
@@ -39,11 +38,7 @@ from hyperjump.problems.messages import (
     unknown_line,
 )
 from hyperjump.problems.problem import OBJECT_BODY, Problem
-from hyperjump.problems.yaml_read import (
-    UniqueKeyLoader,
-    construct_unique_mapping,
-    read_yaml,
-)
+from hyperjump.problems.yaml_read import read_yaml
 
 # ---------------------------------------------------------------------------- public
 
@@ -94,11 +89,6 @@ def load(path: str | Path, overrides: Mapping[str, float] | None = None) -> Prob
 
 
 # ---------------------------------------------------------------------------- reading
-
-
-UniqueKeyLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, construct_unique_mapping
-)
 
 
 def _evaluate_parameters(raw: Any, overrides: Mapping[str, Any], file: str) -> dict[str, float]:

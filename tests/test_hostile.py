@@ -894,3 +894,137 @@ def test_task_errors_name_every_line_with_the_file(tmp_path):
     with pytest.raises(TaskFileError) as info:
         load(path)
     assert all(line.startswith(str(path)) for line in str(info.value).splitlines())
+
+
+# ---------------------------------------------------------------- YAML tags (issue 31)
+
+_SEED = "planner: {seed: 0, time_limit: 60 * half_turns}"
+_F2_Y = "{name: f2_y, type: prismatic, axis: [0, 1, 0], limits: [-0.1, 0.1]}"
+
+
+def _retagged(tmp_path: Path, old: str, new: str) -> Path:
+    """The baton's task file with ``old`` (written once in it) replaced by ``new``."""
+    text = BATON.read_text()
+    assert text.count(old) == 1
+    path = tmp_path / "task.yaml"
+    path.write_text(text.replace(old, new))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "where", "expected"),
+    [
+        (_SEED, "planner: {seed: !!int 1e3}", "planner.seed = !!int 1e3", "an integer"),
+        (_SEED, "planner: {seed: !!int 0x}", "planner.seed = !!int 0x", "an integer"),
+        ("r_o: 0.01 ", "r_o: !!float abc ", "parameters.r_o = !!float abc", "a number"),
+        (
+            _F2_Y,
+            _F2_Y.replace("limits: [-0.1, 0.1]", "limits: [-0.1, !!bool maybe]"),
+            "hand.fingers[1].joints[1].limits[1] = !!bool maybe",
+            "true or false",
+        ),
+        ("mu: 0.5", "mu: !!timestamp soon", "friction.mu = !!timestamp soon", "a real date"),
+        ("mu: 0.5", "mu: !!timestamp 2001-13-45", "friction.mu = !!timestamp 2001", "a real date"),
+        ("clearance: r_f/80", 'clearance: !!binary "a"', 'clearance = !!binary "a"', "base64"),
+        ("h: 0.1", "!!int h: 0.1", "a key of parameters = !!int h", "an integer"),
+        (_SEED, "planner: {seed: !!int [1]}", "planner.seed = !!int [1]", "an integer"),
+        (
+            _SEED,
+            "planner: !!seq {seed: 0}",
+            "planner = !!seq {seed: 0}",
+            "a list for !!seq, found a mapping",
+        ),
+    ],
+)
+def test_a_tag_that_cannot_build_its_value_is_bad_input(
+    tmp_path, capsys, old, new, where, expected
+):
+    """``!!int 1e3`` was exit 3 ("internal error: ValueError: invalid literal for int()"), as
+    were ``!!float``, ``!!bool``, ``!!timestamp`` and ``!!map`` values their constructors
+    refuse: now the file, line, key path, value as written and what the tag expects."""
+    path = _retagged(tmp_path, old, new)
+    before = _digest(tmp_path)
+    err = _run(["plan", path, "--out", tmp_path / "plan.csv", "--quiet"], capsys, 1)
+    assert _digest(tmp_path) == before
+    assert f"{path}:" in err
+    assert f": {where}" in err
+    assert f"expected {expected}" in err
+    assert len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "where"),
+    [
+        (_SEED, "planner: {seed: !foo 1}", "planner.seed = !foo 1: the tag !foo is not read"),
+        (
+            "description: Montana 1995, Section 3.5 (the baton), configuration (a) of eqs. 53-56",
+            "description: !!python/object/apply:os.system [echo]",
+            "description = !!python/object/apply:os.system [echo]: the tag !!python/object/apply",
+        ),
+        ("axis: [0, 1, 0], angle", "axis: [0, !x 1, 0], angle", "goal.rotate.axis[1] = !x 1"),
+    ],
+)
+def test_a_tag_the_safe_loader_does_not_read_names_its_key(tmp_path, capsys, old, new, where):
+    """Unknown and Python tags were already bad input, with a line but no key path."""
+    path = _retagged(tmp_path, old, new)
+    err = _run(["check", path], capsys, 1)
+    assert where in err
+    assert "expected a value without a tag or with a standard one" in err
+
+
+@pytest.mark.parametrize(
+    ("value", "tag"),
+    [("2001-02-30", "!!timestamp"), ("1" * 5000, "!!int"), ("=", "!!value")],
+)
+def test_a_plain_value_yaml_cannot_build_says_it_reads_as_a_tag(tmp_path, capsys, value, tag):
+    """A plain 2001-02-30 is an implicit !!timestamp with no such day, 5000 digits an !!int
+    longer than Python converts (both were exit 3), ``=`` the !!value PyYAML has no
+    constructor for."""
+    path = _retagged(tmp_path, "mu: 0.5", f"mu: {value}")
+    err = _run(["check", path], capsys, 1)
+    assert f"friction.mu = {value[:20]}" in err
+    assert f"YAML reads this plain value as {tag}" in err
+    assert "quote it to make it a string" in err
+
+
+def test_a_tag_at_the_top_level_is_bad_input(tmp_path, capsys):
+    path = tmp_path / "task.yaml"
+    path.write_text("!!float x\n")
+    err = _run(["check", path], capsys, 1)
+    assert f"{path}:1:1: (top level) = !!float x: expected a number" in err
+
+
+def test_a_tag_in_a_sweep_or_its_task_is_bad_input(tmp_path, capsys):
+    _retagged(tmp_path, _SEED, "planner: {seed: !!int 1e3}")
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text("tasks: [task.yaml]\nseeds: [0, !!int x]\n")
+    before = _digest(tmp_path)
+    err = _run(["batch", sweep, "--out", tmp_path / "results"], capsys, 1)
+    assert f"{sweep}:2:12: seeds[1] = !!int x: expected an integer" in err
+    assert _digest(tmp_path) == before
+    sweep.write_text("tasks: [task.yaml]\n")
+    before = _digest(tmp_path)
+    err = _run(["batch", sweep, "--out", tmp_path / "results"], capsys, 1)
+    assert "tasks[0] = 'task.yaml': expected a readable task file" in err
+    assert "planner.seed = !!int 1e3: expected an integer" in err
+    assert _digest(tmp_path) == before
+
+
+def test_tags_that_build_their_values_keep_them(tmp_path):
+    """``!!float 1`` is 1.0, ``!!int 0x1`` is 1, ``!!str 0.01`` an expression: as before."""
+    path = _retagged(tmp_path, _SEED, "planner: {seed: !!int 0x1, time_limit: !!float 60}")
+    text = path.read_text().replace("mu: 0.5", "mu: !!float 1")
+    path.write_text(text.replace("r_o: 0.01 ", "r_o: !!str 0.01 "))
+    problem = load(path)
+    assert problem.mu == 1.0
+    assert (problem.settings.seed, problem.settings.time_limit) == (1, 60.0)
+    np.testing.assert_array_equal(problem.q0, load(BATON).q0)
+
+
+@pytest.mark.parametrize(("tag", "built"), [("!!null x", "None"), ('!!binary "@@@"', "b''")])
+def test_a_tag_pyyaml_builds_loosely_meets_the_schema(tmp_path, capsys, tag, built):
+    """PyYAML builds ``!!null x`` as None and ``!!binary "@@@"`` as b'' (it skips what is not
+    base64): no error of the tag, the schema refuses the value it came to."""
+    path = _retagged(tmp_path, _SEED, f"planner: {{seed: {tag}}}")
+    err = _run(["check", path], capsys, 1)
+    assert f"{path}: planner.seed = {built}: expected an integer >= 0" in err
