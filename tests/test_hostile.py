@@ -17,6 +17,7 @@ import itertools
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -894,3 +895,108 @@ def test_task_errors_name_every_line_with_the_file(tmp_path):
     with pytest.raises(TaskFileError) as info:
         load(path)
     assert all(line.startswith(str(path)) for line in str(info.value).splitlines())
+
+
+# ---------------------------------------------------------------- issue 31: plan CSVs
+
+
+def _corrupt_plan(plan, directory: Path, change) -> Path:
+    """The CSV of ``plan`` in ``directory`` after ``change(rows)`` (lists of cells, the header
+    first) has edited its cells."""
+    path = directory / "plan.csv"
+    write_csv(plan, path)
+    rows = [line.split(",") for line in path.read_text().splitlines()]
+    change(rows)
+    path.write_text("".join(",".join(row) + "\n" for row in rows))
+    return path
+
+
+def _plan_refused(path: Path, capsys, message: str, commands=(["plot"],)) -> None:
+    """``read_csv`` and the ``commands`` (each given ``path`` first) refuse the plan CSV at
+    ``path`` with ``message``, in one line of under 300 characters, writing nothing."""
+    with pytest.raises(ValueError, match=re.escape(message)) as info:
+        read_csv(path)
+    assert "\n" not in str(info.value)
+    assert len(str(info.value)) < 300
+    before = _digest(path.parent)
+    for command in commands:
+        err = _run([command[0], path, *command[1:]], capsys, 1)
+        assert message in err
+        assert len(err) < 300
+        assert err.count("\n") == 1
+    assert _digest(path.parent) == before
+
+
+def test_a_field_over_the_csv_limit_in_a_plan_is_bad_input(baton_plan, tmp_path, capsys):
+    def huge(rows):
+        rows[4][rows[0].index("min_margin_where")] = "x" * 200_000
+
+    path = _corrupt_plan(baton_plan, tmp_path, huge)
+    _plan_refused(path, capsys, "plan.csv:5: field larger than field limit (131072)")
+
+
+def test_a_long_field_of_a_plan_is_named_and_cut(baton_plan, tmp_path, capsys):
+    def long(rows):
+        rows[4][rows[0].index("theta_f1_0")] = "1" * 100_000 + "x"
+
+    path = _corrupt_plan(baton_plan, tmp_path, long)
+    _plan_refused(path, capsys, "plan.csv:5: segment 0, row 3: theta_f1_0 = '1111")
+
+
+@pytest.mark.slow
+def test_time_that_goes_back_in_a_plan_is_bad_input(baton_plan, tmp_path, capsys):
+    """The one reader refuses it for the API, ``plot`` (with the task or without) and ``view``."""
+
+    def back(rows):
+        rows[10][0] = rows[8][0]
+
+    path = _corrupt_plan(baton_plan, tmp_path, back)
+    commands = (["plot"], ["plot", "--task", BATON], ["view", "--task", BATON])
+    _plan_refused(path, capsys, "plan.csv:11: segment 0, row 9: t = ", commands)
+    with pytest.raises(ValueError, match="is before the row above"):
+        read_csv(path)
+
+
+def test_a_segment_that_starts_before_the_last_ended_is_bad_input(baton_plan, tmp_path, capsys):
+    start = len(baton_plan.segments[0].t) + 1  # the second segment's first row
+
+    def back(rows):
+        rows[start][0] = "0.0"
+
+    path = _corrupt_plan(baton_plan, tmp_path, back)
+    _plan_refused(path, capsys, f"plan.csv:{start + 1}: segment 1, row 0: t = 0.0 is before")
+
+
+def test_a_plan_without_finger_columns_is_bad_input(baton_plan, tmp_path, capsys):
+    def no_fingers(rows):
+        header = rows[0]
+        keep = [k for k, name in enumerate(header) if name in ("t", "segment", "kind")]
+        keep += list(range(header.index("obj_x"), len(header)))
+        rows[:] = [[row[k] for k in keep] for row in rows]
+
+    path = _corrupt_plan(baton_plan, tmp_path, no_fingers)
+    _plan_refused(path, capsys, "not a hyperjump plan CSV: no contact_F column")
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (
+            lambda h: h.remove("psi_f2"),
+            "the column 'psi_f2' is missing (column 42 is 'contact_f3')",
+        ),
+        (lambda h: h.insert(5, "extra"), "column 6, 'extra', is unexpected: expected 'theta_f1_2'"),
+        (lambda h: h.append("extra"), "column 60, 'extra', is unexpected: the last column is"),
+        (lambda h: h.pop(), "the column 'min_margin_where' (column 59) is missing"),
+    ],
+)
+def test_a_wrong_plan_header_names_the_first_wrong_column(
+    baton_plan, tmp_path, capsys, change, message
+):
+    def header(rows):
+        change(rows[0])
+        width = len(rows[0])
+        rows[1:] = [(row + ["0"] * width)[:width] for row in rows[1:]]
+
+    path = _corrupt_plan(baton_plan, tmp_path, header)
+    _plan_refused(path, capsys, message)

@@ -32,7 +32,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from hyperjump.models.display import printable_lines
+from hyperjump.models.display import cut, printable_lines
 from hyperjump.models.signals import (
     deferred_signals,
     exit_status,
@@ -365,8 +365,6 @@ def _plan(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from hyperjump.planner.app.plan_files import read_csv
-
     given = args.out or str(Path(args.plan_csv).with_suffix(".png"))
     inputs = [args.plan_csv] + ([args.task] if args.task is not None else [])
     out = _outputs({"--out": given}, inputs)
@@ -376,22 +374,7 @@ def _plot(args: argparse.Namespace) -> int:
     problem = None if args.task is None else _load(args.task, args.overrides)
     if problem is not None:
         _check_inputs(out, problem.input_files)
-    joint_names = None
-    if problem is not None:
-        joint_names = [[j.name for j in f.chain.joints] for f in problem.system.fingers]
-    try:
-        plan = read_csv(source, joint_names=joint_names)
-    except (ValueError, UnicodeDecodeError) as error:
-        raise BadInput(str(error)) from None
-    if not plan.segments:
-        raise BadInput(f"{source}: the plan has no samples to plot")
-    if problem is not None:
-        names = tuple(f.name for f in problem.system.fingers)
-        if names != plan.finger_names:
-            raise BadInput(
-                f"{args.task}: its fingers {', '.join(names)} do not match the plan's "
-                f"{', '.join(plan.finger_names)}"
-            )
+    plan = _read_plan(source, problem, args.task)
     from hyperjump.planner.app.plot import render_png
 
     _commit([(out["--out"].path, render_png(plan, problem))])
@@ -402,24 +385,29 @@ def _plot(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------- view
 
 
-def _read_plan(source: Path, problem: Any, task: str) -> Any:
-    """The plan in ``source`` (a CSV) with the joint names of ``problem``; BadInput for a file
-    that is not a plan or whose fingers are not the task's."""
+def _read_plan(source: Path, problem: Any | None, task: str | None) -> Any:
+    """The plan in ``source`` (a CSV, read by ``plan_files.read_csv``, the one reader of plans
+    for ``plot``, ``view`` and the API) with the joint names of ``problem`` (the task file
+    ``task``) when given; BadInput for a file that is not a plan, has no samples, or whose
+    fingers are not the task's."""
     from hyperjump.planner.app.plan_files import read_csv
 
-    joint_names = [[j.name for j in f.chain.joints] for f in problem.system.fingers]
+    joint_names = None
+    if problem is not None:
+        joint_names = [[j.name for j in f.chain.joints] for f in problem.system.fingers]
     try:
         plan = read_csv(source, joint_names=joint_names)
-    except (ValueError, UnicodeDecodeError) as error:
+    except ValueError as error:  # UnicodeDecodeError among them
         raise BadInput(str(error)) from None
     if not plan.segments:
         raise BadInput(f"{source}: the plan has no samples")
-    names = tuple(f.name for f in problem.system.fingers)
-    if names != plan.finger_names:
-        raise BadInput(
-            f"{task}: its fingers {', '.join(names)} do not match the plan's "
-            f"{', '.join(plan.finger_names)}"
-        )
+    if problem is not None:
+        names = tuple(f.name for f in problem.system.fingers)
+        if names != plan.finger_names:
+            raise BadInput(
+                f"{task}: its fingers {cut(', '.join(names), 120)} do not match the plan's "
+                f"{cut(', '.join(plan.finger_names), 120)}"
+            )
     return plan
 
 

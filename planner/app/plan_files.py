@@ -38,6 +38,7 @@ removed and an existing target stays as it was.
 
 from __future__ import annotations
 
+import array
 import csv
 import dataclasses
 import io
@@ -50,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from hyperjump.models import se3
+from hyperjump.models.display import cut, shown
 from hyperjump.models.limits import LimitId
 from hyperjump.models.tolerances import ROTATION_TOL
 from hyperjump.planner.app.outputs import atomic_write
@@ -73,10 +75,23 @@ _TAIL_NAMES = ("closure_residual", "rolling_residual", "min_margin", "min_margin
 # ---------------------------------------------------------------- rotations
 
 
-def _pose_from_row(position: Sequence[float], quaternion: Sequence[float]) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = se3.quaternion_rotation(np.asarray(quaternion, dtype=float))
-    T[:3, 3] = position
+def _poses(position: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
+    """The poses (k, 4, 4) of positions (k, 3) (m) and unit quaternions (k, 4) (w first): the
+    rotations of ``models.se3.quaternion_rotation``, its formula evaluated for all rows at once
+    in the same order of operations (the same doubles, without a CasADi call per row)."""
+    w, x, y, z = (quaternion[:, j] for j in range(4))
+    T = np.zeros((len(quaternion), 4, 4))
+    T[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    T[:, 0, 1] = 2 * (x * y - z * w)
+    T[:, 0, 2] = 2 * (x * z + y * w)
+    T[:, 1, 0] = 2 * (x * y + z * w)
+    T[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    T[:, 1, 2] = 2 * (y * z - x * w)
+    T[:, 2, 0] = 2 * (x * z - y * w)
+    T[:, 2, 1] = 2 * (y * z + x * w)
+    T[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    T[:, :3, 3] = position
+    T[:, 3, 3] = 1.0
     return T
 
 
@@ -197,18 +212,133 @@ def csv_text(plan: Plan) -> str:
 
 
 def _parse_header(header: Sequence[str], path: str) -> tuple[list[str], list[int]]:
+    """The fingers and their joint counts that ``header`` names; ValueError naming the first
+    column that is missing or unexpected."""
     fingers = [name[len("contact_") :] for name in header if name.startswith("contact_")]
+    if not fingers:
+        raise ValueError(
+            f"{path}: not a hyperjump plan CSV: no contact_F column; expected at least one finger"
+        )
     counts = [
         sum(1 for name in header if name.startswith(f"theta_{f}_") and name[len(f) + 7 :].isdigit())
         for f in fingers
     ]
     expected = csv_header(fingers, counts)
     if list(header) != expected:
-        raise ValueError(
-            f"{path}: not a hyperjump plan CSV: expected the columns {', '.join(expected)}; "
-            f"got {', '.join(header)}"
-        )
+        pairs = zip(header, expected, strict=False)
+        i = next((i for i, (a, b) in enumerate(pairs) if a != b), min(len(header), len(expected)))
+        if i >= len(header):
+            problem = f"the column {shown(expected[i])} (column {i + 1}) is missing"
+        elif i >= len(expected):
+            problem = (
+                f"column {i + 1}, {shown(header[i])}, is unexpected: the last column is "
+                f"{shown(expected[-1])}"
+            )
+        elif expected[i] not in header:
+            problem = (
+                f"the column {shown(expected[i])} is missing (column {i + 1} is {shown(header[i])})"
+            )
+        else:
+            problem = (
+                f"column {i + 1}, {shown(header[i])}, is unexpected: expected {shown(expected[i])}"
+            )
+        raise ValueError(f"{path}: not a hyperjump plan CSV: {problem}")
     return fingers, counts
+
+
+@dataclasses.dataclass
+class _Table:
+    """The rows of a plan CSV, parsed: ``numbers`` (rows, columns) are ``t`` and every column
+    from the first ``theta`` to ``min_margin`` (units as in the module); per segment its first
+    row (``starts``, one more at the end: the number of rows) and its kind; per row its line in
+    the file (where the row ends) and its ``min_margin_where``."""
+
+    numbers: np.ndarray
+    starts: list[int]
+    kinds: list[SegmentKind]
+    lines: array.array
+    limits: list[LimitId]
+
+
+def _read_rows(reader: Any, header: Sequence[str], limits: _Limits, file: str) -> _Table:
+    """Parse the rows after the header, one at a time (a plan of 100 000 rows holds its numbers
+    in one float array, not as text); ValueError naming the line and the column."""
+    width = len(header)
+    values = array.array("d")
+    starts: list[int] = []
+    kinds: list[SegmentKind] = []
+    lines = array.array("q")
+    where: list[LimitId] = []
+    kind_text = ""
+    previous = -math.inf
+    for r, row in enumerate(reader):
+        line = reader.line_num
+        if len(row) != width:
+            raise ValueError(f"{file}:{line}: expected {width} values, got {len(row)}")
+        try:
+            number = int(row[1])
+        except ValueError:
+            raise ValueError(
+                f"{file}:{line}: segment = {shown(row[1])}: expected an integer"
+            ) from None
+        s = len(starts) - 1
+        if number == s + 1:
+            kind_text = row[2]
+            try:
+                kinds.append(SegmentKind(kind_text))
+            except ValueError:
+                raise ValueError(
+                    f"{file}:{line}: kind = {shown(kind_text)}: expected velocity or jump"
+                ) from None
+            starts.append(r)
+            s += 1
+        elif number != s:
+            expected = f"{s} or {s + 1}" if s >= 0 else "0"
+            raise ValueError(f"{file}:{line}: segment = {number}: expected {expected}")
+        elif row[2] != kind_text:
+            raise ValueError(
+                f"{file}:{line}: segment {s} mixes kinds {shown(kind_text)}, {shown(row[2])}"
+            )
+        at = f"{file}:{line}: segment {s}, row {r - starts[-1]}"
+        try:
+            t = float(row[0])
+            values.append(t)
+            values.extend(map(float, row[3:-1]))
+        except ValueError:
+            column = next(c for c in [0, *range(3, width - 1)] if not _is_number(row[c]))
+            raise ValueError(
+                f"{at}: {header[column]} = {shown(row[column])}: expected a number"
+            ) from None
+        if not math.isfinite(t):
+            raise ValueError(f"{at}: t = {cut(row[0])}: expected a finite number")
+        if t < previous:
+            raise ValueError(
+                f"{at}: t = {cut(row[0])} is before the row above ({previous!r} s): "
+                "expected time that never goes back"
+            )
+        previous = t
+        where.append(limits(row[-1], at))
+        lines.append(line)
+    starts.append(len(where))
+    numbers = np.frombuffer(values, dtype=float).reshape(len(where), width - 3)
+    bad = np.argwhere(~np.isfinite(numbers))
+    if len(bad):
+        r, c = (int(x) for x in bad[0])
+        s = int(np.searchsorted(starts, r, side="right")) - 1
+        name = header[c + 2]  # t is finite: c > 0
+        raise ValueError(
+            f"{file}:{lines[r]}: segment {s}, row {r - starts[s]}: "
+            f"{name} = {float(numbers[r, c])!r}: expected a finite number"
+        )
+    return _Table(numbers, starts, kinds, lines, where)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def read_csv(
@@ -216,7 +346,8 @@ def read_csv(
     summary: Mapping[str, Any] | None = None,
     joint_names: Sequence[Sequence[str]] | None = None,
 ) -> Plan:
-    """Read a plan written by ``write_csv``.
+    """Read a plan written by ``write_csv``: the one reader of plan CSVs (the API's
+    ``hj.read_csv``, ``hyperjump plot`` and ``hyperjump view``).
 
     Parameters
     ----------
@@ -236,61 +367,57 @@ def read_csv(
     Raises
     ------
     ValueError
-        The file is not a plan CSV (columns, numbers, segment numbering, a
-        ``min_margin_where`` that is not a limit), naming the line; an event of the summary
-        that is not one.
+        The file is not a plan CSV, naming the line and the column where it can: not UTF-8
+        text, a field the ``csv`` module refuses (longer than ``csv.field_size_limit()``),
+        the first missing or unexpected column, no finger, a value that is not a finite
+        number, segment numbering, a kind, a ``t`` before the row above's, a contact flag, a
+        quaternion that is not a unit one, a ``min_margin_where`` that is not a limit; an
+        event of the summary that is not one. Every message is a line of at most a few
+        hundred characters (the values quoted cut, ``models.display.shown``).
     """
     file = str(path)
-    with open(path, encoding="utf-8", newline="") as stream:
-        reader = csv.reader(stream)
-        try:
-            header = next(reader)
-        except StopIteration:
-            raise ValueError(f"{file}: empty file, expected a header row") from None
-        fingers, counts = _parse_header(header, file)
-        rows = list(reader)
     summary = dict(summary or {})
-    if joint_names is None:
-        joint_names = summary.get("joint_names") or [
-            [f"{f}_{j}" for j in range(n)] for f, n in zip(fingers, counts, strict=True)
-        ]
-    joint_names = tuple(tuple(names) for names in joint_names)
-    if [len(n) for n in joint_names] != counts:
-        raise ValueError(f"{file}: joint names {joint_names} do not match the columns")
+    try:
+        with open(path, encoding="utf-8", newline="") as stream:
+            reader = csv.reader(stream)
+            try:
+                header = next(reader)
+            except StopIteration:
+                raise ValueError(f"{file}: empty file, expected a header row") from None
+            fingers, counts = _parse_header(header, file)
+            if joint_names is None:
+                joint_names = summary.get("joint_names") or [
+                    [f"{f}_{j}" for j in range(n)] for f, n in zip(fingers, counts, strict=True)
+                ]
+            joint_names = tuple(tuple(names) for names in joint_names)
+            if [len(n) for n in joint_names] != counts:
+                raise ValueError(
+                    f"{file}: joint names {shown(joint_names)} do not match the columns "
+                    f"(joints per finger {counts})"
+                )
+            table = _read_rows(reader, header, _Limits(fingers, joint_names, file), file)
+    except csv.Error as error:
+        raise ValueError(f"{file}:{reader.line_num}: {error}; expected a plan CSV") from None
+    except UnicodeDecodeError as error:
+        raise ValueError(f"{file}: not UTF-8 text ({error.reason}); expected a plan CSV") from None
     layout = StateLayout.of(counts)
-    width = len(header)
-    groups: list[list[list[str]]] = []
-    for line, row in enumerate(rows, start=2):
-        if len(row) != width:
-            raise ValueError(f"{file}:{line}: expected {width} values, got {len(row)}")
-        try:
-            number = int(row[1])
-        except ValueError:
-            raise ValueError(f"{file}:{line}: segment = {row[1]!r}: expected an integer") from None
-        if number == len(groups):
-            groups.append([])
-        elif number != len(groups) - 1:
-            raise ValueError(
-                f"{file}:{line}: segment = {number}: expected {len(groups) - 1} or {len(groups)}"
-            )
-        groups[-1].append(row)
-    texts = list(summary.get("events") or [""] * len(groups))
-    if len(texts) != len(groups):
-        raise ValueError(f"{file}: {len(groups)} segments but {len(texts)} events in the summary")
+    n_segments = len(table.kinds)
+    texts = list(summary.get("events") or [""] * n_segments)
+    if len(texts) != n_segments:
+        raise ValueError(f"{file}: {n_segments} segments but {len(texts)} events in the summary")
     try:
         events = [parse_event(str(text), fingers, joint_names) for text in texts]
     except ValueError as error:
-        raise ValueError(f"{file}: the summary's events: {error}") from None
-    limits = _Limits(fingers, joint_names, file)
-    slowdowns = list(summary.get("slowdowns") or [1.0] * len(groups))
-    if len(slowdowns) != len(groups):
-        raise ValueError(f"{file}: {len(groups)} segments but {len(slowdowns)} slowdowns")
+        raise ValueError(f"{file}: the summary's events: {cut(str(error), 200)}") from None
+    slowdowns = list(summary.get("slowdowns") or [1.0] * n_segments)
+    if len(slowdowns) != n_segments:
+        raise ValueError(f"{file}: {n_segments} segments but {len(slowdowns)} slowdowns")
     segments = [
         dataclasses.replace(
-            _segment(group, fingers, counts, layout, events[s], limits, file),
+            _segment(table, s, fingers, counts, layout, events[s], file),
             slowdown=float(slowdowns[s]),
         )
-        for s, group in enumerate(groups)
+        for s in range(n_segments)
     ]
     error = (summary.get("goal_error_m"), summary.get("goal_error_rad"))
     outcome = summary.get("outcome", PlanStatus.PLANNED.value)
@@ -320,46 +447,35 @@ class _Limits:
         self.found: dict[str, LimitId] = {}
 
     def __call__(self, text: str, where: str) -> LimitId:
-        """The limit of ``text``, read at ``where`` (segment and row, for the error)."""
+        """The limit of ``text``, read at ``where`` (file, line, segment and row, for the
+        error)."""
         limit = self.found.get(text)
         if limit is None:
             try:
                 limit = LimitId.parse(text, self.fingers, self.joint_names)
             except ValueError as error:
-                raise ValueError(f"{self.file}: {where}: min_margin_where: {error}") from None
+                raise ValueError(f"{where}: min_margin_where: {cut(str(error), 200)}") from None
             self.found[text] = limit
         return limit
 
 
 def _segment(
-    rows: list[list[str]],
+    table: _Table,
+    s: int,
     fingers: list[str],
     counts: list[int],
     layout: StateLayout,
     event: Event | None,
-    limits: _Limits,
     file: str,
 ) -> Segment:
-    m = len(fingers)
-    kind_text = rows[0][2]
-    try:
-        kind = SegmentKind(kind_text)
-    except ValueError:
-        raise ValueError(f"{file}: kind = {kind_text!r}: expected velocity or jump") from None
+    """Segment ``s`` of ``table``; ValueError for its contact flags or quaternions."""
+    m = len(counts)
+    first, end = table.starts[s], table.starts[s + 1]
+    numbers = table.numbers[first:end]
+    kind = table.kinds[s]
     n_theta = sum(counts)
-    k = len(rows)
-    numbers = np.empty((k, len(rows[0]) - 3))
-    for r, row in enumerate(rows):
-        if row[2] != kind_text:
-            raise ValueError(f"{file}: segment {row[1]} mixes kinds {kind_text!r}, {row[2]!r}")
-        try:
-            numbers[r, 0] = float(row[0])
-            numbers[r, 1:] = [float(x) for x in row[3:-1]]
-        except ValueError as error:
-            raise ValueError(f"{file}: segment {row[1]}, row {r}: {error}") from None
-    if not np.all(np.isfinite(numbers)):
-        raise ValueError(f"{file}: segment {rows[0][1]}: a value that is not finite")
-    t = numbers[:, 0]
+    k = end - first
+    t = numbers[:, 0].copy()
     col = 1
     q = np.empty((k, layout.n_q))
     theta_dot = np.empty((k, n_theta))
@@ -374,19 +490,22 @@ def _segment(
         contact[:, i] = numbers[:, col]
         q[:, layout.phi[i]] = numbers[:, col + 1 : col + 6]
         col += 6
-    if not np.all((contact == 0) | (contact == 1)) or np.any(contact != contact[0]):
+    wrong = ~((contact == 0) | (contact == 1)) | (contact != contact[0])
+    if np.any(wrong):
+        r, i = (int(x) for x in np.argwhere(wrong)[0])
         raise ValueError(
-            f"{file}: segment {rows[0][1]}: contact_F must be 0 or 1 and constant in a segment"
+            f"{file}:{table.lines[first + r]}: segment {s}, row {r}: contact_{cut(fingers[i])} = "
+            f"{float(contact[r, i])!r}: expected 0 or 1, the same in every row of a segment"
         )
     in_contact = contact[0].astype(bool)
     norms = np.linalg.norm(numbers[:, col + 3 : col + 7], axis=1)
     if np.any(np.abs(norms - 1.0) > ROTATION_TOL):
         r = int(np.argmax(np.abs(norms - 1.0)))
         raise ValueError(
-            f"{file}: segment {rows[0][1]}, row {r}: obj_qw..obj_qz has norm {norms[r]:.6g}; "
-            "expected a unit quaternion"
+            f"{file}:{table.lines[first + r]}: segment {s}, row {r}: obj_qw..obj_qz has norm "
+            f"{norms[r]:.6g}; expected a unit quaternion"
         )
-    T_PO = np.array([_pose_from_row(x[col : col + 3], x[col + 3 : col + 7]) for x in numbers])
+    T_PO = _poses(numbers[:, col : col + 3], numbers[:, col + 3 : col + 7])
     col += 7
     free = [i for i in range(m) if not in_contact[i]]
     return Segment(
@@ -399,9 +518,7 @@ def _segment(
         closure_residual=numbers[:, col].copy(),
         rolling_residual=numbers[:, col + 1].copy(),
         min_margin=numbers[:, col + 2].copy(),
-        min_margin_where=tuple(
-            limits(row[-1], f"segment {row[1]}, row {r}") for r, row in enumerate(rows)
-        ),
+        min_margin_where=tuple(table.limits[first:end]),
         released=free[0] if kind is SegmentKind.JUMP and free else None,
         event=event,
         theta_ddot=theta_ddot,
