@@ -1000,3 +1000,40 @@ def test_a_wrong_plan_header_names_the_first_wrong_column(
 
     path = _corrupt_plan(baton_plan, tmp_path, header)
     _plan_refused(path, capsys, message)
+
+
+@pytest.mark.slow
+def test_a_long_plan_is_drawn_from_a_bounded_number_of_rows(baton_plan):
+    """A plan of 100 000 rows (here the baton's segments, each resampled 10 000 times as
+    densely) is drawn from at most ``MAX_ROWS`` rows per curve plus every segment's first and
+    last, keeping every segment's extremes."""
+    from hyperjump.planner.app import plot
+
+    segments = []
+    for seg in baton_plan.segments:
+        k = 100_000 // len(baton_plan.segments)
+        index = np.linspace(0, seg.t.shape[0] - 1, k).round().astype(int)
+        segments.append(
+            dataclasses.replace(
+                seg,
+                t=np.linspace(seg.t[0], seg.t[-1], k),
+                q=seg.q[index],
+                theta_dot=seg.theta_dot[index],
+                theta_ddot=None,
+                T_PO=seg.T_PO[index],
+                closure_residual=seg.closure_residual[index],
+                rolling_residual=seg.rolling_residual[index],
+                min_margin=seg.min_margin[index],
+                min_margin_where=tuple(seg.min_margin_where[i] for i in index),
+            )
+        )
+    long = dataclasses.replace(baton_plan, segments=tuple(segments))
+    figure = plot.make_figure(long, None)
+    lines = [line for ax in figure.axes for line in ax.get_lines()]
+    bound = plot.MAX_ROWS + 3 * len(segments)  # each segment's first, last and break
+    assert max(len(line.get_xdata()) for line in lines) <= bound
+    drawn = np.concatenate([np.asarray(line.get_ydata(), dtype=float) for line in lines])
+    for seg in segments:  # the extremes and the boundaries of every curve are drawn
+        for values in (seg.q, seg.min_margin[:, None]):
+            for v in (values.min(axis=0), values.max(axis=0), values[0], values[-1]):
+                assert np.isin(v, drawn).all()

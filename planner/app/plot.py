@@ -7,6 +7,13 @@ of them (the first and the end always), labelled by segment number; per finger i
 and its contact coordinates against time; the smallest generalized-joint-limit margin
 against time. Jumps are shaded everywhere.
 
+A long plan is decimated where it is drawn, so that the figure costs the same whatever the
+number of rows: each segment keeps its share of ``MAX_ROWS`` rows (by its number of rows, at
+least its first and last), chosen per curve block as the rows of each curve's smallest and
+largest value in even buckets of the segment (its first and last row, every segment boundary
+and every extreme stay drawn). The strip's window and plane are fitted to the same kind of
+sample of the object and joint values. A plan of at most ``MAX_ROWS`` rows is drawn whole.
+
 The plane of the motion is perpendicular to the goal's rotation axis when the goal is a
 rotation (for the baton palm y = 0, seen with y out of the page as in Fig. 9), otherwise the
 plane in which the object and fingertip positions vary most. Sizes come from the task's
@@ -18,6 +25,7 @@ pad as a segment; other surfaces as points. Without the task only the object fra
 from __future__ import annotations
 
 import io
+import itertools
 import math
 import string
 from pathlib import Path
@@ -42,6 +50,9 @@ _WIDTH = 13.0
 _PANEL_HEIGHT = 2.1
 _SNAPSHOT_TITLE = 0.5
 _SNAPSHOT_MAX = 2.5
+#: The rows a curve of a time-series panel is drawn from, at most (and about: a segment whose
+#: share is smaller still keeps its first and last rows and each curve's extremes).
+MAX_ROWS = 4000
 
 
 def plot_plan(plan: Plan, problem: Any | None, path: str | Path) -> None:
@@ -115,15 +126,41 @@ def _shade_jumps(ax, plan: Plan) -> None:
             ax.axvspan(s.t[0], s.t[-1], **_JUMP_SHADE)
 
 
+def _budgets(plan: Plan) -> list[int]:
+    """Per segment the most rows it draws: its share of ``MAX_ROWS`` by its number of rows, at
+    least 2 (its first and last)."""
+    counts = [len(s.t) for s in plan.segments]
+    total = sum(counts)
+    return [max(2, MAX_ROWS * k // total) for k in counts]
+
+
+def _decimate(values: np.ndarray, budget: int) -> np.ndarray:
+    """The rows of ``values`` (k, c) to draw, increasing: all of them when k <= ``budget``, else
+    the first, the last and, in each of ``(budget - 2) // (2 c)`` (at least 1) even buckets of
+    rows, the rows of every column's smallest and largest value: at most ``max(budget, 2 + 2 c)``
+    rows, with every column's extremes."""
+    k, c = values.shape
+    if k <= budget:
+        return np.arange(k)
+    buckets = max(1, (budget - 2) // (2 * c))
+    edges = np.linspace(0, k, buckets + 1).astype(int)
+    keep = [np.array([0, k - 1])]
+    for lo, hi in itertools.pairwise(edges):
+        chunk = values[lo:hi]
+        keep += [lo + np.argmin(chunk, axis=0), lo + np.argmax(chunk, axis=0)]
+    return np.unique(np.concatenate(keep))
+
+
 def _series(plan: Plan, index: slice | int, field: str = "q") -> tuple[np.ndarray, np.ndarray]:
-    """Time and values of a column block, with a break (NaN) between segments."""
+    """Time (n,) and values (n, c) of a column block at the rows drawn (``_decimate``), with a
+    break (NaN) between segments."""
     ts, vs = [], []
-    for s in plan.segments:
+    for s, budget in zip(plan.segments, _budgets(plan), strict=True):
         values = getattr(s, field)[:, index]
-        ts.append(np.r_[s.t, np.nan])
-        vs.append(
-            np.vstack([values.reshape(len(s.t), -1), np.full((1, values.size // len(s.t)), np.nan)])
-        )
+        values = values.reshape(len(s.t), -1)
+        keep = _decimate(values, budget)
+        ts.append(np.r_[s.t[keep], np.nan])
+        vs.append(np.vstack([values[keep], np.full((1, values.shape[1]), np.nan)]))
     return np.concatenate(ts), np.vstack(vs)
 
 
@@ -181,11 +218,15 @@ def _finger_panels(left, right, plan: Plan, problem: Any | None, i: int, name: s
 
 def _margins(ax, plan: Plan) -> None:
     kinds: dict[str, list[tuple[float, float]]] = {}
-    for s in plan.segments:
-        for tk, value, where in zip(s.t, s.min_margin, s.min_margin_where, strict=True):
-            kinds.setdefault(where.kind.value, []).append((tk, value))
-    for s in plan.segments:
-        ax.plot(s.t, s.min_margin, color="0.3", lw=1.0)
+    drawn = [
+        _decimate(s.min_margin[:, None], budget)
+        for s, budget in zip(plan.segments, _budgets(plan), strict=True)
+    ]
+    for s, keep in zip(plan.segments, drawn, strict=True):
+        for r in keep:
+            kinds.setdefault(s.min_margin_where[r].kind.value, []).append((s.t[r], s.min_margin[r]))
+    for s, keep in zip(plan.segments, drawn, strict=True):
+        ax.plot(s.t[keep], s.min_margin[keep], color="0.3", lw=1.0)
     markers = "os^vDP"
     for k, (kind, points) in enumerate(sorted(kinds.items())):
         pts = np.array(points)
@@ -210,11 +251,7 @@ def _plane(plan: Plan, problem: Any | None) -> tuple[np.ndarray, np.ndarray, np.
     goal = getattr(problem, "goal", None)
     axis = getattr(goal, "axis", None)
     if axis is None:
-        points = [s.T_PO[:, :3, 3] for s in plan.segments]
-        if problem is not None:
-            for s in plan.segments:
-                points += [_tip_positions(problem, s.q)]
-        P = np.vstack(points)
+        P = _points(plan, problem)
         P = P - P.mean(axis=0)
         # the normal of the best plane: the last right singular vector; the thin SVD of the
         # (N, 3) points (a full one builds an N x N matrix: 1.7 GB for 10 000 rows)
@@ -226,6 +263,21 @@ def _plane(plan: Plan, problem: Any | None) -> tuple[np.ndarray, np.ndarray, np.
     e1 = e1 - (e1 @ n) * n
     e1 /= np.linalg.norm(e1)
     return origin, e1, np.cross(n, e1)
+
+
+def _points(plan: Plan, problem: Any | None) -> np.ndarray:
+    """The object's positions (m) and then, with the task, the fingertips' (palm frame), at a
+    sample of the rows (``_decimate`` of the object position and the joint values), (n, 3)."""
+    rows = [
+        _decimate(np.hstack([s.T_PO[:, :3, 3], s.q[:, plan.layout.theta_index]]), budget)
+        for s, budget in zip(plan.segments, _budgets(plan), strict=True)
+    ]
+    points = [s.T_PO[keep, :3, 3] for s, keep in zip(plan.segments, rows, strict=True)]
+    if problem is not None:
+        points += [
+            _tip_positions(problem, s.q[keep]) for s, keep in zip(plan.segments, rows, strict=True)
+        ]
+    return np.vstack(points)
 
 
 def _tip_positions(problem: Any, Q: np.ndarray) -> np.ndarray:
@@ -385,14 +437,12 @@ def _nice(x: float) -> float:
 
 def _extent(plan: Plan, problem: Any | None, frame) -> tuple[float, float, float, float]:
     """A common square window for the strip (m), with room for the shapes."""
-    points = [s.T_PO[:, :3, 3] for s in plan.segments]
     pad = 0.0
     if problem is not None:
-        points += [_tip_positions(problem, s.q) for s in plan.segments]
         surfaces = [problem.system.object_surface] + [f.tip for f in problem.system.fingers]
         sizes = [max(getattr(x, "radius", 0.0), getattr(x, "height", 0.0) / 2) for x in surfaces]
         pad = max(sizes)
-    P = np.array([_project(p, frame) for p in np.vstack(points)])
+    P = np.array([_project(p, frame) for p in _points(plan, problem)])
     lo, hi = P.min(axis=0) - pad, P.max(axis=0) + pad
     centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2 * 1.08, 1e-9)
     return centre[0] - half, centre[0] + half, centre[1] - half, centre[1] + half
