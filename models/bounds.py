@@ -36,3 +36,16 @@ MAX_SAMPLE_RATE = 1e5
 #: Most rows a resampled plan may have (count): each row's diagnostics are computed again
 #: (a few ms each), so a million rows is already most of an hour.
 MAX_RESAMPLED_ROWS = 1_000_000
+
+#: Slowest joint velocity limit (rad/s or m/s): a microradian, or a micrometre (``MIN_LENGTH``),
+#: per second; a joint that slow takes twelve days over a radian. Below it nothing a hand does
+#: moves and the plan's times leave the range its arithmetic holds in: measured on the baton,
+#: at 1e-9 m/s a jump breaks its velocity limit by a third (at t = 5e8 s), at 1e-300 m/s the
+#: integrator of velocity control fails at its first step.
+MIN_JOINT_VELOCITY = 1e-6
+
+#: Slowest joint acceleration limit (rad/s² or m/s²): a joint that slow takes twelve days to
+#: reach a velocity of 1 rad/s or 1 m/s. Far below it the smoother fails (IPOPT runs out of
+#: iterations at 1e-20 on the baton) and times lose their resolution (at 1e-300 a jump takes
+#: some 1e149 s, and the next segment's sample times, added to that, round to one instant).
+MIN_JOINT_ACCELERATION = 1e-6

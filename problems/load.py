@@ -23,6 +23,7 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
+from hyperjump.models.bounds import MAX_MAGNITUDE, MIN_JOINT_VELOCITY
 from hyperjump.models.display import printable, shown
 from hyperjump.problems import schema, urdf
 from hyperjump.problems.build import (
@@ -271,7 +272,9 @@ def _check_joint_limits(
     hand: urdf.UrdfHand | None,
 ) -> list[str]:
     """Every joint needs a velocity limit: the task's (one number, or by name) or else the
-    URDF's ``<limit velocity>``; acceleration limits, when given by name, name every joint."""
+    URDF's ``<limit velocity>``, which must then lie in [``MIN_JOINT_VELOCITY``,
+    ``MAX_MAGNITUDE``] as the task's do; acceleration limits, when given by name, name every
+    joint."""
     all_joints = [name for names in joints_of.values() for name in names]
     urdf_velocity = urdf_velocities(hand)
     lines = []
@@ -293,8 +296,10 @@ def _check_joint_limits(
         if limits is None and (key == "joint_acceleration_limits" or hand is None):
             continue  # acceleration: the default; velocity of a listed hand: reported above
         for name in all_joints:
-            from_urdf = key == "joint_velocity_limits" and urdf_velocity.get(name) is not None
-            if name not in (limits or {}) and not from_urdf:
+            if name in (limits or {}):
+                continue
+            given = urdf_velocity.get(name) if key == "joint_velocity_limits" else None
+            if given is None:
                 note = (
                     f" (the URDF gives no <limit velocity> for {name})"
                     if key == "joint_velocity_limits" and hand is not None
@@ -303,6 +308,12 @@ def _check_joint_limits(
                 lines.append(
                     f"{file}: {key}.{name}: missing; expected the limit of every joint (or one "
                     f"number for all){note}"
+                )
+            elif hand is not None and not MIN_JOINT_VELOCITY <= given <= MAX_MAGNITUDE:
+                lines.append(
+                    f"{file}: hand.urdf: joint {name!r} in {hand.path.name} has <limit "
+                    f"velocity> {given:g}: expected a velocity limit in [{MIN_JOINT_VELOCITY:g}, "
+                    f"{MAX_MAGNITUDE:g}] rad/s or m/s, or joint_velocity_limits.{name} in the task"
                 )
     return lines
 

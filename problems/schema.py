@@ -16,7 +16,8 @@ A hand is either ``{fingers: [...]}`` with each finger's joints listed (``HandSp
 ``{urdf: PATH, fingers: [...]}`` with each finger a chain of the URDF (``UrdfHandSpec``).
 Velocity limits of a URDF hand: a value of ``joint_velocity_limits`` (one number for every
 joint, or per joint name) overrides the URDF's ``<limit velocity>``; a joint left out takes
-the URDF's, and one with neither is an error.
+the URDF's, which must lie in the range a task's may (checked in ``problems.load``), and one
+with neither is an error.
 """
 
 from __future__ import annotations
@@ -41,7 +42,14 @@ from pydantic import (
     model_validator,
 )
 
-from hyperjump.models.bounds import MAX_FRICTION, MAX_LENGTH, MAX_MAGNITUDE, MIN_LENGTH
+from hyperjump.models.bounds import (
+    MAX_FRICTION,
+    MAX_LENGTH,
+    MAX_MAGNITUDE,
+    MIN_JOINT_ACCELERATION,
+    MIN_JOINT_VELOCITY,
+    MIN_LENGTH,
+)
 from hyperjump.models.contact_types import ContactType
 from hyperjump.models.display import shown
 from hyperjump.models.expression import (
@@ -724,17 +732,32 @@ class GoalSpec(_Strict):
 #: Key of ``joint_velocity_limits`` when one number is given for every joint.
 ALL_JOINTS = "*"
 
+#: Per key of joint limits: the smallest limit a joint may have (``models.bounds``), its unit.
+LIMIT_FLOORS = {
+    "joint_velocity_limits": (MIN_JOINT_VELOCITY, "rad/s or m/s"),
+    "joint_acceleration_limits": (MIN_JOINT_ACCELERATION, "rad/s² or m/s²"),
+}
+
 
 def _per_joint(value: Any, info: ValidationInfo) -> Any:
-    """One number for every joint, or a mapping joint name -> number (``ALL_JOINTS``)."""
+    """One number for every joint, or a mapping joint name -> number (``ALL_JOINTS``). One
+    number must reach the key's floor (``LIMIT_FLOORS``), as every number of a mapping must
+    (``VelocityLimit``, ``AccelerationLimit``)."""
     if isinstance(value, dict):
         if ALL_JOINTS in value:
             raise ValueError(f"expected joint names as keys, got {ALL_JOINTS!r}")
         return value
     number = evaluate_number(value, _parameters(info))
-    if isinstance(number, float) and not number > 0:
-        raise ValueError("expected a number > 0")
+    floor, unit = LIMIT_FLOORS[info.field_name]
+    if isinstance(number, float) and not number >= floor:
+        raise ValueError(f"expected a number >= {floor:g} ({unit}), got {number:.6g}")
     return {ALL_JOINTS: number}
+
+
+#: A joint's velocity limit (rad/s or m/s), at least ``MIN_JOINT_VELOCITY``.
+VelocityLimit = Annotated[float, BeforeValidator(_number), Field(ge=MIN_JOINT_VELOCITY)]
+#: A joint's acceleration limit (rad/s² or m/s²), at least ``MIN_JOINT_ACCELERATION``.
+AccelerationLimit = Annotated[float, BeforeValidator(_number), Field(ge=MIN_JOINT_ACCELERATION)]
 
 
 #: The constrained state spaces OMPL may sample re-engagements in.
@@ -824,15 +847,16 @@ class TaskFile(_Strict):
     grasp: GraspSpec = Field(description="the initial grasp")
     friction: FrictionSpec = Field(description="friction: mu, torsional_mu")
     goal: GoalSpec = Field(description="the goal: rotate, orient, pose or waypoints")
-    joint_velocity_limits: Annotated[dict[str, Positive], BeforeValidator(_per_joint)] | None = (
-        Field(
-            None,
-            description="one number (rad/s or m/s) or a mapping joint name -> number; a URDF "
-            "hand's <limit velocity> fills in the joints it leaves out (required otherwise)",
-        )
+    joint_velocity_limits: (
+        Annotated[dict[str, VelocityLimit], BeforeValidator(_per_joint)] | None
+    ) = Field(
+        None,
+        description="one number (rad/s or m/s) or a mapping joint name -> number; a URDF "
+        "hand's <limit velocity> (in the same range) fills in the joints it leaves out "
+        "(required otherwise)",
     )
     joint_acceleration_limits: (
-        Annotated[dict[str, Positive], BeforeValidator(_per_joint)] | None
+        Annotated[dict[str, AccelerationLimit], BeforeValidator(_per_joint)] | None
     ) = Field(
         None,
         description="one number (rad/s² or m/s²) or a mapping joint name -> number; default: "

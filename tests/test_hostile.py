@@ -39,7 +39,7 @@ from hyperjump.planner.app.plan_files import read_csv, write_csv
 from hyperjump.planner.plan import PlanStatus
 from hyperjump.problems import TaskFileError, load
 from hyperjump.problems.meshes import load_mesh
-from tests.paths import BALL, BATON, TASKS, variant
+from tests.paths import BALL, BATON, TASKS, TEST_TASKS, variant
 
 ADHESIVE = TASKS / "baton_adhesive.yaml"
 #: A hang detector for a subprocess (s): a run takes a few seconds.
@@ -894,3 +894,120 @@ def test_task_errors_name_every_line_with_the_file(tmp_path):
     with pytest.raises(TaskFileError) as info:
         load(path)
     assert all(line.startswith(str(path)) for line in str(info.value).splitlines())
+
+
+# ---------------------------------------------------------------- limits too small to move (#31)
+
+URDF_BALL = TEST_TASKS / "three_finger_ball_urdf.yaml"
+BATON_JOINTS = [f"f{i}_{axis}" for i in (1, 2, 3) for axis in "xyz"]
+
+
+def test_a_joint_velocity_limit_too_small_to_move_is_bad_input(tmp_path, capsys):
+    """joint_velocity_limits: 1e-300 planned into a ZeroDivisionError (exit 3) in the time
+    scaling of velocity control: refused at load, below ``MIN_JOINT_VELOCITY``."""
+    path = variant(BALL, tmp_path, _set(["joint_velocity_limits"], 1e-300))
+    before = _digest(tmp_path)
+    err = _run(["plan", path, "--time-limit", 5], capsys, 1)
+    assert (
+        f"{path}: joint_velocity_limits = 1e-300: expected a number >= 1e-06 (rad/s or m/s), "
+        "got 1e-300"
+    ) in err
+    assert _digest(tmp_path) == before
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        (
+            "joint_velocity_limits",
+            {**dict.fromkeys(BATON_JOINTS, 1.0), "f2_y": 1e-300},
+            "joint_velocity_limits.f2_y = 1e-300: expected a value >= 1e-06 (one number "
+            "(rad/s or m/s)",
+        ),
+        (
+            "joint_acceleration_limits",
+            1e-300,
+            "joint_acceleration_limits = 1e-300: expected a number >= 1e-06 (rad/s² or m/s²), "
+            "got 1e-300",
+        ),
+        (
+            "joint_acceleration_limits",
+            "1e-9",
+            "joint_acceleration_limits = '1e-9': expected a number >= 1e-06 (rad/s² or m/s²), "
+            "got 1e-09",
+        ),
+        (
+            "joint_acceleration_limits",
+            {**dict.fromkeys(BATON_JOINTS, 1.0), "f1_x": 0},
+            "joint_acceleration_limits.f1_x = 0: expected a value >= 1e-06 (one number "
+            "(rad/s² or m/s²)",
+        ),
+    ],
+    ids=["velocity of one joint", "acceleration", "acceleration expression", "acceleration 0"],
+)
+def test_joint_limits_below_their_floor_are_bad_input(tmp_path, capsys, key, value, message):
+    """An acceleration limit of 1e-300 planned into "t: expected strictly increasing sample
+    times" (exit 3): a jump took 1e149 s and the next segment's times rounded to one."""
+    assert message in _bad(tmp_path, capsys, _set([key], value))
+
+
+def _urdf_velocity(tmp_path: Path, value: str, change=lambda data: None) -> Path:
+    """The URDF three-finger task (changed by ``change(data)``) with a copy of its URDF in
+    which joint f2_mcp has ``<limit velocity="value">``."""
+    urdf = TEST_TASKS / "three_finger_hand.urdf"
+    text = urdf.read_text()
+    at = text.index('velocity="2.0"', text.index('<joint name="f2_mcp"'))
+    edited = text[:at] + f'velocity="{value}"' + text[at + len('velocity="2.0"') :]
+    (tmp_path / urdf.name).write_text(edited)
+    return variant(URDF_BALL, tmp_path, change)
+
+
+@pytest.mark.parametrize("value", ["1e-300", "inf", "1e300"])
+def test_a_urdf_velocity_limit_out_of_range_is_bad_input(tmp_path, capsys, value):
+    """A URDF's velocity="1e-300" went into the plan as the task's would have (exit 3)."""
+    path = _urdf_velocity(tmp_path, value)
+    before = _digest(tmp_path)
+    err = _run(["plan", path, "--time-limit", 5], capsys, 1)
+    assert (
+        f"{path}: hand.urdf: joint 'f2_mcp' in three_finger_hand.urdf has <limit velocity> "
+        f"{float(value):g}: expected a velocity limit in [1e-06, 1e+09] rad/s or m/s, or "
+        "joint_velocity_limits.f2_mcp in the task"
+    ) in err
+    assert _digest(tmp_path) == before
+
+
+def test_the_tasks_velocity_limit_replaces_a_urdf_one_out_of_range(tmp_path, capsys):
+    path = _urdf_velocity(tmp_path, "1e-300", _set(["joint_velocity_limits"], {"f2_mcp": 2.0}))
+    _run(["check", path], capsys, 0)
+
+
+@pytest.mark.slow
+def test_joint_velocity_limits_at_their_floor_plan(tmp_path, capsys):
+    """The baton's half turn at 1e-6 m/s: planned, in about 6.6e5 s."""
+    path = variant(BATON, tmp_path, _set(["joint_velocity_limits"], 1e-6))
+    out = tmp_path / "plan.csv"
+    _run(["plan", path, "--out", out, "--quiet"], capsys, 0)
+    assert 1e5 < read_csv(out).segments[-1].t[-1] < 1e7
+
+
+def test_a_goal_rate_too_slow_to_arrive_is_bad_input(tmp_path, capsys):
+    err = _bad(tmp_path, capsys, _set(["goal", "pose", "linear_rate"], 1e-300), base=ADHESIVE)
+    assert "goal.pose: the goal takes 6e+298 s at its rates; expected at most 1e+09 s" in err
+
+
+@pytest.mark.parametrize("where", ["--time-limit", "planner.time_limit"])
+def test_a_time_limit_of_1e_300_s_ends_infeasible_at_once(tmp_path, capsys, where):
+    if where == "--time-limit":
+        argv = ["plan", BATON, "--time-limit", "1e-300", "--quiet"]
+    else:
+        argv = ["plan", variant(BATON, tmp_path, _set(["planner", "time_limit"], 1e-300))]
+    err = _run([*argv, "--out", tmp_path / "plan.csv"], capsys, 2)
+    assert "infeasible: time limit of 1e-300 s reached" in err
+    assert not (tmp_path / "plan.csv").exists()
+
+
+def test_a_sample_rate_of_1e_300_hz_is_bad_input(fake_search, tmp_path, capsys):
+    err = _run(["plan", BATON, "--sample-rate", "1e-300", "--out", tmp_path / "p.csv"], capsys, 1)
+    assert "--sample-rate 1e-300: segment " in err
+    assert "less than the sampling period 1e+300 s: it would have no sample" in err
+    assert not (tmp_path / "p.csv").exists()
