@@ -981,12 +981,57 @@ def test_the_tasks_velocity_limit_replaces_a_urdf_one_out_of_range(tmp_path, cap
     _run(["check", path], capsys, 0)
 
 
+def test_a_fast_goal_over_slow_joints_is_time_scaled_without_an_overflow(baton_problem):
+    """A goal rate of 1e9 rad/s over joints limited to 1e-6 m/s (both in range) put
+    |θ̇_j| / limit_j ~ 1e14 into the smooth minimum of the time scaling, whose 32nd power
+    overflowed: a ZeroDivisionError in follow. The limits set the time, as at 1 rad/s."""
+    from hyperjump.models.tolerances import VELOCITY_LIMIT_RTOL
+    from hyperjump.planner.control.events import Status
+    from hyperjump.planner.control.follow import follow
+
+    problem = baton_problem
+    path = problem.goal.path(problem.T_PO0, problem.length_scale)
+    limits = np.full(problem.joint_velocity_limits.size, 1e-6)
+    runs = {
+        speed: follow(
+            problem.system,
+            problem.q0,
+            lambda s, q: path.body_twist(s),
+            0.05,
+            speed=speed,
+            joint_velocity_limits=limits,
+        )
+        for speed in (1.0, 1e9)
+    }
+    fast = runs[1e9]
+    assert fast.status is Status.TIME
+    assert fast.t[-1] == pytest.approx(runs[1.0].t[-1], rel=1e-9)
+    assert np.abs(fast.theta_dot).max() <= 1e-6 * (1 + VELOCITY_LIMIT_RTOL)
+
+
 @pytest.mark.slow
 def test_joint_velocity_limits_at_their_floor_plan(tmp_path, capsys):
     """The baton's half turn at 1e-6 m/s: planned, in about 6.6e5 s."""
     path = variant(BATON, tmp_path, _set(["joint_velocity_limits"], 1e-6))
     out = tmp_path / "plan.csv"
     _run(["plan", path, "--out", out, "--quiet"], capsys, 0)
+    assert 1e5 < read_csv(out).segments[-1].t[-1] < 1e7
+
+
+@pytest.mark.slow
+def test_a_goal_rate_of_1e9_over_joints_at_their_floor_plans(tmp_path, capsys):
+    """Velocity control at 1e9 rad/s over joints of 1e-6 m/s: the limits set the time.
+    (Smoothed, the plan ends infeasible, exit 2: IPOPT runs out of iterations.)"""
+    path = variant(
+        BATON,
+        tmp_path,
+        lambda data: (
+            data["parameters"].update(omega=1e9),
+            data.update(joint_velocity_limits=1e-6),
+        ),
+    )
+    out = tmp_path / "plan.csv"
+    _run(["plan", path, "--no-smooth", "--out", out, "--quiet"], capsys, 0)
     assert 1e5 < read_csv(out).segments[-1].t[-1] < 1e7
 
 

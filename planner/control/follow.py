@@ -65,6 +65,12 @@ INTEGRATION_METHOD = "DOP853"
 #: sharp minimum would allow (dimensionless).
 TIME_SCALING_POWER = 32
 
+#: The largest ratio |θ̇_j| / limit_j at the nominal speed whose ``TIME_SCALING_POWER``-th power
+#: the smooth minimum sums as it is: 1e9^32 = 1e288 leaves room below the largest float
+#: (1.8e308) for a sum over any hand's joints. Above it (a fast goal rate over a slow joint)
+#: the ratios are divided by the largest first, for the same value without an overflow.
+SCALING_RATIO_MAX = 1e9
+
 #: A limit on its boundary at the start is probed this far (the largest entry of q, m or rad)
 #: along the motion to see whether the motion crosses it at once.
 START_PROBE = 1e-7
@@ -399,7 +405,11 @@ class _ControlField:
         # when every joint is far from its limit (the terms vanish against 1/speed^p)
         ratios = np.abs(result.theta_dot) * (speed / self.bounds)  # |θ̇_j| / limit_j at speed
         p = TIME_SCALING_POWER
-        return speed / float(np.sum(ratios**p) + 1.0) ** (1.0 / p)
+        top = float(np.max(ratios, initial=0.0))
+        if top <= SCALING_RATIO_MAX:
+            return speed / float(np.sum(ratios**p) + 1.0) ** (1.0 / p)
+        # (Σ_j r_j^p + 1)^(1/p) = top (Σ_j (r_j / top)^p + top^-p)^(1/p): no power overflows
+        return speed / top / float(np.sum((ratios / top) ** p) + top**-p) ** (1.0 / p)
 
     def rhs(self, s: float, y: np.ndarray) -> np.ndarray:
         """y' = [dq/ds, |ω|, 1/(ds/dt) - 1/speed] at (s, y)."""
