@@ -192,7 +192,8 @@ VIEW_POSE_TOL = 1e-6
 #: The time law of a smoothed velocity segment (``planner.timing.timelaw``) keeps the joint rates
 #: and accelerations this fraction below their limits where it imposes them (grid points and
 #: midpoints), so that between those points, where the path's derivatives vary, they stay
-#: within the limits themselves (dimensionless).
+#: within the limits themselves; where they do not, the grid is refined there
+#: (``TIME_LAW_CHECK_POINTS``) (dimensionless).
 TIME_LAW_LIMIT_MARGIN = 1e-3
 
 #: A sample respects a joint acceleration limit when |θ̈_j| is at most the limit times
@@ -272,6 +273,16 @@ TIME_LAW_IPOPT_TOL = 1e-9
 
 #: IPOPT's iteration limit for one time law (count).
 TIME_LAW_MAX_ITER = 500
+
+#: A smoothed velocity segment's time law is checked against the joint limits themselves at
+#: this many points of every interval of its grid besides its start
+#: (``planner.timing.smooth``), where the path's derivatives may peak between the points the
+#: law imposes the limits at (count).
+TIME_LAW_CHECK_POINTS = 16
+
+#: How many times at most a time law's grid is cut where that check fails and the law solved
+#: again (count).
+TIME_LAW_REFINEMENTS = 4
 
 #: Two pieces of a rest-to-rest path (``planner.timing.rest_to_rest``) whose directions differ by
 #: less than this (1 - cosine, dimensionless) are merged.

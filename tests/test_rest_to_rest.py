@@ -19,15 +19,21 @@ import numpy as np
 import pytest
 
 from hyperjump import cli, problems
+from hyperjump.models.tolerances import VELOCITY_LIMIT_RTOL
 from hyperjump.planner.app.plan_files import read_csv, write_csv
 from hyperjump.planner.plan import PlanStatus, SegmentKind
 from hyperjump.planner.registry import plan
-from hyperjump.planner.timing.interpolant import SplinePath, knot_accelerations, segment_states
+from hyperjump.planner.timing.interpolant import (
+    SplinePath,
+    fine_states,
+    knot_accelerations,
+    segment_states,
+)
 from hyperjump.planner.timing.resample import ResampleError, resample, uniform_times
 from hyperjump.planner.timing.smooth import smooth_plan
 from hyperjump.planner.timing.timelaw import law_from_rates, rest_guess, timing_nlp
-from hyperjump.planner.verify import trajectory_violations, violations
-from tests.paths import BALL, BATON, TEST_TASKS, variant
+from hyperjump.planner.verify import FINE_SAMPLES, trajectory_violations, violations
+from tests.paths import BALL, BATON, TASKS, TEST_TASKS, variant
 
 #: The grid the trajectories are checked on (s).
 GRID = 1e-3
@@ -434,3 +440,32 @@ def test_the_task_of_our_own_is_smoothed_by_default(bar):
     assert not result.smoothing.failed
     assert len(result.smoothing.segments) == result.n_velocity_segments >= 2
     assert result.n_velocity_segments == len(result.segments)
+
+
+@pytest.mark.slow
+def test_a_sampled_path_that_rings_after_a_corner_keeps_its_velocity_limit(tmp_path):
+    """The baton with adhesive contacts (a within-mode plan: OMPL's samples, at the joint
+    velocity limit along straight pieces, timed along their cubic spline, ``SplinePath``) at a
+    binding limit of 1e-4 m/s: after the corners of the samples the spline's dθ/ds rings up to
+    8% above the samples' slopes between the points where the time law imposes the limit.
+    Before the time law's grid was refined there, ``verify`` refused the smoothed segment; now
+    the plan is planned and keeps the limit on verify's fine grid and on a finer one."""
+    path = variant(
+        TASKS / "baton_adhesive.yaml",
+        tmp_path,
+        lambda data: data.update(joint_velocity_limits=1e-4),
+    )
+    problem = problems.load(path)
+    raw = plan(without_smoothing(problem))
+    result = smooth_plan(problem, raw)
+    assert result.status is PlanStatus.PLANNED, result.reason
+    assert violations(problem, result) == []
+    (segment,) = result.segments
+    assert segment.rest_to_rest
+    assert result.smoothing.segments[0].nodes > len(raw.segments[0].t)  # refined
+    v_max = np.asarray(problem.joint_velocity_limits)
+    theta = problem.system.theta_index
+    for per_interval in (FINE_SAMPLES, 64):
+        _, _, q_dot, _ = fine_states(segment, per_interval)
+        peak = np.abs(q_dot[..., theta]).max(axis=(0, 1))
+        assert np.all(peak <= v_max * (1 + VELOCITY_LIMIT_RTOL)), peak / v_max

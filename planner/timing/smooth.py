@@ -19,6 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hyperjump.models.tolerances import (
+    TIME_LAW_CHECK_POINTS,
+    TIME_LAW_LIMIT_MARGIN,
+    TIME_LAW_REFINEMENTS,
+)
 from hyperjump.planner.plan import (
     Plan,
     PlanStatus,
@@ -65,7 +70,11 @@ def smooth_plan(
     limits), minimising T + w ∫ Σ_j (θ̈_j / a_j)² dt (w = ``smooth_effort_weight``). The
     time law's grid is the segment's own samples, each interval cut in equal parts so that
     there are at least ``smooth_nodes`` intervals: its grid points are the new samples (the
-    old ones keep their diagnostics, being the same configurations). A segment
+    old ones keep their diagnostics, being the same configurations). The law imposes the
+    limits at its grid points and midpoints; where they are broken between them (checked at
+    ``TIME_LAW_CHECK_POINTS`` points of every interval: the cubic spline of a sampled path
+    rings after a corner of its samples), those intervals are cut and the law is solved
+    again, at most ``TIME_LAW_REFINEMENTS`` times. A segment
     without a path (read from a file) is timed along the cubic spline of its samples
     (``planner.timing.interpolant.SplinePath``).
 
@@ -212,7 +221,14 @@ def _time_velocity_segment(
     fallback: bool,
 ) -> _TimedSegment:
     """Time velocity segment ``k`` from rest to rest along its path, starting at ``clock``
-    (s) (``smooth_plan``)."""
+    (s) (``smooth_plan``).
+
+    The time law imposes the limits at its grid points and midpoints only; where the path's
+    derivatives peak between them (a sampled path's spline rings after a corner of its
+    samples), the law is checked at ``TIME_LAW_CHECK_POINTS`` points of every interval
+    (``_peak_ratios``), every interval that breaks a limit there is cut (``_refined``) and
+    the law solved again on the finer grid, at most ``TIME_LAW_REFINEMENTS`` times.
+    """
     solve_started = time.perf_counter()
     path = segment.path or SplinePath.through(segment.t, segment.q)
     # the grid: the segment's own samples (their diagnostics stay valid: the same
@@ -220,33 +236,44 @@ def _time_velocity_segment(
     # smooth_nodes intervals
     knots = np.asarray(path.knots, dtype=float)
     grid, raw_index = _time_law_grid(knots, settings.fewest)
-    intervals = grid.size - 1
-    built = time.perf_counter()
     theta_index = settings.theta_index
-    nlp = timing_nlp(intervals, theta_index.size)  # built once per process and size
-    build_time = time.perf_counter() - built
-    points = nlp.points(grid)
-    q_points, d1_all, d2_all = path(points)
-    d1, d2 = d1_all[:, theta_index], d2_all[:, theta_index]
-    cruise, ramp = _cruise_and_ramp(path.speed, d1, settings)
-    result = nlp.solve(
-        grid,
-        path.speed,
-        d1,
-        d2,
-        settings.v_max,
-        settings.a_max,
-        settings.weight,
-        settings.max_stretch * (segment.duration + ramp),
-        rest_guess(grid, cruise, ramp),
-    )
+    build_time, iterations, guess = 0.0, 0, None
+    for refinement in range(TIME_LAW_REFINEMENTS + 1):
+        intervals = grid.size - 1
+        built = time.perf_counter()
+        nlp = timing_nlp(intervals, theta_index.size)  # built once per process and size
+        build_time += time.perf_counter() - built
+        points = nlp.points(grid)
+        q_points, d1_all, d2_all = path(points)
+        d1, d2 = d1_all[:, theta_index], d2_all[:, theta_index]
+        cruise, ramp = _cruise_and_ramp(path.speed, d1, settings)
+        result = nlp.solve(
+            grid,
+            path.speed,
+            d1,
+            d2,
+            settings.v_max,
+            settings.a_max,
+            settings.weight,
+            settings.max_stretch * (segment.duration + ramp),
+            rest_guess(grid, cruise, ramp) if guess is None else guess,
+        )
+        iterations += result.iterations
+        if not result.success or refinement == TIME_LAW_REFINEMENTS:
+            break
+        peaks = _peak_ratios(path, result.law, settings)
+        if np.all(peaks <= 1.0):
+            break
+        grid, raw_index = _refined(grid, raw_index, peaks)
+        # start from the law so far: its ṡ² is linear in s on each interval
+        guess = np.sqrt(np.interp(grid, result.law.s, result.law.rate**2))
     law = result.law
     record = SmoothedSegment(
         segment=k,
         status=SmoothStatus.SOLVED if result.success else SmoothStatus.FAILED,
         ipopt_status=result.ipopt_status,
         message="solved" if result.success else f"IPOPT: {result.ipopt_status}",
-        iterations=result.iterations,
+        iterations=iterations,
         nodes=intervals + 1,
         solve_time_s=time.perf_counter() - solve_started,
         duration_before_s=segment.duration,
@@ -272,10 +299,49 @@ def _time_velocity_segment(
     )
     line = (
         f"segment {k + 1}: smoothed, at rest at both ends: {segment.duration:.3g} s -> "
-        f"{law.duration:.3g} s ({result.iterations} IPOPT iterations, "
+        f"{law.duration:.3g} s ({iterations} IPOPT iterations, "
         f"{record.solve_time_s:.2f} s)"
     )
     return _TimedSegment(timed, record, line, "", build_time)
+
+
+def _peak_ratios(path: SegmentPath, law: TimeLaw, settings: _TimeLawSettings) -> np.ndarray:
+    """The largest ratio of a joint's rate or acceleration to its limit on each interval of
+    ``law``'s grid (K,), checked at ``TIME_LAW_CHECK_POINTS`` + 1 points of the interval,
+    uniform in s, both ends included (each with its own interval's s̈); above 1 where the
+    law breaks a limit that ``planner.verify`` checks.
+    """
+    fractions = np.linspace(0.0, 1.0, TIME_LAW_CHECK_POINTS + 1)
+    s = law.s[:-1, None] + np.diff(law.s)[:, None] * fractions  # (K, P)
+    b = np.maximum(law.rate[:-1, None] ** 2 + 2 * law.accel[:, None] * (s - law.s[:-1, None]), 0)
+    _, d1, d2 = path(s.ravel())
+    d1 = d1[:, settings.theta_index].reshape(*s.shape, -1)
+    d2 = d2[:, settings.theta_index].reshape(*s.shape, -1)
+    velocity = np.abs(d1) * np.sqrt(b)[..., None] / settings.v_max
+    acceleration = np.abs(d2 * b[..., None] + d1 * law.accel[:, None, None]) / settings.a_max
+    return np.maximum(velocity, acceleration).max(axis=(1, 2))
+
+
+def _refined(
+    grid: np.ndarray, raw_index: np.ndarray, peaks: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The grid (K + 1,) and its knots' indices (``_time_law_grid``) with every interval
+    whose peak ratio (``_peak_ratios``, (K,)) is above 1 cut in equal parts.
+
+    The law holds the ratios at 1 - m (m = ``TIME_LAW_LIMIT_MARGIN``) where it imposes them,
+    and between those points they rise by a second-order amount (the path's derivatives are
+    smooth there, so the rise falls as the square of the points' spacing): an interval that
+    peaks at r > 1 is cut in sqrt(2 (r - 1 + m) / m) parts (rounded up, at least 2, at most
+    ``TIME_LAW_CHECK_POINTS``), so that the rise falls to m / 2, half the margin.
+    """
+    margin = TIME_LAW_LIMIT_MARGIN
+    over = np.flatnonzero(peaks > 1.0)
+    parts = np.ceil(np.sqrt(2 * (peaks[over] - 1.0 + margin) / margin)).astype(int)
+    parts = np.clip(parts, 2, TIME_LAW_CHECK_POINTS)
+    at = np.repeat(over + 1, parts - 1)
+    fractions = np.concatenate([np.arange(1, p) / p for p in parts])
+    cuts = grid[at - 1] + (grid[at] - grid[at - 1]) * fractions
+    return np.insert(grid, at, cuts), np.insert(raw_index, at, -1)
 
 
 def _timed_samples(

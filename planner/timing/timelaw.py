@@ -23,9 +23,10 @@ trajectory is C¹). Constraints (Σ n_i joints j, limits v_j, a_j):
   meant to move), and the duration T = Σ_i 2 Δs_i / (c_i + c_{i+1}) at most ``max_duration``;
 
 m = ``TIME_LAW_LIMIT_MARGIN`` keeps room for the variation of θ' and θ'' between the points
-where the limits are imposed; ``planner.verify`` checks the limits themselves on a finer
-grid. Objective: T + w ∫ Σ_j (θ̈_j / a_j)² dt (w = ``effort_weight``, dimensionless; the
-effort integral is taken by the midpoint rule in each interval, weighted by its duration).
+where the limits are imposed; where that is not enough, ``planner.timing.smooth`` refines the
+grid and solves again, and ``planner.verify`` checks the limits themselves on a finer grid.
+Objective: T + w ∫ Σ_j (θ̈_j / a_j)² dt (w = ``effort_weight``, dimensionless; the effort
+integral is taken by the midpoint rule in each interval, weighted by its duration).
 
 The NLP is built symbolically once per (K, Σ n_i) (``timing_nlp``) and reused: the path's
 derivatives, the limits and the bounds are parameters. The joint positions and contact
