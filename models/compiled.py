@@ -25,6 +25,7 @@ import ctypes
 import hashlib
 import logging
 import os
+import re
 import shutil
 import subprocess
 import tempfile
@@ -48,6 +49,15 @@ _CFLAGS = ["-O1", "-fPIC", "-shared", "-std=c99"]
 
 #: Wall time spent building kernels in this process (s; ``build_seconds``).
 _BUILD_SECONDS = [0.0]
+
+#: The test CasADi's generated code makes before each output entry it writes, in case the
+#: caller passes no buffer for that output (``if (res[0]!=0) res[0][5]=a12;``). The binding
+#: (``CompiledFunction._bind``) passes a buffer for every output, so the tests never fail; but
+#: each is a branch, and gcc's time on a function of E such entries grows like E² (the SSA
+#: update over E basic blocks): the eq. 38-39 kernel of a 12-finger hand (7128 entries)
+#: compiled in 12 s with them and 2.4 s without, one of 24 fingers (29808) did not compile in
+#: 10 minutes. ``_unguarded`` deletes them; the arithmetic and its order are untouched.
+_OUTPUT_GUARD = re.compile(r"^( *)if \(res\[(\d+)\]!=0\) (res\[\2\]\[\d+\]=)", re.MULTILINE)
 
 _casadi_int = ctypes.c_longlong
 _warned_no_compiler = False
@@ -229,7 +239,16 @@ def _load(function: ca.Function, library: Path | None = None) -> ctypes.CDLL | N
         return None
     cg = ca.CodeGenerator(function.name() + ".c", {"with_header": False})
     cg.add(function)
-    return _library(compiler, function.name(), cg.dump(), library, "using CasADi")
+    source = _unguarded(cg.dump()) if function.is_a("SXFunction") else cg.dump()
+    return _library(compiler, function.name(), source, library, "using CasADi")
+
+
+def _unguarded(source: str) -> str:
+    """The generated C ``source`` of an SX function (one function body, no calls of other
+    functions that could pass it a missing output) without the test before each output entry
+    it writes (``_OUTPUT_GUARD``): its library is only called through ``CompiledFunction``,
+    which gives every output a buffer."""
+    return _OUTPUT_GUARD.sub(r"\1\3", source)
 
 
 def _library(

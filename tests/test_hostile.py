@@ -894,3 +894,64 @@ def test_task_errors_name_every_line_with_the_file(tmp_path):
     with pytest.raises(TaskFileError) as info:
         load(path)
     assert all(line.startswith(str(path)) for line in str(info.value).splitlines())
+
+
+# ---------------------------------------------------------------- a huge task (issue #31)
+
+
+def _copied_round_the_ball(copies: int):
+    """The ball task's three fingers copied ``copies`` times round the palm z axis, copy k
+    turned by k pi/4 (base positions and quaternions; names f1_k, ..., joints f1_k_abd, ...)."""
+
+    def change(data):
+        fingers, grasp = data["hand"]["fingers"], data["grasp"]["fingers"]
+        data["hand"]["fingers"], data["grasp"]["fingers"] = [], {}
+        for k, finger in itertools.product(range(copies), fingers):
+            copy = yaml.safe_load(yaml.safe_dump(finger))
+            name = f"{finger['name']}_{k}" if k else finger["name"]
+            copy["name"] = name
+            for joint in copy["joints"]:
+                joint["name"] = joint["name"].replace(finger["name"], name, 1)
+            x, y, z = copy["base"]["position"]
+            copy["base"]["position"] = [
+                f"cos({k}*pi/4)*({x}) - sin({k}*pi/4)*({y})",
+                f"sin({k}*pi/4)*({x}) + cos({k}*pi/4)*({y})",
+                z,
+            ]
+            c, s = f"cos({k}*pi/8)", f"sin({k}*pi/8)"  # of half the angle
+            w, qx, qy, qz = copy["base"]["quaternion"]  # Rot(z, k pi/4) * q
+            copy["base"]["quaternion"] = [
+                f"{c}*({w}) - {s}*({qz})",
+                f"{c}*({qx}) - {s}*({qy})",
+                f"{c}*({qy}) + {s}*({qx})",
+                f"{c}*({qz}) + {s}*({w})",
+            ]
+            data["hand"]["fingers"].append(copy)
+            data["grasp"]["fingers"][name] = grasp[finger["name"]]
+
+    return change
+
+
+@pytest.mark.slow
+def test_a_hand_of_24_fingers_is_checked(tmp_path, capsys):
+    import casadi as ca
+
+    path = variant(BALL, tmp_path, _copied_round_the_ball(8))
+    code = cli.main(["check", str(path)])
+    out = capsys.readouterr()
+    assert code in (0, 2), out.err
+    assert "Traceback" not in out.err
+    assert "24 fingers" in out.out
+    assert "rank [J~_c; Q~] (eq. 45)           144 of 144" in out.out
+    # What made gcc's time grow like the square of the size: a branch before every output
+    # entry of a kernel; the eq. 38-39 kernel has 6*23 rows of 6*24 + 72 columns of them.
+    system = load(path).system
+    q = ca.SX.sym("q", system.n_q)
+    kernel = ca.Function("contact_closure", [q], list(system.contact_closure_matrices(q)))
+    generator = ca.CodeGenerator("contact_closure.c", {"with_header": False})
+    generator.add(compiled._densified(kernel))
+    source = generator.dump()
+    assert len(compiled._OUTPUT_GUARD.findall(source)) == 6 * 23 * (6 * 24 + 72)
+    unguarded = compiled._unguarded(source)
+    assert "if (res[" not in unguarded
+    assert unguarded.count("\n") == source.count("\n")
