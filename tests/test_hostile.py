@@ -1335,6 +1335,24 @@ def test_a_sample_rate_of_1e_300_hz_is_bad_input(fake_search, tmp_path, capsys):
     assert not (tmp_path / "p.csv").exists()
 
 
+def test_a_sample_rate_below_one_over_the_largest_float_names_no_infinite_period(
+    fake_search, tmp_path, capsys
+):
+    """5e-324 Hz (the smallest float): its period 1 / rate is not a float. The message says
+    so instead of "inf s", and it comes before the plan's summary: nothing says "planned"
+    for a plan that is not written."""
+    out = tmp_path / "p.csv"
+    argv = ["plan", BATON, "--sample-rate", "5e-324", "--out", out]
+    assert cli.main([str(a) for a in argv]) == 1
+    captured = capsys.readouterr()
+    assert "less than the sampling period beyond any float: it would have no sample" in (
+        captured.err
+    )
+    assert "inf" not in captured.err
+    assert "planned" not in captured.out
+    assert not out.exists()
+
+
 # ---------------------------------------------------------------- a huge task (issue #31)
 
 

@@ -312,9 +312,20 @@ def _plan(args: argparse.Namespace) -> int:
         )
     elapsed = time.perf_counter() - start
     info = trajectory.summary(result)
-    print_summary(problem, info, elapsed)
     from hyperjump.planner.plan import PlanStatus
 
+    written = result
+    if result.status is PlanStatus.PLANNED and args.sample_rate is not None and out is not None:
+        # before the summary: a rate the plan cannot be written at prints no "planned" first
+        from hyperjump.planner.timing.resample import ResampleError, resample
+
+        try:
+            written = resample(problem, result, args.sample_rate)
+        except ResampleError as error:
+            raise BadInput(f"--sample-rate {args.sample_rate:g}: {error}") from None
+        info["sample_rate_hz"] = args.sample_rate
+        info["samples_written"] = int(sum(s.t.shape[0] for s in written.segments))
+    print_summary(problem, info, elapsed)
     if result.status is not PlanStatus.PLANNED:
         note = "no output written"
         partial = outputs.get("--partial")
@@ -330,16 +341,7 @@ def _plan(args: argparse.Namespace) -> int:
                 f", the summary in {args.json}" if summary_path is not None else ""
             )
         raise Infeasible(f"{result.reason or 'no plan found'} ({note})")
-    written = result
-    if args.sample_rate is not None and out is not None:
-        from hyperjump.planner.timing.resample import ResampleError, resample
-
-        try:
-            written = resample(problem, result, args.sample_rate)
-        except ResampleError as error:
-            raise BadInput(f"--sample-rate {args.sample_rate:g}: {error}") from None
-        info["sample_rate_hz"] = args.sample_rate
-        info["samples_written"] = int(sum(s.t.shape[0] for s in written.segments))
+    if written is not result:
         print(f"  written at        {args.sample_rate:g} Hz ({info['samples_written']} rows)")
     # Everything is rendered in memory first: a failure here writes nothing.
     texts: list[tuple[Path, Any]] = []

@@ -73,9 +73,11 @@ def resample(problem: Problem, plan: Plan, rate: float) -> Plan:
     for n, segment in enumerate(plan.segments):
         mine = times[owner == n]
         if mine.size == 0:
+            period = 1.0 / rate  # inf for a rate below 1 / the largest float
+            every = f"{period:.3g} s" if math.isfinite(period) else "beyond any float"
             raise ResampleError(
                 f"segment {n + 1} ({segment.kind.value}) lasts {segment.duration:.3g} s, less "
-                f"than the sampling period {1 / rate:.3g} s: it would have no sample"
+                f"than the sampling period {every}: it would have no sample"
             )
         try:
             segments.append(_resampled(builder, problem, segment, mine))
