@@ -75,15 +75,32 @@ def rotation_about(axis: Any, angle: Any) -> Any:
     return ca.DM.eye(3) + ca.sin(angle) * W + (1 - ca.cos(angle)) * ca.mtimes(W, W)
 
 
+def _quaternion_matrix(w: Any, x: Any, y: Any, z: Any) -> tuple[tuple[Any, ...], ...]:
+    """The rows of the rotation matrix of the unit quaternion (w, x, y, z): the one formula,
+    for CasADi values (``quaternion_rotation``) and numpy arrays (``quaternion_rotations``)
+    alike, so that both give the same doubles."""
+    return (
+        (1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+        (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+        (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
+    )
+
+
 @numeric_or_symbolic
 def quaternion_rotation(quaternion: Any) -> Any:
     """The rotation matrix of a unit quaternion (w, x, y, z) (files use this order), (3, 3)."""
     w, x, y, z = (as_column(quaternion, 4, "quaternion")[k] for k in range(4))
-    return ca.vertcat(
-        ca.horzcat(1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
-        ca.horzcat(2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
-        ca.horzcat(2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
-    )
+    return ca.vertcat(*(ca.horzcat(*row) for row in _quaternion_matrix(w, x, y, z)))
+
+
+def quaternion_rotations(quaternions: np.ndarray) -> np.ndarray:
+    """The rotation matrices (k, 3, 3) of unit quaternions (k, 4) (w first), numbers only:
+    ``quaternion_rotation`` of every row at once, the same doubles."""
+    Q = np.asarray(quaternions, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != 4:
+        raise ValueError(f"quaternions: expected shape (k, 4), got {Q.shape}")
+    rows = _quaternion_matrix(Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3])
+    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
 
 
 @numeric_or_symbolic

@@ -96,6 +96,19 @@ def test_a_rotation_through_its_quaternion_comes_back_within_the_round_trip_boun
     assert worst > QUATERNION_ROUND_TRIP_TOL / 4  # the bound is not loose by more than 4x
 
 
+def test_quaternion_rotations_are_quaternion_rotation_row_by_row_to_the_bit(rng):
+    """Two routes to one result: the batched numpy route (what ``read_csv`` uses) and the
+    CasADi one, on 200 random unit quaternions, are the same doubles."""
+    Q = rng.normal(size=(200, 4))
+    Q /= np.linalg.norm(Q, axis=1, keepdims=True)
+    batched = se3.quaternion_rotations(Q)
+    assert batched.shape == (200, 3, 3)
+    for q, R in zip(Q, batched, strict=True):
+        assert np.array_equal(R, np.asarray(se3.quaternion_rotation(q)))
+    with pytest.raises(ValueError, match=r"expected shape \(k, 4\), got \(4,\)"):
+        se3.quaternion_rotations(Q[0])
+
+
 def test_quaternion_rotation_is_w_first_and_a_rotation(rng):
     np.testing.assert_allclose(se3.quaternion_rotation([1, 0, 0, 0]), np.eye(3))
     half = np.sqrt(0.5)

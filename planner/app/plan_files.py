@@ -76,20 +76,11 @@ _TAIL_NAMES = ("closure_residual", "rolling_residual", "min_margin", "min_margin
 
 
 def _poses(position: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
-    """The poses (k, 4, 4) of positions (k, 3) (m) and unit quaternions (k, 4) (w first): the
-    rotations of ``models.se3.quaternion_rotation``, its formula evaluated for all rows at once
-    in the same order of operations (the same doubles, without a CasADi call per row)."""
-    w, x, y, z = (quaternion[:, j] for j in range(4))
+    """The poses (k, 4, 4) of positions (k, 3) (m) and unit quaternions (k, 4) (w first), the
+    rotations by ``models.se3.quaternion_rotations`` (all rows at once, no CasADi call per
+    row)."""
     T = np.zeros((len(quaternion), 4, 4))
-    T[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    T[:, 0, 1] = 2 * (x * y - z * w)
-    T[:, 0, 2] = 2 * (x * z + y * w)
-    T[:, 1, 0] = 2 * (x * y + z * w)
-    T[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    T[:, 1, 2] = 2 * (y * z - x * w)
-    T[:, 2, 0] = 2 * (x * z - y * w)
-    T[:, 2, 1] = 2 * (y * z + x * w)
-    T[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    T[:, :3, :3] = se3.quaternion_rotations(quaternion)
     T[:, :3, 3] = position
     T[:, 3, 3] = 1.0
     return T
