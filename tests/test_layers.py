@@ -6,6 +6,7 @@ the other)."""
 from __future__ import annotations
 
 import ast
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -43,22 +44,31 @@ def module_name(path: Path) -> str:
     return ".".join(["hyperjump", *parts])
 
 
-def imports(path: Path) -> list[tuple[int, str]]:
-    """(line, module) of every import in the file, relative ones made absolute."""
+def import_statements(path: Path) -> Iterator[tuple[int, str, list[str]]]:
+    """(line, module, names) of every import in the file, at any depth, relative ones made
+    absolute: ``import a.b`` is (line, "a.b", []), ``from .c import d, e`` is
+    (line, "<the file's package>.c", ["d", "e"])."""
     module = module_name(path)
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
-    found = []
     for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
         if isinstance(node, ast.Import):
-            found.extend((node.lineno, alias.name) for alias in node.names)
+            for alias in node.names:
+                yield node.lineno, alias.name, []
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
                 anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
                 base = ".".join([*anchor, base] if base else anchor)
-            found.append((node.lineno, base))
-            if base in ("hyperjump", "hyperjump.planner"):  # ``from hyperjump.planner import app``
-                found.extend((node.lineno, f"{base}.{alias.name}") for alias in node.names)
+            yield node.lineno, base, [alias.name for alias in node.names]
+
+
+def imports(path: Path) -> list[tuple[int, str]]:
+    """(line, module) of every import in the file (``import_statements``)."""
+    found = []
+    for line, base, names in import_statements(path):
+        found.append((line, base))
+        if base in ("hyperjump", "hyperjump.planner"):  # ``from hyperjump.planner import app``
+            found.extend((line, f"{base}.{name}") for name in names)
     return found
 
 
@@ -120,21 +130,10 @@ def module_imports(path: Path, modules: set[str]) -> set[str]:
     """The modules of ``modules`` that the file imports (``from a import b`` is a.b when that is
     a module), less its own packages, which always load before it."""
     name = module_name(path)
-    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     found = set()
-    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
-        if isinstance(node, ast.Import):
-            targets = [alias.name for alias in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
-                base = ".".join([*anchor, base] if base else anchor)
-            subs = [f"{base}.{alias.name}" for alias in node.names]
-            subs = [sub for sub in subs if sub in modules]
-            targets = subs if len(subs) == len(node.names) else [base, *subs]
-        else:
-            continue
+    for _, base, names in import_statements(path):
+        subs = [sub for sub in (f"{base}.{alias}" for alias in names) if sub in modules]
+        targets = subs if names and len(subs) == len(names) else [base, *subs]
         for target in targets:
             while target and target not in modules:
                 target = target.rpartition(".")[0]
