@@ -318,28 +318,55 @@ def _module_path(module: str) -> Path | None:
     return None
 
 
-def _imported_modules(path: Path, module: str) -> set[str]:
-    """The modules of ``_PACKAGE`` that the source at ``path`` (module ``module``) imports,
-    anywhere in the file (inside functions too), absolute or relative."""
-    import ast
+#: An import statement of a formatted source, at any indentation: ``import a.b as c, d`` or
+#: ``from .a import b, c`` (its names in parentheses may span lines). Text in a string that
+#: reads as an import is taken too: a key then covers more code, never less.
+_IMPORT = re.compile(
+    r"^[ \t]*(?:from[ \t]+(\.*[\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[^\n]*)|import[ \t]+([^\n]*))",
+    re.MULTILINE,
+)
 
-    tree = ast.parse(path.read_bytes(), filename=str(path))
+_imports: dict[str, frozenset[str]] = {}
+
+
+def _names(text: str) -> list[str]:
+    """The dotted names of an import's list (``a as b, c``, in parentheses or not, with
+    comments), without their aliases."""
+    lines = (line.partition("#")[0] for line in text.strip("()").splitlines())
+    parts = (part.split(" as ")[0].strip() for line in lines for part in line.split(","))
+    return [part for part in parts if part]
+
+
+def _imported_modules(path: Path, module: str) -> frozenset[str]:
+    """The modules of ``_PACKAGE`` that the source at ``path`` (module ``module``) imports,
+    anywhere in the file (inside functions too), absolute or relative; read once a process.
+
+    The statements are found by ``_IMPORT`` on the text, not by parsing it (a tenth of the
+    time: the closures of a plan's kernels read some 45 files at every start);
+    ``tests/test_compiled.py`` checks that this gives what Python's own parser gives for
+    every module of the package.
+    """
+    found = _imports.get(module)
+    if found is not None:
+        return found
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
-    found: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names = [alias.name for alias in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                anchor = package.split(".")
-                anchor = anchor[: len(anchor) - node.level + 1]
-                base = ".".join([*anchor, base] if base else anchor)
-            # ``from a.b import c``: c is a module or a name in a.b; both files count if they exist
-            names = [base, *(f"{base}.{alias.name}" for alias in node.names)]
-        else:
+    names: list[str] = []
+    for match in _IMPORT.finditer(path.read_text(encoding="utf-8")):
+        relative, listed, plain = match.groups()
+        if plain is not None:  # import a.b, c
+            names.extend(_names(plain))
             continue
-        found.update(n for n in names if n == _PACKAGE or n.startswith(_PACKAGE + "."))
+        level = len(relative) - len(relative.lstrip("."))
+        base = relative[level:]
+        if level:
+            anchor = package.split(".")
+            anchor = anchor[: len(anchor) - level + 1]
+            base = ".".join([*anchor, base] if base else anchor)
+        # ``from a.b import c``: c is a module or a name in a.b; both files count if they exist
+        names += [base, *(f"{base}.{name}" for name in _names(listed))]
+    found = _imports[module] = frozenset(
+        n for n in names if n == _PACKAGE or n.startswith(_PACKAGE + ".")
+    )
     return found
 
 

@@ -1,6 +1,7 @@
 """Generated C for the hot paths: same numbers as CasADi, cached by source hash."""
 
 import time
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -171,3 +172,42 @@ def test_a_change_in_the_closure_changes_the_version(tmp_path, monkeypatch):
     (package / "sub" / "c.py").write_text("def g(): return 2\n")
     monkeypatch.setattr(compiled, "_code_versions", {})
     assert compiled._code_version("pkg.sub.a") != before
+
+
+def test_the_key_reads_every_import_as_pythons_parser_does():
+    """The kernel key's reader of import statements (a regular expression on the text, for
+    speed) against Python's parser, on every module of the package: every module the parser
+    finds, and more only where a string of the file reads as an import (a docstring's
+    example): a key may cover more code, never less."""
+    import ast
+
+    import hyperjump
+    from tests.imports import import_statements
+
+    root = Path(hyperjump.__file__).resolve().parent
+    files = [root / "cli.py", root / "__init__.py"]
+    for folder in ("models", "problems", "planner"):
+        files += sorted((root / folder).rglob("*.py"))
+    assert len(files) > 80
+    extras = 0
+    for path in files:
+        parts = path.relative_to(root).with_suffix("").parts
+        module = ".".join(["hyperjump", *(part for part in parts if part != "__init__")])
+        expected = set()
+        for _, base, names in import_statements(path, module):
+            expected.update([base, *(f"{base}.{name}" for name in names)])
+        expected = {n for n in expected if n == "hyperjump" or n.startswith("hyperjump.")}
+        found = compiled._imported_modules(path, module)
+        assert expected <= found, path
+        strings = [
+            node.value
+            for node in ast.walk(ast.parse(path.read_text()))
+            if isinstance(node, ast.Constant) and isinstance(node.value, str)
+        ]
+        for extra in found - expected:
+            assert any("import" in text and extra.rpartition(".")[2] in text for text in strings), (
+                path,
+                extra,
+            )
+        extras += len(found - expected)
+    assert extras < 10  # docstring examples only

@@ -5,13 +5,12 @@ the other)."""
 
 from __future__ import annotations
 
-import ast
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
 import hyperjump
+from tests.imports import import_statements
 
 #: The package's source: the folders are its subpackages.
 ROOT = Path(hyperjump.__file__).resolve().parent
@@ -44,28 +43,10 @@ def module_name(path: Path) -> str:
     return ".".join(["hyperjump", *parts])
 
 
-def import_statements(path: Path) -> Iterator[tuple[int, str, list[str]]]:
-    """(line, module, names) of every import in the file, at any depth, relative ones made
-    absolute: ``import a.b`` is (line, "a.b", []), ``from .c import d, e`` is
-    (line, "<the file's package>.c", ["d", "e"])."""
-    module = module_name(path)
-    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
-    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
-        if isinstance(node, ast.Import):
-            for alias in node.names:
-                yield node.lineno, alias.name, []
-        elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
-                base = ".".join([*anchor, base] if base else anchor)
-            yield node.lineno, base, [alias.name for alias in node.names]
-
-
 def imports(path: Path) -> list[tuple[int, str]]:
-    """(line, module) of every import in the file (``import_statements``)."""
+    """(line, module) of every import in the file (``tests.imports.import_statements``)."""
     found = []
-    for line, base, names in import_statements(path):
+    for line, base, names in import_statements(path, module_name(path)):
         found.append((line, base))
         if base in ("hyperjump", "hyperjump.planner"):  # ``from hyperjump.planner import app``
             found.extend((line, f"{base}.{name}") for name in names)
@@ -131,7 +112,7 @@ def module_imports(path: Path, modules: set[str]) -> set[str]:
     a module), less its own packages, which always load before it."""
     name = module_name(path)
     found = set()
-    for _, base, names in import_statements(path):
+    for _, base, names in import_statements(path, name):
         subs = [sub for sub in (f"{base}.{alias}" for alias in names) if sub in modules]
         targets = subs if names and len(subs) == len(names) else [base, *subs]
         for target in targets:
